@@ -1,0 +1,39 @@
+//! The one error type of the core.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in cablelift, by kind. The Python bindings map each variant to
+/// an exception class of the tree rooted at `cablelift.CableliftError`.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum Error {
+    /// A scenario could not be read: syntax, unknown key, wrong type, missing value, unknown
+    /// scenario name. `origin` names the file (or built-in scenario), `key` the key path.
+    #[error("{}", located(origin, key, message))]
+    Config {
+        origin: String,
+        key: String,
+        message: String,
+    },
+    /// A scenario that reads fine but describes a team that cannot exist or cannot fly.
+    #[error("{}", located(origin, key, message))]
+    Model {
+        origin: String,
+        key: String,
+        message: String,
+    },
+    /// An argument of a library call that is out of its domain (shape, finiteness, range).
+    #[error("{0}")]
+    InvalidInput(String),
+}
+
+fn located(origin: &str, key: &str, message: &str) -> String {
+    match (origin.is_empty(), key.is_empty()) {
+        (false, false) => format!("{origin}: {key}: {message}"),
+        (false, true) => format!("{origin}: {message}"),
+        (true, false) => format!("{key}: {message}"),
+        (true, true) => message.to_owned(),
+    }
+}
+
+/// `Result` with the core's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,14 @@
+//! SO(3) and S² helpers on nalgebra types.
+//!
+//! nalgebra provides rotations, quaternions and the cross-product matrix; this module adds only
+//! what it lacks: the vee map, the geometric attitude errors of (8), the tangent-space projection
+//! of S², and conversions to and from the `wxyz` quaternion arrays used on the Python side.
+
+mod rotation;
+mod sphere;
+
+pub use rotation::{
+    angular_velocity_error, attitude_error, hat, quaternion_from_wxyz, rotation_from_matrix,
+    rotation_from_rpy, rpy_from_rotation, vee, wxyz_from_quaternion, ORTHONORMAL_TOLERANCE,
+};
+pub use sphere::{normalize_on_sphere, project_tangent, tangent_projector};

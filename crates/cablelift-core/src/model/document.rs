@@ -1,0 +1,332 @@
+//! Loading scenario files: built-in names, user files that `extends` others, overrides.
+
+use std::path::{Path, PathBuf};
+
+use toml::{Table, Value};
+
+use super::scenario::Scenario;
+use super::spec::ScenarioSpec;
+use super::value::{check_finite, depth_present, merge, parse_value, set, KeyPath};
+use crate::error::{Error, Result};
+
+/// The scenarios that ship with cablelift, by name.
+const BUILTIN: &[(&str, &str)] = &[
+    ("circle", include_str!("../../scenarios/circle.toml")),
+    ("lissajous", include_str!("../../scenarios/lissajous.toml")),
+];
+
+/// Names of the built-in scenarios.
+#[must_use]
+pub fn builtin_names() -> Vec<&'static str> {
+    BUILTIN.iter().map(|(name, _)| *name).collect()
+}
+
+/// The TOML text of a built-in scenario.
+#[must_use]
+pub fn builtin_text(name: &str) -> Option<&'static str> {
+    BUILTIN
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, text)| *text)
+}
+
+/// Longest chain of `extends` followed before a cycle is assumed.
+const MAX_EXTENDS_DEPTH: usize = 16;
+
+/// One source of keys: a file, a built-in scenario, or overrides made in code.
+#[derive(Debug, Clone, PartialEq)]
+struct Layer {
+    origin: String,
+    table: Table,
+}
+
+/// A scenario document: the merged TOML of a file and everything it extends, plus overrides.
+///
+/// It remembers where each key came from, so that an error names the file that holds the bad
+/// key. [`ScenarioDocument::scenario`] parses and validates it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioDocument {
+    /// Most derived first (overrides, then the file, then what it extends).
+    layers: Vec<Layer>,
+    merged: Table,
+}
+
+impl ScenarioDocument {
+    /// A built-in scenario or a path to a `.toml` file. A name is tried first; a string that is
+    /// neither gets an error listing the built-in names.
+    pub fn load(name_or_path: &str) -> Result<Self> {
+        if builtin_text(name_or_path).is_some() {
+            return Self::builtin(name_or_path);
+        }
+        let path = Path::new(name_or_path);
+        if path.exists() {
+            return Self::from_path(path);
+        }
+        Err(Error::Config {
+            origin: name_or_path.to_owned(),
+            key: String::new(),
+            message: format!(
+                "no built-in scenario of that name and no such file; built-in scenarios: {}",
+                builtin_names().join(", ")
+            ),
+        })
+    }
+
+    /// A built-in scenario by name.
+    pub fn builtin(name: &str) -> Result<Self> {
+        Self::from_chain(Source::Builtin(name.to_owned()))
+    }
+
+    /// A scenario file; `extends` inside it names a built-in scenario or a path relative to it.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        Self::from_chain(Source::File(path.to_path_buf()))
+    }
+
+    /// A scenario given as TOML text; `origin` names it in errors, and relative `extends` paths
+    /// are taken from the working directory.
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self> {
+        let table = parse_toml(text, origin)?;
+        Self::from_table(table, origin)
+    }
+
+    /// A scenario given as a TOML table (for instance built in Python).
+    pub fn from_table(table: Table, origin: &str) -> Result<Self> {
+        let mut layers = vec![Layer {
+            origin: origin.to_owned(),
+            table,
+        }];
+        extend_chain(&mut layers, Path::new("."))?;
+        Ok(Self::from_layers(layers))
+    }
+
+    fn from_chain(source: Source) -> Result<Self> {
+        let (origin, text, dir) = source.read()?;
+        let table = parse_toml(&text, &origin)?;
+        let mut layers = vec![Layer { origin, table }];
+        extend_chain(&mut layers, &dir)?;
+        Ok(Self::from_layers(layers))
+    }
+
+    fn from_layers(layers: Vec<Layer>) -> Self {
+        let mut merged = Table::new();
+        for layer in layers.iter().rev() {
+            merge(&mut merged, &layer.table);
+        }
+        merged.remove("extends");
+        Self { layers, merged }
+    }
+
+    /// The merged document.
+    #[must_use]
+    pub fn table(&self) -> &Table {
+        &self.merged
+    }
+
+    /// The merged document as TOML text (every key, `extends` resolved).
+    #[must_use]
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(&self.merged).unwrap_or_else(|e| format!("# not representable: {e}"))
+    }
+
+    /// Where the document comes from: the most derived file or built-in scenario.
+    #[must_use]
+    pub fn origin(&self) -> &str {
+        self.layers
+            .iter()
+            .find(|l| l.origin != OVERRIDES)
+            .or(self.layers.first())
+            .map_or("", |l| l.origin.as_str())
+    }
+
+    /// A copy with `key` (a path like `team.robots[2].mass`) set to `value`.
+    pub fn with_override(&self, key: &str, value: Value) -> Result<Self> {
+        let path = KeyPath::parse(key)?;
+        let mut merged = self.merged.clone();
+        set(&mut merged, &path, &value)?;
+        let mut layers = self.layers.clone();
+        if layers.first().is_none_or(|l| l.origin != OVERRIDES) {
+            layers.insert(
+                0,
+                Layer {
+                    origin: OVERRIDES.to_owned(),
+                    table: Table::new(),
+                },
+            );
+        }
+        set(&mut layers[0].table, &path, &value).ok();
+        Ok(Self { layers, merged })
+    }
+
+    /// [`Self::with_override`] with the value written as on a command line (`0.3`, `[1, 2, 3]`,
+    /// `lissajous`).
+    pub fn with_override_str(&self, key: &str, value: &str) -> Result<Self> {
+        self.with_override(key, parse_value(value))
+    }
+
+    /// The document read into the file structs (no physics checks yet).
+    pub fn spec(&self) -> Result<ScenarioSpec> {
+        let value = Value::Table(self.merged.clone());
+        check_finite(&value, "").map_err(|e| self.attribute(e))?;
+        serde_path_to_error::deserialize::<_, ScenarioSpec>(value).map_err(|e| {
+            let key = e.path().to_string();
+            let key = if key == "." { String::new() } else { key };
+            self.attribute(Error::Config {
+                origin: String::new(),
+                key,
+                message: e.into_inner().to_string(),
+            })
+        })
+    }
+
+    /// The validated scenario.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let spec = self.spec()?;
+        Scenario::from_spec(&spec, "").map_err(|e| self.attribute(e))
+    }
+
+    /// Fills in the origin of an error: the most derived layer that holds the most of its key.
+    fn attribute(&self, error: Error) -> Error {
+        let locate = |key: &str| -> String {
+            let Ok(path) = KeyPath::parse(key) else {
+                return self.origin().to_owned();
+            };
+            let mut best = (0, self.origin());
+            for layer in &self.layers {
+                let depth = depth_present(&layer.table, &path);
+                if depth > best.0 {
+                    best = (depth, layer.origin.as_str());
+                }
+            }
+            best.1.to_owned()
+        };
+        match error {
+            Error::Config { key, message, .. } => Error::Config {
+                origin: locate(&key),
+                key,
+                message,
+            },
+            Error::Model { key, message, .. } => Error::Model {
+                origin: locate(&key),
+                key,
+                message,
+            },
+            other => other,
+        }
+    }
+}
+
+/// The origin named for overrides made in code or on the command line.
+const OVERRIDES: &str = "overrides";
+
+enum Source {
+    Builtin(String),
+    File(PathBuf),
+}
+
+impl Source {
+    /// (origin, text, directory for relative `extends`)
+    fn read(&self) -> Result<(String, String, PathBuf)> {
+        match self {
+            Source::Builtin(name) => {
+                let text = builtin_text(name).ok_or_else(|| Error::Config {
+                    origin: format!("built-in scenario '{name}'"),
+                    key: String::new(),
+                    message: format!(
+                        "there is no such built-in scenario; built-in scenarios: {}",
+                        builtin_names().join(", ")
+                    ),
+                })?;
+                Ok((
+                    format!("built-in scenario '{name}'"),
+                    text.to_owned(),
+                    PathBuf::from("."),
+                ))
+            }
+            Source::File(path) => {
+                let origin = path.display().to_string();
+                let text = std::fs::read_to_string(path).map_err(|e| Error::Config {
+                    origin: origin.clone(),
+                    key: String::new(),
+                    message: format!("cannot read the scenario file: {e}"),
+                })?;
+                let dir = path
+                    .parent()
+                    .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+                Ok((origin, text, dir))
+            }
+        }
+    }
+}
+
+fn parse_toml(text: &str, origin: &str) -> Result<Table> {
+    toml::from_str::<Table>(text).map_err(|e| Error::Config {
+        origin: origin.to_owned(),
+        key: String::new(),
+        message: format!("not valid TOML: {}", e.to_string().trim_end()),
+    })
+}
+
+/// Follows `extends` from the last layer, appending each base.
+fn extend_chain(layers: &mut Vec<Layer>, dir: &Path) -> Result<()> {
+    let mut dir = dir.to_path_buf();
+    loop {
+        let last = layers.last().expect("a chain starts with one layer");
+        let Some(extends) = last.table.get("extends") else {
+            return Ok(());
+        };
+        let origin = last.origin.clone();
+        let Value::String(target) = extends else {
+            return Err(Error::Config {
+                origin,
+                key: "extends".into(),
+                message: "must be the name of a built-in scenario or a path to a .toml file".into(),
+            });
+        };
+        if layers.len() > MAX_EXTENDS_DEPTH {
+            return Err(Error::Config {
+                origin,
+                key: "extends".into(),
+                message: format!(
+                    "more than {MAX_EXTENDS_DEPTH} files extend each other (a cycle?)"
+                ),
+            });
+        }
+        let source = if builtin_text(target).is_some() {
+            Source::Builtin(target.clone())
+        } else {
+            let path = dir.join(target);
+            if !path.exists() {
+                return Err(Error::Config {
+                    origin,
+                    key: "extends".into(),
+                    message: format!(
+                        "`{target}` is neither a built-in scenario ({}) nor a file ({} does not \
+                         exist)",
+                        builtin_names().join(", "),
+                        path.display()
+                    ),
+                });
+            }
+            Source::File(path)
+        };
+        let (base_origin, text, base_dir) = source.read()?;
+        if layers.iter().any(|l| l.origin == base_origin) {
+            return Err(Error::Config {
+                origin,
+                key: "extends".into(),
+                message: format!("`{target}` is already in the chain of extended files: a cycle"),
+            });
+        }
+        let table = parse_toml(&text, &base_origin)?;
+        layers.push(Layer {
+            origin: base_origin,
+            table,
+        });
+        dir = base_dir;
+    }
+}
+
+/// Loads and validates a built-in scenario or a scenario file.
+pub fn load_scenario(name_or_path: &str) -> Result<Scenario> {
+    ScenarioDocument::load(name_or_path)?.scenario()
+}

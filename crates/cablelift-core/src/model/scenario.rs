@@ -1,0 +1,473 @@
+//! A validated scenario: the immutable parameters of one run.
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+use super::spec::{
+    Airframe, CameraSpec, Gains, Inertia, Measurement, Network, Noise, Phases, PhysicsSpec, Rates,
+    RobotSpec, ScenarioSpec, StateSource, Trajectory, Wind,
+};
+use super::team::{Camera, Payload, Robot, Team};
+use super::value::check_finite;
+use crate::error::{Error, Result};
+use crate::math::rotation_from_matrix;
+
+/// Smallest ratio λ_min/λ_max of `P Pᵀ` taken as rank 6. Collinear attach points give exactly
+/// zero; 1e-9 leaves room for rounding in attach points of any sensible size.
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// The immutable parameters of one run: team, sensing, control and flight plan, all checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    pub seed: u64,
+    pub state: StateSource,
+    pub measurement: Measurement,
+    pub physics: PhysicsSpec,
+    pub rates: Rates,
+    pub team: Team,
+    pub noise: Noise,
+    pub network: Network,
+    pub wind: Wind,
+    pub gains: Gains,
+    pub trajectory: Trajectory,
+    pub phases: Phases,
+}
+
+impl Scenario {
+    /// Resolves the team of `spec` and refuses anything physically impossible, with the key
+    /// that is wrong and why. `origin` names the file (or built-in scenario) in errors.
+    pub fn from_spec(spec: &ScenarioSpec, origin: &str) -> Result<Self> {
+        let value = toml::Value::try_from(spec).map_err(|e| Error::Config {
+            origin: origin.to_owned(),
+            key: String::new(),
+            message: e.to_string(),
+        })?;
+        check_finite(&value, origin)?;
+        let check = Checker { origin };
+        check.rates(&spec.rates, &spec.team.airframe, &spec.team.robots)?;
+        check.at_least("physics.gravity", spec.physics.gravity, 0.0)?;
+        let payload = Payload {
+            mass: check.positive("payload.mass", spec.payload.mass)?,
+            inertia: check.inertia("payload.inertia", &spec.payload.inertia)?,
+            drag: spec.payload.drag,
+        };
+        check.at_least("payload.drag.linear", payload.drag.linear, 0.0)?;
+        check.at_least("payload.drag.quadratic", payload.drag.quadratic, 0.0)?;
+        if spec.team.robots.len() < 3 {
+            return Err(check.model(
+                "team.robots",
+                format!(
+                    "a payload needs at least three cables to be fully controlled (rank(P) = 6), \
+                     got {} robot(s)",
+                    spec.team.robots.len()
+                ),
+            ));
+        }
+        let robots = spec
+            .team
+            .robots
+            .iter()
+            .enumerate()
+            .map(|(k, entry)| check.robot(k, entry, &spec.team.airframe))
+            .collect::<Result<Vec<_>>>()?;
+        let team = Team { payload, robots };
+        check.attach_geometry(&team)?;
+        check.hover(&team, spec)?;
+        check.noise(&spec.noise)?;
+        check.at_least("network.latency", spec.network.latency, 0.0)?;
+        check.at_least("network.jitter", spec.network.jitter, 0.0)?;
+        if !(0.0..1.0).contains(&spec.network.loss) {
+            return Err(check.model(
+                "network.loss",
+                format!(
+                    "a loss probability must lie in [0, 1), got {}",
+                    spec.network.loss
+                ),
+            ));
+        }
+        check.at_least("wind.gust_std", spec.wind.gust_std, 0.0)?;
+        check.positive("wind.gust_time_constant", spec.wind.gust_time_constant)?;
+        check.gains(&spec.gains)?;
+        check.trajectory(&spec.trajectory)?;
+        check.phases(&spec.phases)?;
+        Ok(Self {
+            name: spec.name.clone(),
+            description: spec.description.clone(),
+            seed: spec.seed,
+            state: spec.state,
+            measurement: spec.measurement,
+            physics: spec.physics.clone(),
+            rates: spec.rates.clone(),
+            team,
+            noise: spec.noise.clone(),
+            network: spec.network.clone(),
+            wind: spec.wind.clone(),
+            gains: spec.gains.clone(),
+            trajectory: spec.trajectory.clone(),
+            phases: spec.phases.clone(),
+        })
+    }
+
+    /// Physics step, s.
+    #[must_use]
+    pub fn physics_step(&self) -> f64 {
+        1.0 / self.rates.physics
+    }
+
+    /// Number of physics steps per period of a loop at `rate` Hz (validated to be an integer
+    /// for every rate of the scenario).
+    #[must_use]
+    pub fn steps_per_period(&self, rate: f64) -> u32 {
+        steps_per_period(self.rates.physics, rate).unwrap_or(1)
+    }
+}
+
+/// `physics / rate` when it is a positive integer (to 1e-9 relative), else `None`.
+fn steps_per_period(physics: f64, rate: f64) -> Option<u32> {
+    let ratio = physics / rate;
+    let rounded = ratio.round();
+    (rounded >= 1.0 && (ratio - rounded).abs() <= 1e-9 * ratio && rounded < f64::from(u32::MAX))
+        .then_some(rounded as u32)
+}
+
+/// Checks of one scenario, each naming the key it checks.
+struct Checker<'a> {
+    origin: &'a str,
+}
+
+impl Checker<'_> {
+    fn model(&self, key: &str, message: String) -> Error {
+        Error::Model {
+            origin: self.origin.to_owned(),
+            key: key.to_owned(),
+            message,
+        }
+    }
+
+    fn positive(&self, key: &str, value: f64) -> Result<f64> {
+        if value > 0.0 {
+            Ok(value)
+        } else {
+            Err(self.model(key, format!("must be positive, got {value}")))
+        }
+    }
+
+    fn at_least(&self, key: &str, value: f64, min: f64) -> Result<f64> {
+        if value >= min {
+            Ok(value)
+        } else {
+            Err(self.model(key, format!("must be at least {min}, got {value}")))
+        }
+    }
+
+    fn all_at_least(&self, key: &str, values: &[f64; 3], min: f64) -> Result<()> {
+        for (i, &v) in values.iter().enumerate() {
+            if v < min {
+                return Err(self.model(
+                    &format!("{key}[{i}]"),
+                    format!("must be at least {min}, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Symmetric positive definite, and a physical inertia: its principal moments obey the
+    /// triangle inequality `J_i + J_j ≥ J_k` (a mass distribution exists).
+    fn inertia(&self, key: &str, inertia: &Inertia) -> Result<Matrix3<f64>> {
+        let m = match inertia {
+            Inertia::Principal(d) => Matrix3::from_diagonal(&Vector3::from(*d)),
+            Inertia::Matrix(rows) => Matrix3::from_fn(|i, j| rows[i][j]),
+        };
+        let scale = m.abs().max();
+        if (m - m.transpose()).abs().max() > 1e-12 * scale {
+            return Err(self.model(key, format!("an inertia must be symmetric, got {m}")));
+        }
+        let eig = SymmetricEigen::new(m).eigenvalues;
+        let (lo, hi) = (eig.min(), eig.max());
+        if lo <= 0.0 || m.cholesky().is_none() {
+            return Err(self.model(
+                key,
+                format!(
+                    "an inertia must be positive definite, got principal moments \
+                     {:.6e}, {:.6e}, {:.6e} kg m²",
+                    eig[0], eig[1], eig[2]
+                ),
+            ));
+        }
+        let sum = eig.sum();
+        if 2.0 * hi > sum * (1.0 + 1e-9) {
+            return Err(self.model(
+                key,
+                format!(
+                    "no mass distribution has these principal moments: the largest, {hi:.6e} \
+                     kg m², exceeds the sum of the other two, {:.6e} kg m²",
+                    sum - hi
+                ),
+            ));
+        }
+        Ok(m)
+    }
+
+    fn rate_divides(&self, key: &str, physics: f64, rate: f64) -> Result<()> {
+        self.positive(key, rate)?;
+        if steps_per_period(physics, rate).is_none() {
+            return Err(self.model(
+                key,
+                format!(
+                    "{rate} Hz does not divide the physics rate {physics} Hz: every loop must \
+                     run every k-th physics step (physics/rate = {:.4})",
+                    physics / rate
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn rates(&self, rates: &Rates, airframe: &Airframe, robots: &[RobotSpec]) -> Result<()> {
+        self.positive("rates.physics", rates.physics)?;
+        self.rate_divides("rates.control", rates.physics, rates.control)?;
+        self.rate_divides("rates.imu", rates.physics, rates.imu)?;
+        self.rate_divides(
+            "team.airframe.camera.rate",
+            rates.physics,
+            airframe.camera.rate,
+        )?;
+        for (k, robot) in robots.iter().enumerate() {
+            if let Some(camera) = &robot.camera {
+                let key = format!("team.robots[{k}].camera.rate");
+                self.rate_divides(&key, rates.physics, camera.rate)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn robot(&self, k: usize, entry: &RobotSpec, airframe: &Airframe) -> Result<Robot> {
+        // A key names the robot's own entry when it overrides the airframe, else the airframe.
+        let key = |field: &str, overridden: bool| {
+            if overridden {
+                format!("team.robots[{k}].{field}")
+            } else {
+                format!("team.airframe.{field}")
+            }
+        };
+        let mass = self.positive(
+            &key("mass", entry.mass.is_some()),
+            entry.mass.unwrap_or(airframe.mass),
+        )?;
+        let inertia = self.inertia(
+            &key("inertia", entry.inertia.is_some()),
+            entry.inertia.as_ref().unwrap_or(&airframe.inertia),
+        )?;
+        let arm_length = self.positive(
+            &key("arm_length", entry.arm_length.is_some()),
+            entry.arm_length.unwrap_or(airframe.arm_length),
+        )?;
+        let rotor = entry.rotor.unwrap_or(airframe.rotor);
+        let rotor_key = key("rotor", entry.rotor.is_some());
+        self.positive(
+            &format!("{rotor_key}.thrust_coefficient"),
+            rotor.thrust_coefficient,
+        )?;
+        self.positive(
+            &format!("{rotor_key}.moment_coefficient"),
+            rotor.moment_coefficient,
+        )?;
+        self.at_least(&format!("{rotor_key}.speed_min"), rotor.speed_min, 0.0)?;
+        if rotor.speed_max <= rotor.speed_min {
+            return Err(self.model(
+                &format!("{rotor_key}.speed_max"),
+                format!(
+                    "must exceed speed_min = {} rad/s, got {} rad/s",
+                    rotor.speed_min, rotor.speed_max
+                ),
+            ));
+        }
+        self.positive(&format!("{rotor_key}.time_constant"), rotor.time_constant)?;
+        let drag = entry.drag.unwrap_or(airframe.drag);
+        let drag_key = key("drag", entry.drag.is_some());
+        self.at_least(&format!("{drag_key}.linear"), drag.linear, 0.0)?;
+        self.at_least(&format!("{drag_key}.quadratic"), drag.quadratic, 0.0)?;
+        let camera = self.camera(
+            &key("camera", entry.camera.is_some()),
+            entry.camera.as_ref().unwrap_or(&airframe.camera),
+        )?;
+        let cable_length = self.positive(
+            &format!("team.robots[{k}].cable_length"),
+            entry.cable_length,
+        )?;
+        Ok(Robot {
+            mass,
+            inertia,
+            arm_length,
+            rotor,
+            drag,
+            camera,
+            cable_length,
+            attach_point: Vector3::from(entry.attach_point),
+        })
+    }
+
+    fn camera(&self, key: &str, spec: &CameraSpec) -> Result<Camera> {
+        for (name, v) in [("fx", spec.fx), ("fy", spec.fy)] {
+            self.positive(&format!("{key}.{name}"), v)?;
+        }
+        for (name, v) in [("width", spec.width), ("height", spec.height)] {
+            if v == 0 {
+                return Err(self.model(&format!("{key}.{name}"), "must be positive".into()));
+            }
+        }
+        self.at_least(&format!("{key}.latency"), spec.latency, 0.0)?;
+        if !(spec.max_view_angle > 0.0 && spec.max_view_angle <= std::f64::consts::FRAC_PI_2) {
+            return Err(self.model(
+                &format!("{key}.max_view_angle"),
+                format!("must lie in (0, π/2] rad, got {}", spec.max_view_angle),
+            ));
+        }
+        let rows = spec.rotation_body_camera;
+        let rotation = rotation_from_matrix(&Matrix3::from_fn(|i, j| rows[i][j]))
+            .map_err(|e| self.model(&format!("{key}.R_body_camera"), e.to_string()))?;
+        Ok(Camera {
+            lens: spec.lens,
+            width: spec.width,
+            height: spec.height,
+            fx: spec.fx,
+            fy: spec.fy,
+            cx: spec.cx,
+            cy: spec.cy,
+            distortion: spec.distortion,
+            rotation_body_camera: rotation,
+            position_body_camera: Vector3::from(spec.position_body_camera),
+            rate: spec.rate,
+            latency: spec.latency,
+            max_view_angle: spec.max_view_angle,
+        })
+    }
+
+    /// rank(P) = 6 (EQUATIONS §2): the cables can apply any wrench to the payload.
+    fn attach_geometry(&self, team: &Team) -> Result<()> {
+        let eig = SymmetricEigen::new(team.allocation_gram()).eigenvalues;
+        let (lo, hi) = (eig.min(), eig.max());
+        if lo <= RANK_TOLERANCE * hi {
+            return Err(self.model(
+                "team.robots[*].attach_point",
+                format!(
+                    "the attach points leave rank(P) < 6 (they are collinear or coincide): the \
+                     cables cannot apply every force and moment to the payload (smallest/largest \
+                     eigenvalue of P Pᵀ = {:.3e})",
+                    lo / hi
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn hover(&self, team: &Team, spec: &ScenarioSpec) -> Result<()> {
+        let thrust: f64 = team.robots.iter().map(Robot::max_thrust).sum();
+        let weight = team.total_mass() * spec.physics.gravity;
+        if thrust <= weight {
+            let robots_mass: f64 = team.robots.iter().map(|r| r.mass).sum();
+            return Err(self.model(
+                "team.airframe.rotor.speed_max",
+                format!(
+                    "the robots' total maximum thrust, {thrust:.3} N, cannot hover the team's \
+                     weight, {weight:.3} N (payload {:.3} kg + robots {robots_mass:.3} kg)",
+                    team.payload.mass
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn noise(&self, noise: &Noise) -> Result<()> {
+        for (name, v) in [
+            ("vio_drift_per_distance", noise.vio_drift_per_distance),
+            ("vio_yaw_drift", noise.vio_yaw_drift),
+            ("vio_position", noise.vio_position),
+            ("vio_velocity", noise.vio_velocity),
+            ("gyro", noise.gyro),
+            ("rotor_speed", noise.rotor_speed),
+            ("pixel", noise.pixel),
+            ("clock_offset", noise.clock_offset),
+        ] {
+            self.at_least(&format!("noise.{name}"), v, 0.0)?;
+        }
+        Ok(())
+    }
+
+    fn gains(&self, gains: &Gains) -> Result<()> {
+        let p = &gains.payload;
+        self.all_at_least("gains.payload.kp", &p.kp, 0.0)?;
+        self.all_at_least("gains.payload.kd", &p.kd, 0.0)?;
+        self.all_at_least("gains.payload.ki", &p.ki, 0.0)?;
+        self.at_least("gains.payload.integral_limit", p.integral_limit, 0.0)?;
+        self.all_at_least("gains.payload.kr", &p.kr, 0.0)?;
+        self.all_at_least("gains.payload.komega", &p.komega, 0.0)?;
+        self.all_at_least("gains.robot.kr", &gains.robot.kr, 0.0)?;
+        self.all_at_least("gains.robot.komega", &gains.robot.komega, 0.0)?;
+        self.all_at_least("gains.cable.kxi", &gains.cable.kxi, 0.0)?;
+        self.all_at_least("gains.cable.komega", &gains.cable.komega, 0.0)?;
+        Ok(())
+    }
+
+    fn trajectory(&self, trajectory: &Trajectory) -> Result<()> {
+        match trajectory {
+            Trajectory::Hover { position, duration } => {
+                self.at_least("trajectory.position[2]", position[2], 0.0)?;
+                self.positive("trajectory.duration", *duration)?;
+            }
+            Trajectory::Circle {
+                radius,
+                period,
+                height,
+                periods,
+            } => {
+                self.positive("trajectory.radius", *radius)?;
+                self.positive("trajectory.period", *period)?;
+                self.positive("trajectory.height", *height)?;
+                self.positive("trajectory.periods", *periods)?;
+            }
+            Trajectory::Lissajous {
+                ax,
+                ay,
+                period,
+                height,
+                periods,
+            } => {
+                self.at_least("trajectory.ax", *ax, 0.0)?;
+                self.at_least("trajectory.ay", *ay, 0.0)?;
+                self.positive("trajectory.period", *period)?;
+                self.positive("trajectory.height", *height)?;
+                self.positive("trajectory.periods", *periods)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn phases(&self, phases: &Phases) -> Result<()> {
+        self.at_least("phases.rest", phases.rest, 0.0)?;
+        self.positive("phases.takeoff_speed", phases.takeoff_speed)?;
+        self.at_least("phases.calibration", phases.calibration, 0.0)?;
+        self.positive("phases.lift", phases.lift)?;
+        self.at_least("phases.transfer", phases.transfer, 0.0)?;
+        if phases.land {
+            self.positive("phases.landing", phases.landing)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::steps_per_period;
+
+    #[test]
+    fn rates_divide_only_when_integer() {
+        assert_eq!(steps_per_period(1000.0, 250.0), Some(4));
+        assert_eq!(steps_per_period(1000.0, 25.0), Some(40));
+        assert_eq!(steps_per_period(1000.0, 1000.0), Some(1));
+        assert_eq!(steps_per_period(1000.0, 30.0), None);
+        assert_eq!(steps_per_period(1000.0, 2000.0), None);
+    }
+}

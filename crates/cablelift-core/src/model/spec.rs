@@ -1,0 +1,410 @@
+//! The scenario file, as read: plain structs that mirror the TOML one to one.
+//!
+//! Every struct rejects unknown keys, so a misspelt key is an error that names it. Units are SI
+//! (m, kg, s, rad, N) unless a field says otherwise. These structs carry no validation of their
+//! own: [`super::Scenario::from_spec`] checks the physics and resolves the team.
+
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// A whole scenario file after `extends` has been resolved.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    /// Short name, used in reports and run folders.
+    pub name: String,
+    /// One line saying what the scenario flies.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of the run's one random generator (sensor noise, network, wind gusts).
+    #[serde(default)]
+    pub seed: u64,
+    /// Where the controllers read the state from.
+    #[serde(default)]
+    pub state: StateSource,
+    /// How camera measurements are produced.
+    #[serde(default)]
+    pub measurement: Measurement,
+    pub physics: PhysicsSpec,
+    pub rates: Rates,
+    pub payload: PayloadSpec,
+    pub team: TeamSpec,
+    pub noise: Noise,
+    #[serde(default)]
+    pub network: Network,
+    #[serde(default)]
+    pub wind: Wind,
+    pub gains: Gains,
+    pub trajectory: Trajectory,
+    pub phases: Phases,
+}
+
+/// Where the controllers read the state from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StateSource {
+    /// The plant's true state (controller development, upper bound of performance).
+    #[default]
+    Truth,
+    /// Each robot's own on-board estimates (the paper's system).
+    Estimated,
+}
+
+/// How camera measurements are produced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Measurement {
+    /// The tag centre projected through the camera model, with pixel noise and drop-outs.
+    #[default]
+    Pixels,
+    /// Rendered camera images and the roundel detector.
+    Images,
+}
+
+/// The world the team flies in.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSpec {
+    /// Gravitational acceleration g, m/s² (acts along −z).
+    pub gravity: f64,
+    /// Whether the ground plane z = 0 is present (payload rests on it at the start).
+    #[serde(default = "default_true")]
+    pub ground: bool,
+}
+
+/// Loop rates, Hz. Every rate must divide the physics rate: each loop runs every k-th step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rates {
+    /// Physics integration rate, Hz (the step is its inverse).
+    pub physics: f64,
+    /// Controller rate of every robot, Hz.
+    pub control: f64,
+    /// IMU, VIO output and cable-EKF process-update rate, Hz.
+    pub imu: f64,
+}
+
+/// A 3×3 inertia, written either as its principal moments `[Jxx, Jyy, Jzz]` (kg m², a diagonal
+/// inertia) or as the full matrix `[[…], […], […]]` (rows).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Inertia {
+    Principal([f64; 3]),
+    Matrix([[f64; 3]; 3]),
+}
+
+impl<'de> Deserialize<'de> for Inertia {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Either {
+            Principal([f64; 3]),
+            Matrix([[f64; 3]; 3]),
+        }
+        // serde's own message for a failed untagged enum says nothing useful; say what is taken.
+        match Either::deserialize(deserializer) {
+            Ok(Either::Principal(d)) => Ok(Inertia::Principal(d)),
+            Ok(Either::Matrix(m)) => Ok(Inertia::Matrix(m)),
+            Err(_) => Err(serde::de::Error::custom(
+                "expected an inertia in kg m²: three principal moments [Jxx, Jyy, Jzz] \
+                 or a 3×3 array of rows",
+            )),
+        }
+    }
+}
+
+/// Linear and quadratic air drag, `F = −(c₁ + c₂‖v_rel‖) v_rel` with `v_rel` the velocity
+/// relative to the air.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Drag {
+    /// Linear coefficient c₁, N s/m.
+    #[serde(default)]
+    pub linear: f64,
+    /// Quadratic coefficient c₂, N s²/m².
+    #[serde(default)]
+    pub quadratic: f64,
+}
+
+/// The payload. Its attach points are given with the robots (`team.robots[k].attach_point`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadSpec {
+    /// Mass m_L, kg.
+    pub mass: f64,
+    /// Inertia J_L about the centre of mass, in L, kg m².
+    pub inertia: Inertia,
+    #[serde(default)]
+    pub drag: Drag,
+}
+
+/// The robots: one airframe shared by all, and each robot's cable, attach point and overrides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeamSpec {
+    /// The airframe every robot uses unless its entry overrides a part of it.
+    pub airframe: Airframe,
+    /// One entry per robot, numbered from 1 in reports, in this order.
+    pub robots: Vec<RobotSpec>,
+}
+
+/// A quadrotor airframe (X configuration: rotors at ±45° and ±135°, arm length from the centre).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Airframe {
+    /// Mass m_k, kg.
+    pub mass: f64,
+    /// Inertia J_k about the centre of mass, in B_k, kg m².
+    pub inertia: Inertia,
+    /// Distance from the centre of mass to each rotor axis, m.
+    pub arm_length: f64,
+    pub rotor: Rotor,
+    #[serde(default)]
+    pub drag: Drag,
+    pub camera: CameraSpec,
+}
+
+/// One rotor with its speed controller.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rotor {
+    /// Thrust coefficient k_f: thrust = k_f ω², N/(rad/s)².
+    pub thrust_coefficient: f64,
+    /// Drag-moment coefficient k_m: yaw moment = k_m ω², N m/(rad/s)².
+    pub moment_coefficient: f64,
+    /// Lowest speed the speed controller holds while armed, rad/s.
+    pub speed_min: f64,
+    /// Highest speed, rad/s: thrust saturates at k_f speed_max².
+    pub speed_max: f64,
+    /// Time constant of the first-order lag from commanded to actual speed, s.
+    pub time_constant: f64,
+}
+
+/// One robot's entry: its cable and attach point, and optional overrides of the airframe.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// Attach point ρ_k of this robot's cable, in L, m.
+    pub attach_point: [f64; 3],
+    /// Cable length l_k, m.
+    pub cable_length: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<Inertia>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub arm_length: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotor: Option<Rotor>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drag: Option<Drag>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub camera: Option<CameraSpec>,
+}
+
+/// Camera lens model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Lens {
+    /// Pinhole with no distortion.
+    Pinhole,
+    /// Equidistant fisheye (OpenCV's `cv::fisheye` model, coefficients k1…k4).
+    Fisheye,
+}
+
+/// A robot's downward tag camera.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    pub lens: Lens,
+    /// Image width, px.
+    pub width: u32,
+    /// Image height, px.
+    pub height: u32,
+    /// Focal lengths, px.
+    pub fx: f64,
+    pub fy: f64,
+    /// Principal point, px.
+    pub cx: f64,
+    pub cy: f64,
+    /// Fisheye coefficients k1…k4 (ignored by the pinhole lens).
+    #[serde(default)]
+    pub distortion: [f64; 4],
+    /// Rotation R_C^B from camera to body coordinates (rows).
+    #[serde(rename = "R_body_camera")]
+    pub rotation_body_camera: [[f64; 3]; 3],
+    /// Position x_C^B of the camera centre in the body frame, m.
+    #[serde(rename = "p_body_camera")]
+    pub position_body_camera: [f64; 3],
+    /// Frame rate, Hz (must divide the physics rate).
+    pub rate: f64,
+    /// Time from exposure to the measurement being available on board, s.
+    pub latency: f64,
+    /// Largest angle between the optical ray and the tag's normal at which the tag is still
+    /// detected, rad (grazing views are dropped).
+    pub max_view_angle: f64,
+}
+
+/// Sensor noise. Standard deviations (1σ) unless a field says otherwise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Noise {
+    /// VIO position drift, as a fraction of the distance travelled (random walk per robot).
+    pub vio_drift_per_distance: f64,
+    /// VIO yaw drift, random-walk density, rad/√s.
+    pub vio_yaw_drift: f64,
+    /// VIO position white noise, m.
+    pub vio_position: f64,
+    /// VIO velocity white noise, m/s.
+    pub vio_velocity: f64,
+    /// Gyro white noise, rad/s.
+    pub gyro: f64,
+    /// Rotor speed measurement noise, as a fraction of the speed.
+    pub rotor_speed: f64,
+    /// Tag pixel noise in `pixels` mode, px.
+    pub pixel: f64,
+    /// Largest clock offset between robots, s (each robot's offset is drawn uniformly within ±).
+    pub clock_offset: f64,
+}
+
+/// The links between robots, for the attach-point messages they exchange.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Network {
+    /// Mean one-way latency, s.
+    #[serde(default)]
+    pub latency: f64,
+    /// Latency jitter (1σ, truncated so a message never arrives before it is sent), s.
+    #[serde(default)]
+    pub jitter: f64,
+    /// Probability that a message is lost, in [0, 1).
+    #[serde(default)]
+    pub loss: f64,
+}
+
+/// Wind: a constant velocity plus gusts (a first-order Gauss–Markov process per axis).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Wind {
+    /// Mean wind velocity in I, m/s.
+    #[serde(default)]
+    pub velocity: [f64; 3],
+    /// Stationary standard deviation of the gusts per axis, m/s.
+    #[serde(default)]
+    pub gust_std: f64,
+    /// Correlation time of the gusts, s.
+    #[serde(default = "default_gust_time")]
+    pub gust_time_constant: f64,
+}
+
+/// Controller gains. Diagonal gains are written as their three diagonal entries.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gains {
+    pub payload: PayloadGains,
+    pub robot: RobotGains,
+    pub cable: CableGains,
+}
+
+/// Payload controller (6)–(7).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PayloadGains {
+    /// K_p, 1/s² (acceleration per metre of error).
+    pub kp: [f64; 3],
+    /// K_d, 1/s.
+    pub kd: [f64; 3],
+    /// K_i, 1/s³.
+    pub ki: [f64; 3],
+    /// Anti-windup bound on each axis of ∫e_x dτ, m s.
+    pub integral_limit: f64,
+    /// K_R, N m.
+    pub kr: [f64; 3],
+    /// K_Ω, N m s.
+    pub komega: [f64; 3],
+}
+
+/// Robot attitude controller (13).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotGains {
+    /// K_R, N m.
+    pub kr: [f64; 3],
+    /// K_Ω, N m s.
+    pub komega: [f64; 3],
+}
+
+/// Cable direction controller (14).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CableGains {
+    /// K_ξ, 1/s².
+    pub kxi: [f64; 3],
+    /// K_ω, 1/s.
+    pub komega: [f64; 3],
+}
+
+/// The payload's reference trajectory during the flight phase.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Trajectory {
+    /// Hold the payload still at `position` for `duration` seconds.
+    Hover {
+        /// m, in I.
+        position: [f64; 3],
+        /// s.
+        duration: f64,
+    },
+    /// (31) `[r cos(2πt/T), r sin(2πt/T), h]`.
+    Circle {
+        /// r, m.
+        radius: f64,
+        /// T, s.
+        period: f64,
+        /// h, m.
+        height: f64,
+        /// Number of periods flown.
+        periods: f64,
+    },
+    /// (32) `[A_x (1 − cos(2πt/T)), A_y sin(4πt/T), h]`.
+    Lissajous {
+        /// A_x, m.
+        ax: f64,
+        /// A_y, m.
+        ay: f64,
+        /// T, s.
+        period: f64,
+        /// h, m.
+        height: f64,
+        /// Number of periods flown.
+        periods: f64,
+    },
+}
+
+/// The phases of a flight, in order (DESIGN: rest, take-off, calibrate, lift, transfer, fly,
+/// land). Durations in s, speeds in m/s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Phases {
+    /// Time on the ground before the robots take off, s.
+    pub rest: f64,
+    /// Climb speed of the robots until their cables are taut, m/s.
+    pub takeoff_speed: f64,
+    /// Time spent with taut cables and the payload on the ground, to calibrate d_k0, s.
+    pub calibration: f64,
+    /// Duration of the lift from the ground to the trajectory's height, s.
+    pub lift: f64,
+    /// Duration of the transfer to the trajectory's start, s.
+    pub transfer: f64,
+    /// Whether the flight ends with a landing.
+    pub land: bool,
+    /// Duration of the descent to the ground, s.
+    pub landing: f64,
+}
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_gust_time() -> f64 {
+    1.0
+}

@@ -1,0 +1,368 @@
+//! Scenario files: the built-ins load and mean what the paper says; bad files are refused with
+//! the file, the key and the reason.
+
+use cablelift_core::model::{builtin_names, load_scenario, ScenarioDocument, Trajectory};
+use cablelift_core::Error;
+use std::io::Write;
+
+/// A document from the circle with `key` set to `value` (TOML text), validated.
+fn circle_with(key: &str, value: &str) -> Result<cablelift_core::model::Scenario, Error> {
+    ScenarioDocument::builtin("circle")?
+        .with_override_str(key, value)?
+        .scenario()
+}
+
+fn model_error(result: Result<cablelift_core::model::Scenario, Error>) -> (String, String) {
+    match result {
+        Err(Error::Model { key, message, .. }) => (key, message),
+        other => panic!("expected a model error, got {other:?}"),
+    }
+}
+
+fn config_error(
+    result: Result<cablelift_core::model::Scenario, Error>,
+) -> (String, String, String) {
+    match result {
+        Err(Error::Config {
+            origin,
+            key,
+            message,
+        }) => (origin, key, message),
+        other => panic!("expected a config error, got {other:?}"),
+    }
+}
+
+#[test]
+fn builtin_scenarios_load_and_validate() {
+    for name in builtin_names() {
+        let s = load_scenario(name).unwrap();
+        assert_eq!(s.name, name);
+        assert_eq!(s.team.len(), 3);
+    }
+}
+
+#[test]
+fn circle_has_the_papers_team() {
+    let s = load_scenario("circle").unwrap();
+    assert_eq!(s.team.payload.mass, 0.25);
+    assert_eq!(s.team.payload.inertia[(2, 2)], 0.01246);
+    let robot = &s.team.robots[0];
+    // 1.06 N per rotor at 16400 rpm (PARAMS), 4.24 N per robot.
+    assert!(
+        (robot.max_thrust() - 4.2397).abs() < 1e-3,
+        "{}",
+        robot.max_thrust()
+    );
+    // Hover with the payload needs ≈ 77 % of the maximum thrust.
+    let hover = s.team.total_mass() * s.physics.gravity / 3.0;
+    assert!(
+        (hover / robot.max_thrust() - 0.771).abs() < 0.002,
+        "{}",
+        hover / robot.max_thrust()
+    );
+    // ρ_1 − ρ_3 is along +y_L (EQUATIONS §4).
+    let d = s.team.robots[0].attach_point - s.team.robots[2].attach_point;
+    assert!(d.x.abs() < 1e-12 && d.z.abs() < 1e-12 && d.y > 0.0);
+    assert_eq!(s.steps_per_period(s.rates.control), 4);
+    assert!(
+        matches!(s.trajectory, Trajectory::Circle { radius, period, .. }
+        if radius == 0.6 && period == 6.0)
+    );
+}
+
+#[test]
+fn lissajous_extends_circle_and_replaces_the_trajectory() {
+    let doc = ScenarioDocument::builtin("lissajous").unwrap();
+    assert!(doc.table().get("extends").is_none());
+    let s = doc.scenario().unwrap();
+    assert!(
+        matches!(s.trajectory, Trajectory::Lissajous { ax, ay, period, .. }
+        if ax == 1.2 && ay == 0.8 && period == 16.0)
+    );
+    let circle = load_scenario("circle").unwrap();
+    assert_eq!(s.team, circle.team);
+    assert_eq!(s.gains, circle.gains);
+}
+
+#[test]
+fn a_user_file_extends_a_builtin_and_overrides_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("heavy.toml");
+    std::fs::write(
+        &path,
+        "extends = \"circle\"\nname = \"heavy\"\n[payload]\nmass = 0.4\n[trajectory]\nradius = 0.8\n",
+    )
+    .unwrap();
+    let s = load_scenario(path.to_str().unwrap()).unwrap();
+    assert_eq!(s.name, "heavy");
+    assert_eq!(s.team.payload.mass, 0.4);
+    assert_eq!(
+        s.team.payload.inertia[(0, 0)],
+        0.00625,
+        "untouched keys come from the base"
+    );
+    assert!(
+        matches!(s.trajectory, Trajectory::Circle { radius, period, .. }
+        if radius == 0.8 && period == 6.0)
+    );
+    // A file can extend another file, by a path relative to itself.
+    let child = dir.path().join("child.toml");
+    std::fs::write(&child, "extends = \"heavy.toml\"\n[payload]\nmass = 0.3\n").unwrap();
+    let s = load_scenario(child.to_str().unwrap()).unwrap();
+    assert_eq!((s.name.as_str(), s.team.payload.mass), ("heavy", 0.3));
+}
+
+#[test]
+fn a_misspelt_key_names_the_file_and_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("typo.toml");
+    let mut f = std::fs::File::create(&path).unwrap();
+    writeln!(
+        f,
+        "extends = \"circle\"\n[[team.robots]]\nattach_point = [0.3, 0, 0]"
+    )
+    .unwrap();
+    writeln!(
+        f,
+        "cable_length = 0.5\n[[team.robots]]\nattach_point = [-0.2, 0.2, 0]"
+    )
+    .unwrap();
+    writeln!(
+        f,
+        "cable_length = 0.5\n[[team.robots]]\nattach_point = [-0.2, -0.2, 0]"
+    )
+    .unwrap();
+    writeln!(f, "cable_lenght = 0.5").unwrap();
+    drop(f);
+    let (origin, key, message) = config_error(load_scenario(path.to_str().unwrap()));
+    assert_eq!(origin, path.display().to_string());
+    assert_eq!(key, "team.robots[2].cable_lenght");
+    assert!(
+        message.contains("unknown field `cable_lenght`"),
+        "{message}"
+    );
+    assert!(
+        message.contains("cable_length"),
+        "the message lists what is expected: {message}"
+    );
+}
+
+#[test]
+fn a_bad_key_in_the_base_file_is_blamed_on_the_base() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("base.toml"),
+        "extends = \"circle\"\n[payload]\nmas = 1.0\n",
+    )
+    .unwrap();
+    let child = dir.path().join("child.toml");
+    std::fs::write(&child, "extends = \"base.toml\"\nseed = 3\n").unwrap();
+    let (origin, key, _) = config_error(load_scenario(child.to_str().unwrap()));
+    assert!(origin.ends_with("base.toml"), "{origin}");
+    assert_eq!(key, "payload.mas");
+}
+
+#[test]
+fn wrong_types_and_missing_values_name_the_key() {
+    let (_, key, message) = config_error(circle_with("team.robots[1].cable_length", "\"long\""));
+    assert_eq!(key, "team.robots[1].cable_length");
+    assert!(message.contains("expected f64"), "{message}");
+
+    let mut table = ScenarioDocument::builtin("circle").unwrap().table().clone();
+    table["team"]["airframe"]
+        .as_table_mut()
+        .unwrap()
+        .remove("mass");
+    let doc = ScenarioDocument::from_table(table, "in-memory").unwrap();
+    let (origin, key, message) = config_error(doc.scenario());
+    assert_eq!(
+        (origin.as_str(), key.as_str()),
+        ("in-memory", "team.airframe")
+    );
+    assert!(message.contains("missing field `mass`"), "{message}");
+
+    let (_, key, message) = config_error(circle_with("payload.inertia", "[1.0, 2.0]"));
+    assert_eq!(key, "payload.inertia");
+    assert!(message.contains("principal moments"), "{message}");
+}
+
+#[test]
+fn syntax_errors_and_unknown_names_are_config_errors() {
+    let (origin, _, message) = config_error(
+        ScenarioDocument::from_toml_str("name = \n", "broken.toml").and_then(|d| d.scenario()),
+    );
+    assert_eq!(origin, "broken.toml");
+    assert!(
+        message.contains("not valid TOML") && message.contains("line 1"),
+        "{message}"
+    );
+    let err = ScenarioDocument::load("circel").unwrap_err().to_string();
+    assert!(err.contains("circle") && err.contains("lissajous"), "{err}");
+}
+
+#[test]
+fn non_finite_numbers_are_refused_anywhere() {
+    for (key, value) in [
+        ("payload.mass", "nan"),
+        ("team.robots[0].attach_point", "[0.1, inf, 0.0]"),
+        ("wind.velocity", "[0.0, 0.0, -inf]"),
+        ("team.airframe.camera.p_body_camera", "[nan, 0.0, 0.0]"),
+    ] {
+        let (_, bad_key, message) = config_error(circle_with(key, value));
+        assert!(bad_key.starts_with(key), "{bad_key} for {key}");
+        assert!(message.contains("finite"), "{message}");
+    }
+}
+
+#[test]
+fn non_positive_masses_and_lengths_are_refused() {
+    for (key, value, expected_key) in [
+        ("payload.mass", "0.0", "payload.mass"),
+        ("team.airframe.mass", "-0.25", "team.airframe.mass"),
+        ("team.robots[2].mass", "0.0", "team.robots[2].mass"),
+        (
+            "team.robots[1].cable_length",
+            "0.0",
+            "team.robots[1].cable_length",
+        ),
+        (
+            "team.airframe.arm_length",
+            "-0.1",
+            "team.airframe.arm_length",
+        ),
+    ] {
+        let (bad_key, message) = model_error(circle_with(key, value));
+        assert_eq!(bad_key, expected_key);
+        assert!(message.contains("positive"), "{message}");
+    }
+}
+
+#[test]
+fn inertias_that_are_not_symmetric_positive_definite_are_refused() {
+    let (key, message) = model_error(circle_with(
+        "payload.inertia",
+        "[[0.006, 0.001, 0.0], [0.0, 0.006, 0.0], [0.0, 0.0, 0.012]]",
+    ));
+    assert_eq!(key, "payload.inertia");
+    assert!(message.contains("symmetric"), "{message}");
+    let (key, message) = model_error(circle_with(
+        "team.robots[0].inertia",
+        "[0.001, -0.001, 0.001]",
+    ));
+    assert_eq!(key, "team.robots[0].inertia");
+    assert!(message.contains("positive definite"), "{message}");
+    // Positive definite but no body has it: J_zz > J_xx + J_yy.
+    let (_, message) = model_error(circle_with("payload.inertia", "[0.001, 0.001, 0.01]"));
+    assert!(message.contains("no mass distribution"), "{message}");
+}
+
+#[test]
+fn fewer_than_three_attach_points_are_refused() {
+    let mut table = ScenarioDocument::builtin("circle").unwrap().table().clone();
+    table["team"]["robots"].as_array_mut().unwrap().pop();
+    let (key, message) = model_error(
+        ScenarioDocument::from_table(table, "two")
+            .unwrap()
+            .scenario(),
+    );
+    assert_eq!(key, "team.robots");
+    assert!(message.contains("at least three"), "{message}");
+}
+
+#[test]
+fn collinear_attach_points_are_refused() {
+    let doc = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("team.robots[0].attach_point", "[-0.2, 0.0, 0.0]")
+        .unwrap()
+        .with_override_str("team.robots[1].attach_point", "[0.0, 0.0, 0.0]")
+        .unwrap()
+        .with_override_str("team.robots[2].attach_point", "[0.2, 0.0, 0.0]")
+        .unwrap();
+    let (key, message) = model_error(doc.scenario());
+    assert_eq!(key, "team.robots[*].attach_point");
+    assert!(message.contains("rank(P) < 6"), "{message}");
+    // Coincident points too.
+    let doc = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("team.robots[*].attach_point", "[0.1, 0.1, 0.0]")
+        .unwrap();
+    assert!(model_error(doc.scenario()).1.contains("rank(P) < 6"));
+}
+
+#[test]
+fn a_team_that_cannot_hover_is_refused() {
+    // 1.5 kg payload: weight 2.5 kg × 9.81 = 24.5 N > 3 × 4.24 N.
+    let (key, message) = model_error(circle_with("payload.mass", "1.5"));
+    assert_eq!(key, "team.airframe.rotor.speed_max");
+    assert!(message.contains("cannot hover"), "{message}");
+    // The same payload flies with rotors of twice the thrust coefficient (25.4 N in all).
+    let doc = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("payload.mass", "1.5")
+        .unwrap()
+        .with_override_str("team.airframe.rotor.thrust_coefficient", "7.2e-7")
+        .unwrap();
+    assert!(doc.scenario().is_ok());
+}
+
+#[test]
+fn rates_that_do_not_divide_the_physics_rate_are_refused() {
+    let (key, message) = model_error(circle_with("team.airframe.camera.rate", "30.0"));
+    assert_eq!(key, "team.airframe.camera.rate");
+    assert!(
+        message.contains("does not divide the physics rate"),
+        "{message}"
+    );
+    assert_eq!(
+        model_error(circle_with("rates.control", "300.0")).0,
+        "rates.control"
+    );
+    assert_eq!(model_error(circle_with("rates.imu", "0.0")).0, "rates.imu");
+    // 30 Hz is fine at 1.5 kHz physics (1500/250 = 6, 1500/30 = 50).
+    let doc = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("rates.physics", "1500.0")
+        .unwrap()
+        .with_override_str("team.airframe.camera.rate", "30.0")
+        .unwrap();
+    assert_eq!(doc.scenario().unwrap().steps_per_period(30.0), 50);
+}
+
+#[test]
+fn other_out_of_range_values_are_refused() {
+    for (key, value) in [
+        ("network.loss", "1.0"),
+        ("noise.pixel", "-0.5"),
+        ("gains.payload.kp", "[3.0, -1.0, 6.0]"),
+        ("team.airframe.rotor.speed_max", "500.0"),
+        (
+            "team.airframe.camera.R_body_camera",
+            "[[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]]",
+        ),
+        ("trajectory.period", "0.0"),
+        ("phases.lift", "0.0"),
+    ] {
+        let (bad_key, _) = model_error(circle_with(key, value));
+        assert!(bad_key.starts_with(key), "{bad_key} for {key}");
+    }
+}
+
+#[test]
+fn overrides_are_blamed_on_the_overrides() {
+    let err = circle_with("payload.mass", "-1.0").unwrap_err().to_string();
+    assert!(err.starts_with("overrides: payload.mass:"), "{err}");
+    let err = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("team.robots[7].mass", "1.0")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("out of range"), "{err}");
+}
+
+#[test]
+fn the_document_round_trips_through_toml_text() {
+    let doc = ScenarioDocument::builtin("lissajous").unwrap();
+    let again = ScenarioDocument::from_toml_str(&doc.to_toml_string(), "copy").unwrap();
+    assert_eq!(doc.scenario().unwrap(), again.scenario().unwrap());
+}
