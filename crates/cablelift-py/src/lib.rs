@@ -1,1 +1,29 @@
+//! Python bindings of cablelift-core, built by maturin as `cablelift._native`.
+//!
+//! Only conversions, `#[pyclass]` wrappers and error mapping live here; every computation is in
+//! the core. Every entry point runs inside `errors::guard`, so no Rust panic reaches Python.
 
+mod config;
+mod convert;
+mod errors;
+
+use pyo3::prelude::*;
+
+/// Panics inside the panic barrier: a self-test that the barrier turns a panic into
+/// `InternalError` instead of letting it cross into Python.
+#[pyfunction]
+fn _panic_barrier_selftest(py: Python<'_>) -> PyResult<()> {
+    errors::guard(py, || panic!("panic barrier self-test"))
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    errors::register(m)?;
+    m.add_class::<config::Config>()?;
+    m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
+    m.add_function(wrap_pyfunction!(config::builtin_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(config::builtin_scenario_text, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_barrier_selftest, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

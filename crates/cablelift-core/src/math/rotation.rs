@@ -87,12 +87,19 @@ pub fn rotation_from_matrix(m: &Matrix3<f64>) -> Result<Rotation3<f64>> {
              (tolerance {ORTHONORMAL_TOLERANCE:e})"
         )));
     }
-    Ok(Rotation3::from_matrix_eps(
-        m,
-        1e-15,
-        100,
-        Rotation3::identity(),
-    ))
+    let guess = Rotation3::from_matrix_unchecked(*m);
+    if orth <= 4.0 * f64::EPSILON {
+        // Orthonormal to rounding already: keep it bit for bit.
+        return Ok(guess);
+    }
+    // The nearest rotation (polar factor U Vᵀ of the SVD); det m ≈ 1 makes it proper.
+    let svd = m.svd(true, true);
+    match (svd.u, svd.v_t) {
+        (Some(u), Some(v_t)) => Ok(Rotation3::from_matrix_unchecked(u * v_t)),
+        _ => Err(Error::InvalidInput(format!(
+            "the SVD of {m} did not converge"
+        ))),
+    }
 }
 
 /// Roll, pitch, yaw (rad) about x, y, z, yaw applied last: `R = Rz(yaw) Ry(pitch) Rx(roll)`.
@@ -205,6 +212,16 @@ mod tests {
             let back = rotation_from_matrix(r.matrix()).unwrap();
             assert_relative_eq!(back.into_inner(), r.into_inner(), epsilon = 1e-12);
         }
+
+        #[test]
+        fn rotation_from_matrix_repairs_small_errors(r in rotation(), e in vec3()) {
+            // A rotation perturbed by 1e-8 comes back orthonormal, within 1e-7 of the original.
+            let noisy = r.matrix() + hat(&(e * 1e-9)) * 0.1 + Matrix3::from_diagonal(&(e * 1e-9));
+            let back = rotation_from_matrix(&noisy).unwrap();
+            let orth = (back.matrix().transpose() * back.matrix() - Matrix3::identity()).abs().max();
+            assert!(orth < 1e-14, "{orth}");
+            assert_relative_eq!(back.into_inner(), r.into_inner(), epsilon = 1e-7);
+        }
     }
 
     #[test]
@@ -223,6 +240,12 @@ mod tests {
             * Rotation3::from_axis_angle(&Vector3::x_axis(), roll);
         let r = rotation_from_rpy(&Vector3::new(roll, pitch, yaw));
         assert_relative_eq!(r.into_inner(), expected.into_inner(), epsilon = 1e-15);
+    }
+
+    #[test]
+    fn an_exact_rotation_stays_exact() {
+        let m = Matrix3::new(0.0, -1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0);
+        assert_eq!(*rotation_from_matrix(&m).unwrap().matrix(), m);
     }
 
     #[test]

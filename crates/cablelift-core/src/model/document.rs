@@ -6,7 +6,9 @@ use toml::{Table, Value};
 
 use super::scenario::Scenario;
 use super::spec::ScenarioSpec;
-use super::value::{check_finite, depth_present, merge, parse_value, set, KeyPath};
+use super::value::{
+    check_finite, depth_present, lookup, merge, overlaps, parse_value, set, KeyPath,
+};
 use crate::error::{Error, Result};
 
 /// The scenarios that ship with cablelift, by name.
@@ -46,8 +48,10 @@ struct Layer {
 /// key. [`ScenarioDocument::scenario`] parses and validates it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioDocument {
-    /// Most derived first (overrides, then the file, then what it extends).
+    /// Most derived first: the file, then what it extends.
     layers: Vec<Layer>,
+    /// Keys set by [`ScenarioDocument::with_override`], in order.
+    overrides: Vec<KeyPath>,
     merged: Table,
 }
 
@@ -113,13 +117,25 @@ impl ScenarioDocument {
             merge(&mut merged, &layer.table);
         }
         merged.remove("extends");
-        Self { layers, merged }
+        Self {
+            layers,
+            overrides: Vec::new(),
+            merged,
+        }
     }
 
     /// The merged document.
     #[must_use]
     pub fn table(&self) -> &Table {
         &self.merged
+    }
+
+    /// The value at a key path such as `team.robots[2].cable_length`.
+    pub fn get(&self, key: &str) -> Result<Value> {
+        let path = KeyPath::parse(key)?;
+        lookup(&self.merged, &path)
+            .cloned()
+            .ok_or_else(|| Error::InvalidInput(format!("the scenario has no key `{key}`")))
     }
 
     /// The merged document as TOML text (every key, `extends` resolved).
@@ -131,30 +147,16 @@ impl ScenarioDocument {
     /// Where the document comes from: the most derived file or built-in scenario.
     #[must_use]
     pub fn origin(&self) -> &str {
-        self.layers
-            .iter()
-            .find(|l| l.origin != OVERRIDES)
-            .or(self.layers.first())
-            .map_or("", |l| l.origin.as_str())
+        self.layers.first().map_or("", |l| l.origin.as_str())
     }
 
     /// A copy with `key` (a path like `team.robots[2].mass`) set to `value`.
     pub fn with_override(&self, key: &str, value: Value) -> Result<Self> {
         let path = KeyPath::parse(key)?;
-        let mut merged = self.merged.clone();
-        set(&mut merged, &path, &value)?;
-        let mut layers = self.layers.clone();
-        if layers.first().is_none_or(|l| l.origin != OVERRIDES) {
-            layers.insert(
-                0,
-                Layer {
-                    origin: OVERRIDES.to_owned(),
-                    table: Table::new(),
-                },
-            );
-        }
-        set(&mut layers[0].table, &path, &value).ok();
-        Ok(Self { layers, merged })
+        let mut copy = self.clone();
+        set(&mut copy.merged, &path, &value)?;
+        copy.overrides.push(path);
+        Ok(copy)
     }
 
     /// [`Self::with_override`] with the value written as on a command line (`0.3`, `[1, 2, 3]`,
@@ -190,6 +192,9 @@ impl ScenarioDocument {
             let Ok(path) = KeyPath::parse(key) else {
                 return self.origin().to_owned();
             };
+            if self.overrides.iter().any(|o| overlaps(o, &path)) {
+                return OVERRIDES.to_owned();
+            }
             let mut best = (0, self.origin());
             for layer in &self.layers {
                 let depth = depth_present(&layer.table, &path);

@@ -380,6 +380,18 @@ pub enum Trajectory {
     },
 }
 
+impl Trajectory {
+    /// The `kind` written in the scenario file.
+    #[must_use]
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Trajectory::Hover { .. } => "hover",
+            Trajectory::Circle { .. } => "circle",
+            Trajectory::Lissajous { .. } => "lissajous",
+        }
+    }
+}
+
 /// The phases of a flight, in order (DESIGN: rest, take-off, calibrate, lift, transfer, fly,
 /// land). Durations in s, speeds in m/s.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -152,6 +152,10 @@ fn set_in(
         return Err(not_a("a table"));
     };
     let Some((next, tail)) = rest.split_first() else {
+        // Changing a table's `kind` starts it afresh, as in `merge`.
+        if key == "kind" && table.get("kind").is_some_and(|old| old != value) {
+            table.clear();
+        }
         table.insert(key.to_owned(), value.clone());
         return Ok(());
     };
@@ -207,6 +211,35 @@ fn set_item(item: &mut Value, rest: &[Segment], value: &Value, path: &KeyPath) -
         }
         Some((next, tail)) => descend(item, next, tail, value, path),
     }
+}
+
+/// The value at `path` (no `[*]`), if there is one.
+pub fn lookup<'a>(table: &'a Table, path: &KeyPath) -> Option<&'a Value> {
+    if path.0.contains(&Segment::Every) || depth_present(table, path) < path.0.len() {
+        return None;
+    }
+    let mut node: Option<&Value> = None;
+    for seg in &path.0 {
+        node = match (node, seg) {
+            (None, Segment::Key(k)) => table.get(k),
+            (Some(Value::Table(t)), Segment::Key(k)) => t.get(k),
+            (Some(Value::Array(a)), Segment::Index(i)) => a.get(*i),
+            _ => None,
+        };
+    }
+    node
+}
+
+/// Whether an override of `overridden` set (part of) what `key` names, or what contains it:
+/// one path is a prefix of the other, `[*]` matching any index.
+pub fn overlaps(overridden: &KeyPath, key: &KeyPath) -> bool {
+    overridden.0.iter().zip(&key.0).all(|(a, b)| {
+        a == b
+            || matches!(
+                (a, b),
+                (Segment::Every, Segment::Index(_)) | (Segment::Index(_), Segment::Every)
+            )
+    })
 }
 
 /// How many leading segments of `path` exist in `table` (used to say which file a key is from).
@@ -333,6 +366,44 @@ mod tests {
             &Value::Integer(1),
         );
         assert!(err.unwrap_err().to_string().contains("out of range"));
+    }
+
+    #[test]
+    fn setting_another_kind_clears_the_table() {
+        let mut t = table("[t]\nkind = 'a'\np = 1");
+        set(
+            &mut t,
+            &KeyPath::parse("t.kind").unwrap(),
+            &Value::from("a"),
+        )
+        .unwrap();
+        assert_eq!(t, table("[t]\nkind = 'a'\np = 1"));
+        set(
+            &mut t,
+            &KeyPath::parse("t.kind").unwrap(),
+            &Value::from("b"),
+        )
+        .unwrap();
+        assert_eq!(t, table("[t]\nkind = 'b'"));
+    }
+
+    #[test]
+    fn overlapping_paths() {
+        let p = |s: &str| KeyPath::parse(s).unwrap();
+        assert!(overlaps(
+            &p("team.robots[*].mass"),
+            &p("team.robots[2].mass")
+        ));
+        assert!(overlaps(&p("team.robots[2]"), &p("team.robots[2].mass")));
+        assert!(overlaps(
+            &p("team.robots[2].camera.rate"),
+            &p("team.robots[2].camera")
+        ));
+        assert!(!overlaps(
+            &p("team.robots[1].mass"),
+            &p("team.robots[2].mass")
+        ));
+        assert!(!overlaps(&p("payload.mass"), &p("payload.inertia")));
     }
 
     #[test]

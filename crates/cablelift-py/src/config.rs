@@ -1,0 +1,286 @@
+//! `Config`: a validated scenario and the document it was read from.
+
+use std::path::PathBuf;
+
+use cablelift_core::model::{self, Scenario, ScenarioDocument};
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+use crate::convert::{dict_to_table, from_toml, matrix3, rows3, table_to_dict, to_toml, vector3};
+use crate::errors::{guard, input_error, IntoPyResult};
+
+/// The immutable parameters of one run, validated.
+#[pyclass(module = "cablelift", name = "Config", frozen)]
+pub struct Config {
+    pub document: ScenarioDocument,
+    pub scenario: Scenario,
+}
+
+impl Config {
+    fn from_document(py: Python<'_>, document: ScenarioDocument) -> PyResult<Self> {
+        let scenario = document.scenario().py_err(py)?;
+        Ok(Self { document, scenario })
+    }
+
+    fn robot_index(&self, py: Python<'_>, k: isize) -> PyResult<usize> {
+        let n = self.scenario.team.len();
+        usize::try_from(k).ok().filter(|&k| k < n).ok_or_else(|| {
+            input_error(
+                py,
+                format!(
+                    "robot index {k} out of range: the team has {n} robots, numbered 0 to {}",
+                    n - 1
+                ),
+            )
+        })
+    }
+}
+
+#[pymethods]
+impl Config {
+    /// The paper's three-robot team flying the circle.
+    #[staticmethod]
+    fn default(py: Python<'_>) -> PyResult<Self> {
+        guard(py, || {
+            Self::from_document(py, ScenarioDocument::builtin("circle").py_err(py)?)
+        })
+    }
+
+    /// A built-in scenario by name, or a scenario file by path.
+    #[staticmethod]
+    fn load(py: Python<'_>, name_or_path: PathBuf) -> PyResult<Self> {
+        guard(py, || {
+            let text = name_or_path.to_string_lossy();
+            Self::from_document(py, ScenarioDocument::load(&text).py_err(py)?)
+        })
+    }
+
+    /// A scenario from TOML text; `origin` names it in error messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, origin = "<string>"))]
+    fn from_toml(py: Python<'_>, text: &str, origin: &str) -> PyResult<Self> {
+        guard(py, || {
+            Self::from_document(
+                py,
+                ScenarioDocument::from_toml_str(text, origin).py_err(py)?,
+            )
+        })
+    }
+
+    /// A scenario from a dict shaped like the TOML file (it may say `extends`).
+    #[staticmethod]
+    #[pyo3(signature = (data, origin = "<dict>"))]
+    fn from_dict(py: Python<'_>, data: &Bound<'_, PyDict>, origin: &str) -> PyResult<Self> {
+        guard(py, || {
+            let table = dict_to_table(data, origin, "")?;
+            Self::from_document(py, ScenarioDocument::from_table(table, origin).py_err(py)?)
+        })
+    }
+
+    /// A copy with keys replaced: `{"team.robots[2].mass": 0.3, "trajectory.radius": 0.8}`.
+    /// `[*]` sets every element: `{"team.robots[*].cable_length": 1.0}`.
+    fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyDict>) -> PyResult<Self> {
+        guard(py, || {
+            let mut document = self.document.clone();
+            for (key, value) in overrides.iter() {
+                let key = key.cast::<PyString>().map_err(|_| {
+                    input_error(py, format!("override keys are key paths (str), got {key}"))
+                })?;
+                let key = key.to_str()?;
+                let value = to_toml(&value, "overrides", key)?;
+                document = document.with_override(key, value).py_err(py)?;
+            }
+            Self::from_document(py, document)
+        })
+    }
+
+    /// A copy with `key=value` assignments as written on a command line (`--set`): the value
+    /// is TOML (`0.3`, `[1, 2, 3]`, `true`) or a bare word (`lissajous`).
+    fn with_assignments(&self, py: Python<'_>, assignments: Vec<String>) -> PyResult<Self> {
+        guard(py, || {
+            let mut document = self.document.clone();
+            for assignment in &assignments {
+                let Some((key, value)) = assignment.split_once('=') else {
+                    return Err(input_error(py, format!("`{assignment}` is not an assignment: write key=value, e.g. payload.mass=0.3")));
+                };
+                document = document.with_override_str(key.trim(), value).py_err(py)?;
+            }
+            Self::from_document(py, document)
+        })
+    }
+
+    /// The value at a key path, e.g. `config.get("team.robots[2].cable_length")`.
+    fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+        guard(py, || {
+            let value = self.document.get(key).py_err(py)?;
+            from_toml(py, &value)
+        })
+    }
+
+    /// The whole scenario as a dict (every key, `extends` resolved).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || table_to_dict(py, self.document.table()))
+    }
+
+    /// The whole scenario as TOML text, loadable again.
+    fn to_toml(&self) -> String {
+        self.document.to_toml_string()
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.scenario.name
+    }
+
+    /// One line saying what the scenario flies.
+    #[getter]
+    fn description(&self) -> &str {
+        &self.scenario.description
+    }
+
+    /// Seed of the run's random generator.
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.scenario.seed
+    }
+
+    /// Where the scenario was read from (file or built-in scenario).
+    #[getter]
+    fn origin(&self) -> &str {
+        self.document.origin()
+    }
+
+    /// Number of robots n.
+    #[getter]
+    fn robots(&self) -> usize {
+        self.scenario.team.len()
+    }
+
+    /// Physics step, s.
+    #[getter]
+    fn physics_step(&self) -> f64 {
+        self.scenario.physics_step()
+    }
+
+    /// Payload mass m_L, kg.
+    #[getter]
+    fn payload_mass(&self) -> f64 {
+        self.scenario.team.payload.mass
+    }
+
+    /// Payload inertia J_L, (3, 3), kg m².
+    #[getter]
+    fn payload_inertia<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix3(py, &self.scenario.team.payload.inertia)
+    }
+
+    /// Attach points ρ_k in L, (n, 3), m.
+    #[getter]
+    fn attach_points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows3(py, self.scenario.team.robots.iter().map(|r| r.attach_point))
+    }
+
+    /// Cable lengths l_k, (n,), m.
+    #[getter]
+    fn cable_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let lengths: Vec<f64> = self
+            .scenario
+            .team
+            .robots
+            .iter()
+            .map(|r| r.cable_length)
+            .collect();
+        PyArray1::from_vec(py, lengths)
+    }
+
+    /// Robot masses m_k, (n,), kg.
+    #[getter]
+    fn robot_masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let masses: Vec<f64> = self.scenario.team.robots.iter().map(|r| r.mass).collect();
+        PyArray1::from_vec(py, masses)
+    }
+
+    /// Rotation R_C^B of robot k's camera (camera to body), (3, 3).
+    fn camera_rotation<'py>(
+        &self,
+        py: Python<'py>,
+        k: isize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let k = self.robot_index(py, k)?;
+        Ok(matrix3(
+            py,
+            self.scenario.team.robots[k]
+                .camera
+                .rotation_body_camera
+                .matrix(),
+        ))
+    }
+
+    /// Position x_C^B of robot k's camera in its body frame, (3,), m.
+    fn camera_position<'py>(
+        &self,
+        py: Python<'py>,
+        k: isize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let k = self.robot_index(py, k)?;
+        Ok(vector3(
+            py,
+            &self.scenario.team.robots[k].camera.position_body_camera,
+        ))
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Config>()
+            .is_ok_and(|o| o.get().document.table() == self.document.table())
+    }
+
+    fn __hash__(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        self.document.to_toml_string().hash(&mut h);
+        h.finish()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Config(name={:?}, robots={}, trajectory={:?}, origin={:?})",
+            self.scenario.name,
+            self.scenario.team.len(),
+            self.scenario.trajectory.kind(),
+            self.document.origin()
+        )
+    }
+
+    fn __str__(&self) -> String {
+        self.document.to_toml_string()
+    }
+}
+
+/// A built-in scenario or a scenario file (`extends` resolved, validated).
+#[pyfunction]
+pub fn load_config(py: Python<'_>, name_or_path: PathBuf) -> PyResult<Config> {
+    Config::load(py, name_or_path)
+}
+
+/// Names of the built-in scenarios.
+#[pyfunction]
+pub fn builtin_scenarios() -> Vec<&'static str> {
+    model::builtin_names()
+}
+
+/// The TOML text of a built-in scenario, comments included.
+#[pyfunction]
+pub fn builtin_scenario_text(py: Python<'_>, name: &str) -> PyResult<&'static str> {
+    model::builtin_text(name).ok_or_else(|| {
+        let known = model::builtin_names().join(", ");
+        crate::errors::config_error(
+            py,
+            name,
+            "",
+            format!("no built-in scenario of that name; built-in scenarios: {known}"),
+        )
+    })
+}

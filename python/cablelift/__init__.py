@@ -1,0 +1,34 @@
+"""cablelift: a team of quadrotors carrying one rigid payload on cables.
+
+Estimation, control and simulation of the system of Li, Ge and Loianno, "Cooperative
+Transportation of Cable Suspended Payloads With MAVs Using Monocular Vision and Inertial
+Sensing" (RA-L 2021), with a Rust core. Start with :func:`load_config`.
+"""
+
+from cablelift._native import (
+    CableliftError,
+    Config,
+    ConfigError,
+    InputError,
+    InternalError,
+    ModelError,
+    SimulationError,
+    __version__,
+    builtin_scenario_text,
+    builtin_scenarios,
+    load_config,
+)
+
+__all__ = [
+    "CableliftError",
+    "Config",
+    "ConfigError",
+    "InputError",
+    "InternalError",
+    "ModelError",
+    "SimulationError",
+    "__version__",
+    "builtin_scenario_text",
+    "builtin_scenarios",
+    "load_config",
+]

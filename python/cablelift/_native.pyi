@@ -1,0 +1,96 @@
+"""Type stubs of the native core (``cablelift._native``); checked with ``mypy.stubtest``."""
+
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "CableliftError",
+    "Config",
+    "ConfigError",
+    "InputError",
+    "InternalError",
+    "ModelError",
+    "SimulationError",
+    "__version__",
+    "_panic_barrier_selftest",
+    "builtin_scenario_text",
+    "builtin_scenarios",
+    "load_config",
+]
+
+__version__: str
+
+class CableliftError(Exception):
+    """Root of every error cablelift raises."""
+
+class ConfigError(CableliftError, ValueError):
+    """A scenario could not be read; ``origin``, ``key`` and ``reason`` say where and why."""
+
+    origin: str
+    key: str
+    reason: str
+
+class ModelError(ConfigError):
+    """A scenario that reads fine but describes a team that cannot exist or cannot fly."""
+
+class InputError(CableliftError, ValueError):
+    """An argument out of its domain: wrong shape, not finite, out of range."""
+
+class SimulationError(CableliftError, RuntimeError):
+    """A simulation that cannot go on."""
+
+class InternalError(CableliftError, RuntimeError):
+    """A bug in cablelift: a Rust panic stopped at the boundary."""
+
+@final
+class Config:
+    """The immutable parameters of one run, validated."""
+
+    @staticmethod
+    def default() -> Config: ...
+    @staticmethod
+    def load(name_or_path: str | os.PathLike[str]) -> Config: ...
+    @staticmethod
+    def from_toml(text: str, origin: str = "<string>") -> Config: ...
+    @staticmethod
+    def from_dict(data: dict[str, Any], origin: str = "<dict>") -> Config: ...
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Config: ...
+    def with_assignments(self, assignments: Sequence[str]) -> Config: ...
+    def get(self, key: str) -> Any: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    def to_toml(self) -> str: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def origin(self) -> str: ...
+    @property
+    def robots(self) -> int: ...
+    @property
+    def physics_step(self) -> float: ...
+    @property
+    def payload_mass(self) -> float: ...
+    @property
+    def payload_inertia(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def attach_points(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def cable_lengths(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def robot_masses(self) -> npt.NDArray[np.float64]: ...
+    def camera_rotation(self, k: int) -> npt.NDArray[np.float64]: ...
+    def camera_position(self, k: int) -> npt.NDArray[np.float64]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+    def __hash__(self) -> int: ...
+
+def load_config(name_or_path: str | os.PathLike[str]) -> Config: ...
+def builtin_scenarios() -> list[str]: ...
+def builtin_scenario_text(name: str) -> str: ...
+def _panic_barrier_selftest() -> None: ...

@@ -1,0 +1,111 @@
+"""The ``cablelift`` command."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from cablelift._native import CableliftError, Config, builtin_scenarios, load_config
+
+DESCRIPTION = """\
+cablelift flies a team of quadrotors that carry one rigid payload on cables, as in Li, Ge and
+Loianno (RA-L 2021): every robot estimates its own cable and the payload from its own camera,
+VIO and rotor speeds, and controls its part of the load.
+
+A SCENARIO is the name of a built-in scenario (see `cablelift scenarios`) or the path of a TOML
+scenario file, which may start with `extends = "circle"` and set only the keys it changes.
+"""
+
+EPILOG = """\
+examples:
+  cablelift scenarios                       list the built-in scenarios
+  cablelift show circle                     print the circle scenario, every key resolved
+  cablelift show my.toml --set payload.mass=0.3 --set team.robots[*].cable_length=1.0
+
+exit status: 0 on success, 2 on a bad scenario or bad arguments.
+"""
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="cablelift",
+        description=DESCRIPTION,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    scenarios = sub.add_parser(
+        "scenarios",
+        help="list the built-in scenarios, one line each",
+        description="List the built-in scenarios with the number of robots and what they fly.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    scenarios.set_defaults(handler=_scenarios)
+
+    show = sub.add_parser(
+        "show",
+        help="print a scenario with every key resolved",
+        description=(
+            "Load a scenario, resolve `extends` and --set overrides, validate it, and print it\n"
+            "as TOML: every key and its value, ready to save and edit."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    show.add_argument("scenario", metavar="SCENARIO", help="built-in name or path to a .toml file")
+    _add_set(show)
+    show.set_defaults(handler=_show)
+    return parser
+
+
+def _add_set(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--set",
+        metavar="KEY=VALUE",
+        action="append",
+        default=[],
+        help=(
+            "override one key (repeatable): a key path such as team.robots[2].mass or "
+            "gains.payload.kp, and a TOML value (0.3, [1, 2, 3], true) or a bare word"
+        ),
+    )
+
+
+def _load(args: argparse.Namespace) -> Config:
+    config = load_config(args.scenario)
+    if args.set:
+        config = config.with_assignments(args.set)
+    return config
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    names = builtin_scenarios()
+    width = max(len(n) for n in names)
+    for name in names:
+        config = load_config(name)
+        print(f"{name:<{width}}  {config.robots} robots  {config.description}")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    config = _load(args)
+    print(f"# {config.name}: {config.description}")
+    print(f"# from {config.origin}")
+    print(config.to_toml(), end="")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = _parser().parse_args(argv)
+    try:
+        status: int = args.handler(args)
+    except CableliftError as error:
+        print(f"cablelift: error: {error}", file=sys.stderr)
+        return 2
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,53 @@
+"""The `cablelift` command as a user runs it."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import cablelift
+from cablelift.cli import main
+
+
+def test_scenarios_lists_each_builtin_on_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["scenarios"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == cablelift.builtin_scenarios()
+    assert all("3 robots" in line for line in lines)
+
+
+def test_show_prints_the_resolved_scenario(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", "lissajous", "--set", "payload.mass=0.3"]) == 0
+    out = capsys.readouterr().out
+    expected = cablelift.load_config("lissajous").with_overrides({"payload.mass": 0.3})
+    assert tomllib.loads(out) == expected.to_dict()
+
+
+def test_a_bad_scenario_exits_2_and_says_why(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["show", "circel"]) == 2
+    assert "built-in scenarios: circle, lissajous" in capsys.readouterr().err
+    assert main(["show", "circle", "--set", "team.robots[1].mas=0.3"]) == 2
+    assert "team.robots[1].mas" in capsys.readouterr().err
+    path = tmp_path / "bad.toml"
+    path.write_text('extends = "circle"\n[payload]\nmass = -1.0\n')
+    assert main(["show", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert str(path) in err and "payload.mass: must be positive" in err
+
+
+def test_the_installed_command_runs() -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "cablelift", "show", "circle"],
+        capture_output=True, text=True, check=True,
+    )
+    assert tomllib.loads(result.stdout)["name"] == "circle"
+    result = subprocess.run(
+        [sys.executable, "-m", "cablelift", "--help"], capture_output=True, text=True, check=True
+    )
+    assert "SCENARIO" in result.stdout and "examples:" in result.stdout
