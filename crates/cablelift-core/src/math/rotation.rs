@@ -71,6 +71,20 @@ pub fn wxyz_from_quaternion(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
+/// The rotation of `[w, x, y, z]` (normalised; refused when not finite or of zero norm).
+pub fn rotation_from_wxyz(wxyz: [f64; 4]) -> Result<Rotation3<f64>> {
+    Ok(quaternion_from_wxyz(wxyz)?.to_rotation_matrix())
+}
+
+/// `[w, x, y, z]` of a rotation, with `w ≥ 0` (of the two quaternions of a rotation, the one
+/// nearest the identity).
+#[must_use]
+pub fn wxyz_from_rotation(r: &Rotation3<f64>) -> [f64; 4] {
+    let q = UnitQuaternion::from_rotation_matrix(r);
+    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
+    [s * q.w, s * q.i, s * q.j, s * q.k]
+}
+
 /// A rotation from a 3×3 matrix that must already be one: orthonormal with determinant +1 within
 /// [`ORTHONORMAL_TOLERANCE`]. The result is re-orthonormalised so that it is exact to rounding.
 pub fn rotation_from_matrix(m: &Matrix3<f64>) -> Result<Rotation3<f64>> {
@@ -197,6 +211,17 @@ mod tests {
             let q2 = quaternion_from_wxyz(wxyz_from_quaternion(&q)).unwrap();
             assert!(q.angle_to(&q2) < 1e-12);
             assert_relative_eq!(q2.to_rotation_matrix().into_inner(), r.into_inner(),
+                                epsilon = 1e-12);
+        }
+
+        #[test]
+        fn matrix_and_wxyz_agree(r in rotation(), v in vec3()) {
+            let wxyz = wxyz_from_rotation(&r);
+            prop_assert!(wxyz[0] >= 0.0);
+            let q = quaternion_from_wxyz(wxyz).unwrap();
+            // The quaternion and the matrix rotate a vector the same way.
+            assert_relative_eq!(q * v, r * v, epsilon = 1e-11);
+            assert_relative_eq!(rotation_from_wxyz(wxyz).unwrap().into_inner(), r.into_inner(),
                                 epsilon = 1e-12);
         }
 
