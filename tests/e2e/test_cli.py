@@ -42,9 +42,11 @@ def test_a_bad_scenario_exits_2_and_says_why(
 
 
 def test_the_installed_command_runs() -> None:
+    # The console script installed beside this interpreter, as a user runs it.
+    script = Path(sys.executable).parent / "cablelift"
+    assert script.exists(), script
     result = subprocess.run(
-        [sys.executable, "-m", "cablelift", "show", "circle"],
-        capture_output=True, text=True, check=True,
+        [str(script), "show", "circle"], capture_output=True, text=True, check=True
     )
     assert tomllib.loads(result.stdout)["name"] == "circle"
     result = subprocess.run(

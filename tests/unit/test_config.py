@@ -75,7 +75,9 @@ def test_repr_names_the_scenario() -> None:
 
 
 def test_arrays_are_row_major() -> None:
-    # A camera rotation that is not symmetric tells rows from columns.
+    # A camera rotation that is not symmetric tells rows from columns: element [i, j] of the
+    # array is row i, column j of the matrix written in the file (the Rust side reads the file's
+    # rows as rows, which a Rust test checks by rotating a vector).
     c, s = math.cos(0.4), math.sin(0.4)
     rows = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
     config = Config.default().with_overrides({"team.robots[1].camera": {
@@ -146,7 +148,7 @@ REFUSALS = [
      "payload.inertia", "symmetric"),
     ("team.airframe.inertia", [1e-3, 1e-3, -1e-3], ModelError, "team.airframe.inertia",
      "positive definite"),
-    ("payload.mass", 1.5, ModelError, "team.airframe.rotor.speed_max", "cannot hover"),
+    ("payload.mass", 1.5, ModelError, "team", "cannot hover"),
     ("team.airframe.camera.rate", 30.0, ModelError, "team.airframe.camera.rate",
      "does not divide the physics rate"),
     ("rates.control", 300.0, ModelError, "rates.control", "does not divide"),
@@ -156,6 +158,8 @@ REFUSALS = [
      "expected f64"),
     ("payload.mas", 1.0, ConfigError, "payload.mas", "unknown field"),
     ("trajectory.kind", "spiral", ConfigError, "trajectory.kind", "unknown variant"),
+    ("trajectory.radius", "wide", ConfigError, "trajectory.radius", "expected f64"),
+    ("trajectory.radus", 0.7, ConfigError, "trajectory.radus", "unknown field"),
     ("network.loss", 1.0, ModelError, "network.loss", "[0, 1)"),
 ]
 
@@ -169,9 +173,7 @@ def test_impossible_or_malformed_values_are_refused(
     assert type(info.value) is cls
     assert info.value.key == bad_key
     assert words in info.value.reason
-    # The file that holds the bad key is blamed: the overrides when the key is the one set.
-    assert info.value.origin == ("overrides" if bad_key.startswith(key) else
-                                 "built-in scenario 'circle'")
+    assert info.value.origin == "overrides"
 
 
 def test_fewer_than_three_robots_are_refused() -> None:
@@ -186,7 +188,7 @@ def test_a_missing_value_names_the_table() -> None:
     del data["team"]["airframe"]["rotor"]["speed_max"]
     with pytest.raises(ConfigError) as info:
         Config.from_dict(data, origin="mine")
-    assert (info.value.origin, info.value.key) == ("mine", "team.airframe.rotor")
+    assert (info.value.origin, info.value.key) == ("mine", "team.airframe.rotor.speed_max")
     assert "missing field `speed_max`" in info.value.reason
 
 
@@ -227,3 +229,12 @@ def test_values_that_toml_cannot_hold_name_their_key() -> None:
 def test_get_of_a_missing_key_is_an_input_error() -> None:
     with pytest.raises(cablelift.InputError, match="no key `payload.colour`"):
         Config.default().get("payload.colour")
+
+
+def test_equal_configs_hash_equal() -> None:
+    a = cablelift.load_config("lissajous")
+    data = a.to_dict()
+    reordered = {k: data[k] for k in reversed(list(data))}
+    b = Config.from_dict(reordered)
+    assert a == b and hash(a) == hash(b)
+    assert len({a, b, Config.default()}) == 2

@@ -61,7 +61,8 @@ def test_arbitrary_overrides_give_a_config_or_a_cablelift_error(key: str, value:
 
 @settings(max_examples=200, deadline=None)
 @given(text=st.text(max_size=200))
-def test_arbitrary_toml_text_gives_a_config_or_a_config_error(text: str) -> None:
+def test_arbitrary_text_is_refused_with_a_config_error(text: str) -> None:
+    # Short random text is never a whole scenario: it must be refused cleanly, never crash.
     with pytest.raises(cablelift.ConfigError):
         Config.from_toml(text)
 
@@ -69,7 +70,11 @@ def test_arbitrary_toml_text_gives_a_config_or_a_config_error(text: str) -> None
 @settings(max_examples=200, deadline=None)
 @given(path=st.text(max_size=30))
 def test_arbitrary_key_paths_give_a_value_or_an_input_error(path: str) -> None:
+    config = Config.default()
     try:
-        Config.default().get(path)
+        value = config.get(path)
     except cablelift.InputError:
-        pass
+        return
+    # A key that exists reads back as the plain value stored in the document.
+    assert value is not None
+    assert config.with_overrides({path.strip(): value}) == config

@@ -63,11 +63,8 @@ fn circle_has_the_papers_team() {
     // ρ_1 − ρ_3 is along +y_L (EQUATIONS §4).
     let d = s.team.robots[0].attach_point - s.team.robots[2].attach_point;
     assert!(d.x.abs() < 1e-12 && d.z.abs() < 1e-12 && d.y > 0.0);
-    assert_eq!(s.steps_per_period(s.rates.control), 4);
-    assert!(
-        matches!(s.trajectory, Trajectory::Circle { radius, period, .. }
-        if radius == 0.6 && period == 6.0)
-    );
+    assert_eq!(s.steps_per_period(s.rates.control), Some(4));
+    assert!(matches!(&s.trajectory, Trajectory::Circle(c) if c.radius == 0.6 && c.period == 6.0));
 }
 
 #[test]
@@ -75,10 +72,8 @@ fn lissajous_extends_circle_and_replaces_the_trajectory() {
     let doc = ScenarioDocument::builtin("lissajous").unwrap();
     assert!(doc.table().get("extends").is_none());
     let s = doc.scenario().unwrap();
-    assert!(
-        matches!(s.trajectory, Trajectory::Lissajous { ax, ay, period, .. }
-        if ax == 1.2 && ay == 0.8 && period == 16.0)
-    );
+    assert!(matches!(&s.trajectory, Trajectory::Lissajous(t)
+            if t.ax == 1.2 && t.ay == 0.8 && t.period == 16.0));
     let circle = load_scenario("circle").unwrap();
     assert_eq!(s.team, circle.team);
     assert_eq!(s.gains, circle.gains);
@@ -101,10 +96,7 @@ fn a_user_file_extends_a_builtin_and_overrides_keys() {
         0.00625,
         "untouched keys come from the base"
     );
-    assert!(
-        matches!(s.trajectory, Trajectory::Circle { radius, period, .. }
-        if radius == 0.8 && period == 6.0)
-    );
+    assert!(matches!(&s.trajectory, Trajectory::Circle(c) if c.radius == 0.8 && c.period == 6.0));
     // A file can extend another file, by a path relative to itself.
     let child = dir.path().join("child.toml");
     std::fs::write(&child, "extends = \"heavy.toml\"\n[payload]\nmass = 0.3\n").unwrap();
@@ -177,7 +169,7 @@ fn wrong_types_and_missing_values_name_the_key() {
     let (origin, key, message) = config_error(doc.scenario());
     assert_eq!(
         (origin.as_str(), key.as_str()),
-        ("in-memory", "team.airframe")
+        ("in-memory", "team.airframe.mass")
     );
     assert!(message.contains("missing field `mass`"), "{message}");
 
@@ -292,9 +284,9 @@ fn collinear_attach_points_are_refused() {
 
 #[test]
 fn a_team_that_cannot_hover_is_refused() {
-    // 1.5 kg payload: weight 2.5 kg × 9.81 = 24.5 N > 3 × 4.24 N.
+    // 1.5 kg payload: the team weighs 2.25 kg × 9.81 = 22.1 N > 3 × 4.24 N = 12.7 N.
     let (key, message) = model_error(circle_with("payload.mass", "1.5"));
-    assert_eq!(key, "team.airframe.rotor.speed_max");
+    assert_eq!(key, "team");
     assert!(message.contains("cannot hover"), "{message}");
     // The same payload flies with rotors of twice the thrust coefficient (25.4 N in all).
     let doc = ScenarioDocument::builtin("circle")
@@ -326,7 +318,7 @@ fn rates_that_do_not_divide_the_physics_rate_are_refused() {
         .unwrap()
         .with_override_str("team.airframe.camera.rate", "30.0")
         .unwrap();
-    assert_eq!(doc.scenario().unwrap().steps_per_period(30.0), 50);
+    assert_eq!(doc.scenario().unwrap().steps_per_period(30.0), Some(50));
 }
 
 #[test]
@@ -365,4 +357,90 @@ fn the_document_round_trips_through_toml_text() {
     let doc = ScenarioDocument::builtin("lissajous").unwrap();
     let again = ScenarioDocument::from_toml_str(&doc.to_toml_string(), "copy").unwrap();
     assert_eq!(doc.scenario().unwrap(), again.scenario().unwrap());
+}
+
+#[test]
+fn keys_inside_the_trajectory_are_named() {
+    let (_, key, message) = config_error(circle_with("trajectory.radus", "0.5"));
+    assert_eq!(key, "trajectory.radus");
+    assert!(message.contains("unknown field `radus`"), "{message}");
+    let (_, key, message) = config_error(circle_with("trajectory.radius", "\"wide\""));
+    assert_eq!(key, "trajectory.radius");
+    assert!(message.contains("expected f64"), "{message}");
+    let (_, key, message) = config_error(circle_with("trajectory.kind", "spiral"));
+    assert_eq!(key, "trajectory.kind");
+    assert!(message.contains("unknown variant `spiral`"), "{message}");
+    let mut table = ScenarioDocument::builtin("circle").unwrap().table().clone();
+    table["trajectory"].as_table_mut().unwrap().remove("period");
+    let (_, key, _) = config_error(ScenarioDocument::from_table(table, "x").unwrap().scenario());
+    assert_eq!(key, "trajectory.period");
+}
+
+#[test]
+fn extends_cycles_and_missing_bases_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a.toml");
+    std::fs::write(&a, "extends = \"b.toml\"\n").unwrap();
+    std::fs::write(dir.path().join("b.toml"), "extends = \"a.toml\"\n").unwrap();
+    let (_, key, message) = config_error(load_scenario(a.to_str().unwrap()));
+    assert_eq!(key, "extends");
+    assert!(message.contains("cycle"), "{message}");
+    std::fs::write(&a, "extends = \"nowhere.toml\"\n").unwrap();
+    let (origin, key, message) = config_error(load_scenario(a.to_str().unwrap()));
+    assert_eq!(
+        (origin.as_str(), key.as_str()),
+        (a.to_str().unwrap(), "extends")
+    );
+    assert!(
+        message.contains("does not exist") && message.contains("circle"),
+        "{message}"
+    );
+    std::fs::write(&a, "extends = 3\n").unwrap();
+    assert_eq!(
+        config_error(load_scenario(a.to_str().unwrap())).1,
+        "extends"
+    );
+}
+
+#[test]
+fn equal_documents_have_equal_fingerprints() {
+    fn reversed(value: &toml::Value) -> toml::Value {
+        match value {
+            toml::Value::Table(t) => {
+                let mut out = toml::Table::new();
+                for (k, v) in t.iter().rev() {
+                    out.insert(k.clone(), reversed(v));
+                }
+                toml::Value::Table(out)
+            }
+            toml::Value::Array(a) => toml::Value::Array(a.iter().map(reversed).collect()),
+            other => other.clone(),
+        }
+    }
+    let a = ScenarioDocument::builtin("lissajous").unwrap();
+    // The same keys, every table written in the opposite order.
+    let text = toml::to_string(&reversed(&toml::Value::Table(a.table().clone()))).unwrap();
+    assert_ne!(text, a.to_toml_string());
+    let b = ScenarioDocument::from_toml_str(&text, "reordered").unwrap();
+    assert_eq!(a.table(), b.table());
+    assert_eq!(a.fingerprint(), b.fingerprint());
+    let c = a.with_override_str("seed", "1").unwrap();
+    assert_ne!(a.fingerprint(), c.fingerprint());
+}
+
+#[test]
+fn camera_rotation_rows_are_rows() {
+    // R_body_camera is written as rows: its first column is the camera x axis in the body.
+    let s = circle_with(
+        "team.airframe.camera.R_body_camera",
+        "[[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]",
+    )
+    .unwrap();
+    let r = s.team.robots[0].camera.rotation_body_camera;
+    let x_cam_in_body = r * nalgebra::Vector3::x();
+    assert_eq!(x_cam_in_body, nalgebra::Vector3::new(0.0, 1.0, 0.0));
+    // The default optical axis (camera z) points along −z of the body: the camera looks down.
+    let s = load_scenario("circle").unwrap();
+    let z = s.team.robots[0].camera.rotation_body_camera * nalgebra::Vector3::z();
+    assert_eq!(z, -nalgebra::Vector3::z());
 }

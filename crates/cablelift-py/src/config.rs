@@ -49,9 +49,9 @@ impl Config {
 
     /// A built-in scenario by name, or a scenario file by path.
     #[staticmethod]
-    fn load(py: Python<'_>, name_or_path: PathBuf) -> PyResult<Self> {
+    fn load(py: Python<'_>, path_or_name: PathBuf) -> PyResult<Self> {
         guard(py, || {
-            let text = name_or_path.to_string_lossy();
+            let text = path_or_name.to_string_lossy();
             Self::from_document(py, ScenarioDocument::load(&text).py_err(py)?)
         })
     }
@@ -124,8 +124,8 @@ impl Config {
     }
 
     /// The whole scenario as TOML text, loadable again.
-    fn to_toml(&self) -> String {
-        self.document.to_toml_string()
+    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
+        guard(py, || Ok(self.document.to_toml_string()))
     }
 
     /// The scenario's name.
@@ -172,34 +172,36 @@ impl Config {
 
     /// Payload inertia J_L, (3, 3), kg m².
     #[getter]
-    fn payload_inertia<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        matrix3(py, &self.scenario.team.payload.inertia)
+    fn payload_inertia<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        guard(py, || matrix3(py, &self.scenario.team.payload.inertia))
     }
 
     /// Attach points ρ_k in L, (n, 3), m.
     #[getter]
-    fn attach_points<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        rows3(py, self.scenario.team.robots.iter().map(|r| r.attach_point))
+    fn attach_points<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let robots = &self.scenario.team.robots;
+        guard(py, || rows3(py, robots.iter().map(|r| r.attach_point)))
     }
 
     /// Cable lengths l_k, (n,), m.
     #[getter]
-    fn cable_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let lengths: Vec<f64> = self
-            .scenario
-            .team
-            .robots
-            .iter()
-            .map(|r| r.cable_length)
-            .collect();
-        PyArray1::from_vec(py, lengths)
+    fn cable_lengths<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let robots = &self.scenario.team.robots;
+        guard(py, || {
+            Ok(PyArray1::from_iter(
+                py,
+                robots.iter().map(|r| r.cable_length),
+            ))
+        })
     }
 
     /// Robot masses m_k, (n,), kg.
     #[getter]
-    fn robot_masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        let masses: Vec<f64> = self.scenario.team.robots.iter().map(|r| r.mass).collect();
-        PyArray1::from_vec(py, masses)
+    fn robot_masses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let robots = &self.scenario.team.robots;
+        guard(py, || {
+            Ok(PyArray1::from_iter(py, robots.iter().map(|r| r.mass)))
+        })
     }
 
     /// Rotation R_C^B of robot k's camera (camera to body), (3, 3).
@@ -208,14 +210,10 @@ impl Config {
         py: Python<'py>,
         k: isize,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let k = self.robot_index(py, k)?;
-        Ok(matrix3(
-            py,
-            self.scenario.team.robots[k]
-                .camera
-                .rotation_body_camera
-                .matrix(),
-        ))
+        guard(py, || {
+            let camera = &self.scenario.team.robots[self.robot_index(py, k)?].camera;
+            matrix3(py, camera.rotation_body_camera.matrix())
+        })
     }
 
     /// Position x_C^B of robot k's camera in its body frame, (3,), m.
@@ -224,24 +222,23 @@ impl Config {
         py: Python<'py>,
         k: isize,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let k = self.robot_index(py, k)?;
-        Ok(vector3(
-            py,
-            &self.scenario.team.robots[k].camera.position_body_camera,
-        ))
+        guard(py, || {
+            let camera = &self.scenario.team.robots[self.robot_index(py, k)?].camera;
+            Ok(vector3(py, &camera.position_body_camera))
+        })
     }
 
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .cast::<Config>()
-            .is_ok_and(|o| o.get().document.table() == self.document.table())
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        guard(py, || {
+            Ok(other
+                .cast::<Config>()
+                .is_ok_and(|o| o.get().document.table() == self.document.table()))
+        })
     }
 
-    fn __hash__(&self) -> u64 {
-        use std::hash::{Hash, Hasher};
-        let mut h = std::collections::hash_map::DefaultHasher::new();
-        self.document.to_toml_string().hash(&mut h);
-        h.finish()
+    /// Consistent with `==`: equal documents hash equal whatever the order of their keys.
+    fn __hash__(&self, py: Python<'_>) -> PyResult<u64> {
+        guard(py, || Ok(self.document.fingerprint()))
     }
 
     fn __repr__(&self) -> String {
@@ -254,15 +251,15 @@ impl Config {
         )
     }
 
-    fn __str__(&self) -> String {
-        self.document.to_toml_string()
+    fn __str__(&self, py: Python<'_>) -> PyResult<String> {
+        self.to_toml(py)
     }
 }
 
 /// A built-in scenario or a scenario file (`extends` resolved, validated).
 #[pyfunction]
-pub fn load_config(py: Python<'_>, name_or_path: PathBuf) -> PyResult<Config> {
-    Config::load(py, name_or_path)
+pub fn load_config(py: Python<'_>, path_or_name: PathBuf) -> PyResult<Config> {
+    Config::load(py, path_or_name)
 }
 
 /// Names of the built-in scenarios.
@@ -274,6 +271,10 @@ pub fn builtin_scenarios() -> Vec<&'static str> {
 /// The TOML text of a built-in scenario, comments included.
 #[pyfunction]
 pub fn builtin_scenario_text(py: Python<'_>, name: &str) -> PyResult<&'static str> {
+    guard(py, || builtin_text_or_error(py, name))
+}
+
+fn builtin_text_or_error(py: Python<'_>, name: &str) -> PyResult<&'static str> {
     model::builtin_text(name).ok_or_else(|| {
         let known = model::builtin_names().join(", ");
         crate::errors::config_error(

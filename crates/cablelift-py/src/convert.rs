@@ -113,21 +113,19 @@ pub fn vector3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f6
 
 /// A 3×3 matrix as a row-major numpy array of shape (3, 3): element [i, j] is row i, column j
 /// (nalgebra stores columns first; indices, not memory, are carried over).
-pub fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
-    let rows: Vec<Vec<f64>> = (0..3)
-        .map(|i| (0..3).map(|j| m[(i, j)]).collect())
+pub fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let row_major: Vec<f64> = (0..3)
+        .flat_map(|i| (0..3).map(move |j| m[(i, j)]))
         .collect();
-    PyArray2::from_vec2(py, &rows).expect("three rows of three")
+    PyArray1::from_vec(py, row_major).reshape([3, 3])
 }
 
 /// Rows of 3-vectors as a numpy array of shape (n, 3).
 pub fn rows3<'py>(
     py: Python<'py>,
     rows: impl Iterator<Item = Vector3<f64>>,
-) -> Bound<'py, PyArray2<f64>> {
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let flat: Vec<f64> = rows.flat_map(|v| [v.x, v.y, v.z]).collect();
     let n = flat.len() / 3;
-    numpy::PyArray1::from_vec(py, flat)
-        .reshape([n, 3])
-        .expect("a multiple of three elements")
+    PyArray1::from_vec(py, flat).reshape([n, 3])
 }

@@ -1,7 +1,8 @@
 //! Python bindings of cablelift-core, built by maturin as `cablelift._native`.
 //!
 //! Only conversions, `#[pyclass]` wrappers and error mapping live here; every computation is in
-//! the core. Every entry point runs inside `errors::guard`, so no Rust panic reaches Python.
+//! the core. Every entry point that computes runs inside `errors::guard`, so a Rust panic
+//! becomes `InternalError` instead of crossing into Python (plain field reads cannot panic).
 
 mod config;
 mod convert;

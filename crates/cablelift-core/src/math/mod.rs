@@ -9,6 +9,7 @@ mod sphere;
 
 pub use rotation::{
     angular_velocity_error, attitude_error, hat, quaternion_from_wxyz, rotation_from_matrix,
-    rotation_from_rpy, rpy_from_rotation, vee, wxyz_from_quaternion, ORTHONORMAL_TOLERANCE,
+    rotation_from_rpy, rotation_from_wxyz, rpy_from_rotation, vee, wxyz_from_quaternion,
+    wxyz_from_rotation, ORTHONORMAL_TOLERANCE,
 };
 pub use sphere::{normalize_on_sphere, project_tangent, tangent_projector};

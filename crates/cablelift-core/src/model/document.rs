@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use super::scenario::Scenario;
-use super::spec::ScenarioSpec;
+use super::spec::{CircleTrajectory, HoverTrajectory, LissajousTrajectory, ScenarioSpec};
 use super::value::{
     check_finite, depth_present, lookup, merge, overlaps, parse_value, set, KeyPath,
 };
@@ -169,15 +169,57 @@ impl ScenarioDocument {
     pub fn spec(&self) -> Result<ScenarioSpec> {
         let value = Value::Table(self.merged.clone());
         check_finite(&value, "").map_err(|e| self.attribute(e))?;
-        serde_path_to_error::deserialize::<_, ScenarioSpec>(value).map_err(|e| {
-            let key = e.path().to_string();
-            let key = if key == "." { String::new() } else { key };
-            self.attribute(Error::Config {
-                origin: String::new(),
-                key,
-                message: e.into_inner().to_string(),
-            })
-        })
+        self.check_trajectory()?;
+        read_at::<ScenarioSpec>(value, "").map_err(|e| self.attribute(e))
+    }
+
+    /// serde reads a table tagged by `kind` through a buffer, which loses the key path of an
+    /// error inside it; reading the chosen kind's own struct first keeps it.
+    fn check_trajectory(&self) -> Result<()> {
+        let Some(Value::Table(table)) = self.merged.get("trajectory") else {
+            return Ok(());
+        };
+        let mut fields = table.clone();
+        let value = |fields: Table| Value::Table(fields);
+        let result = match fields.remove("kind") {
+            Some(Value::String(kind)) => match kind.as_str() {
+                "hover" => read_at::<HoverTrajectory>(value(fields), "trajectory").map(drop),
+                "circle" => read_at::<CircleTrajectory>(value(fields), "trajectory").map(drop),
+                "lissajous" => {
+                    read_at::<LissajousTrajectory>(value(fields), "trajectory").map(drop)
+                }
+                _ => Ok(()), // the full read names the unknown kind and lists the known ones
+            },
+            _ => Ok(()),
+        };
+        result.map_err(|e| self.attribute(e))
+    }
+
+    /// A hash of the merged document that ignores key order (equal documents hash equal).
+    #[must_use]
+    pub fn fingerprint(&self) -> u64 {
+        use std::hash::{Hash, Hasher};
+        fn feed(value: &Value, h: &mut std::collections::hash_map::DefaultHasher) {
+            match value {
+                Value::Table(t) => {
+                    let mut keys: Vec<&String> = t.keys().collect();
+                    keys.sort();
+                    for k in keys {
+                        k.hash(h);
+                        feed(&t[k.as_str()], h);
+                    }
+                }
+                Value::Array(a) => {
+                    a.len().hash(h);
+                    a.iter().for_each(|v| feed(v, h));
+                }
+                Value::Float(f) => f.to_bits().hash(h),
+                other => other.to_string().hash(h),
+            }
+        }
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        feed(&Value::Table(self.merged.clone()), &mut h);
+        h.finish()
     }
 
     /// The validated scenario.
@@ -194,6 +236,15 @@ impl ScenarioDocument {
             };
             if self.overrides.iter().any(|o| overlaps(o, &path)) {
                 return OVERRIDES.to_owned();
+            }
+            if path.0.len() == 1 {
+                // A whole section (`team`): the refusal comes from several keys together, so
+                // it is blamed on the most derived source.
+                return if self.overrides.is_empty() {
+                    self.origin().to_owned()
+                } else {
+                    OVERRIDES.to_owned()
+                };
             }
             let mut best = (0, self.origin());
             for layer in &self.layers {
@@ -261,6 +312,35 @@ impl Source {
             }
         }
     }
+}
+
+/// Deserializes `value` with errors that name the key path below `prefix`. serde reports a
+/// missing value at the table that lacks it; the key named is the missing key itself.
+fn read_at<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result<T> {
+    serde_path_to_error::deserialize::<_, T>(value).map_err(|e| {
+        let inner = e.path().to_string();
+        let message = e.into_inner().to_string();
+        let mut key = match (prefix.is_empty(), inner == ".") {
+            (_, true) => prefix.to_owned(),
+            (true, false) => inner,
+            (false, false) => format!("{prefix}.{inner}"),
+        };
+        if let Some(field) = message
+            .strip_prefix("missing field `")
+            .and_then(|rest| rest.split('`').next())
+        {
+            key = if key.is_empty() {
+                field.to_owned()
+            } else {
+                format!("{key}.{field}")
+            };
+        }
+        Error::Config {
+            origin: String::new(),
+            key,
+            message,
+        }
+    })
 }
 
 fn parse_toml(text: &str, origin: &str) -> Result<Table> {

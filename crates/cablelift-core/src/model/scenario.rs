@@ -115,11 +115,11 @@ impl Scenario {
         1.0 / self.rates.physics
     }
 
-    /// Number of physics steps per period of a loop at `rate` Hz (validated to be an integer
-    /// for every rate of the scenario).
+    /// Number of physics steps per period of a loop at `rate` Hz, or `None` when `rate` does
+    /// not divide the physics rate (every rate of a validated scenario does).
     #[must_use]
-    pub fn steps_per_period(&self, rate: f64) -> u32 {
-        steps_per_period(self.rates.physics, rate).unwrap_or(1)
+    pub fn steps_per_period(&self, rate: f64) -> Option<u32> {
+        steps_per_period(self.rates.physics, rate)
     }
 }
 
@@ -369,7 +369,7 @@ impl Checker<'_> {
         if thrust <= weight {
             let robots_mass: f64 = team.robots.iter().map(|r| r.mass).sum();
             return Err(self.model(
-                "team.airframe.rotor.speed_max",
+                "team",
                 format!(
                     "the robots' total maximum thrust, {thrust:.3} N, cannot hover the team's \
                      weight, {weight:.3} N (payload {:.3} kg + robots {robots_mass:.3} kg)",
@@ -413,33 +413,22 @@ impl Checker<'_> {
 
     fn trajectory(&self, trajectory: &Trajectory) -> Result<()> {
         match trajectory {
-            Trajectory::Hover { position, duration } => {
-                self.at_least("trajectory.position[2]", position[2], 0.0)?;
-                self.positive("trajectory.duration", *duration)?;
+            Trajectory::Hover(t) => {
+                self.at_least("trajectory.position[2]", t.position[2], 0.0)?;
+                self.positive("trajectory.duration", t.duration)?;
             }
-            Trajectory::Circle {
-                radius,
-                period,
-                height,
-                periods,
-            } => {
-                self.positive("trajectory.radius", *radius)?;
-                self.positive("trajectory.period", *period)?;
-                self.positive("trajectory.height", *height)?;
-                self.positive("trajectory.periods", *periods)?;
+            Trajectory::Circle(t) => {
+                self.positive("trajectory.radius", t.radius)?;
+                self.positive("trajectory.period", t.period)?;
+                self.positive("trajectory.height", t.height)?;
+                self.positive("trajectory.periods", t.periods)?;
             }
-            Trajectory::Lissajous {
-                ax,
-                ay,
-                period,
-                height,
-                periods,
-            } => {
-                self.at_least("trajectory.ax", *ax, 0.0)?;
-                self.at_least("trajectory.ay", *ay, 0.0)?;
-                self.positive("trajectory.period", *period)?;
-                self.positive("trajectory.height", *height)?;
-                self.positive("trajectory.periods", *periods)?;
+            Trajectory::Lissajous(t) => {
+                self.at_least("trajectory.ax", t.ax, 0.0)?;
+                self.at_least("trajectory.ay", t.ay, 0.0)?;
+                self.positive("trajectory.period", t.period)?;
+                self.positive("trajectory.height", t.height)?;
+                self.positive("trajectory.periods", t.periods)?;
             }
         }
         Ok(())

@@ -187,16 +187,22 @@ pub struct RobotSpec {
     pub attach_point: [f64; 3],
     /// Cable length l_k, m.
     pub cable_length: f64,
+    /// This robot's mass, kg, instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass: Option<f64>,
+    /// This robot's inertia about its centre of mass, in B_k, kg m², instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inertia: Option<Inertia>,
+    /// This robot's centre-to-rotor distance, m, instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub arm_length: Option<f64>,
+    /// This robot's rotors (whole table, SI units as in [`Rotor`]), instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotor: Option<Rotor>,
+    /// This robot's air drag (whole table, as in [`Drag`]), instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag: Option<Drag>,
+    /// This robot's camera (whole table, as in [`CameraSpec`]), instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraSpec>,
 }
@@ -343,41 +349,53 @@ pub struct CableGains {
     pub komega: [f64; 3],
 }
 
-/// The payload's reference trajectory during the flight phase.
+/// The payload's reference trajectory during the flight phase, chosen by its `kind`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Trajectory {
-    /// Hold the payload still at `position` for `duration` seconds.
-    Hover {
-        /// m, in I.
-        position: [f64; 3],
-        /// s.
-        duration: f64,
-    },
-    /// (31) `[r cos(2πt/T), r sin(2πt/T), h]`.
-    Circle {
-        /// r, m.
-        radius: f64,
-        /// T, s.
-        period: f64,
-        /// h, m.
-        height: f64,
-        /// Number of periods flown.
-        periods: f64,
-    },
-    /// (32) `[A_x (1 − cos(2πt/T)), A_y sin(4πt/T), h]`.
-    Lissajous {
-        /// A_x, m.
-        ax: f64,
-        /// A_y, m.
-        ay: f64,
-        /// T, s.
-        period: f64,
-        /// h, m.
-        height: f64,
-        /// Number of periods flown.
-        periods: f64,
-    },
+    Hover(HoverTrajectory),
+    Circle(CircleTrajectory),
+    Lissajous(LissajousTrajectory),
+}
+
+/// Hold the payload still at `position` for `duration` seconds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoverTrajectory {
+    /// Payload position in I, m.
+    pub position: [f64; 3],
+    /// s.
+    pub duration: f64,
+}
+
+/// (31) `[r cos(2πt/T), r sin(2πt/T), h]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CircleTrajectory {
+    /// r, m.
+    pub radius: f64,
+    /// T, s.
+    pub period: f64,
+    /// h, m.
+    pub height: f64,
+    /// Number of periods flown.
+    pub periods: f64,
+}
+
+/// (32) `[A_x (1 − cos(2πt/T)), A_y sin(4πt/T), h]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LissajousTrajectory {
+    /// A_x, m.
+    pub ax: f64,
+    /// A_y, m.
+    pub ay: f64,
+    /// T, s.
+    pub period: f64,
+    /// h, m.
+    pub height: f64,
+    /// Number of periods flown.
+    pub periods: f64,
 }
 
 impl Trajectory {
@@ -385,9 +403,9 @@ impl Trajectory {
     #[must_use]
     pub fn kind(&self) -> &'static str {
         match self {
-            Trajectory::Hover { .. } => "hover",
-            Trajectory::Circle { .. } => "circle",
-            Trajectory::Lissajous { .. } => "lissajous",
+            Trajectory::Hover(_) => "hover",
+            Trajectory::Circle(_) => "circle",
+            Trajectory::Lissajous(_) => "lissajous",
         }
     }
 }

@@ -35,6 +35,9 @@ impl KeyPath {
         let mut expect_key = true;
         while !rest.is_empty() {
             if let Some(after) = rest.strip_prefix('[') {
+                if expect_key {
+                    return Err(bad("an index must follow a key"));
+                }
                 let end = after.find(']').ok_or_else(|| bad("`[` without `]`"))?;
                 let inside = after[..end].trim();
                 segments.push(if inside == "*" {
@@ -230,16 +233,17 @@ pub fn lookup<'a>(table: &'a Table, path: &KeyPath) -> Option<&'a Value> {
     node
 }
 
-/// Whether an override of `overridden` set (part of) what `key` names, or what contains it:
-/// one path is a prefix of the other, `[*]` matching any index.
+/// Whether an override of `overridden` set what `key` names or a table that holds it:
+/// `overridden` is a prefix of `key`, `[*]` matching any index.
 pub fn overlaps(overridden: &KeyPath, key: &KeyPath) -> bool {
-    overridden.0.iter().zip(&key.0).all(|(a, b)| {
-        a == b
-            || matches!(
-                (a, b),
-                (Segment::Every, Segment::Index(_)) | (Segment::Index(_), Segment::Every)
-            )
-    })
+    overridden.0.len() <= key.0.len()
+        && overridden.0.iter().zip(&key.0).all(|(a, b)| {
+            a == b
+                || matches!(
+                    (a, b),
+                    (Segment::Every, Segment::Index(_)) | (Segment::Index(_), Segment::Every)
+                )
+        })
 }
 
 /// How many leading segments of `path` exist in `table` (used to say which file a key is from).
@@ -292,6 +296,7 @@ pub fn check_finite(value: &Value, origin: &str) -> Result<()> {
 /// bare word taken as a string (`lissajous`).
 pub fn parse_value(text: &str) -> Value {
     #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
     struct Wrapper {
         v: Value,
     }
@@ -318,7 +323,9 @@ mod tests {
         ] {
             assert_eq!(KeyPath::parse(text).unwrap().to_string(), text);
         }
-        for bad in ["", "a.", ".a", "a..b", "a[1", "a[x]", "a b", "a[0]b"] {
+        for bad in [
+            "", "a.", ".a", "a..b", "a[1", "a[x]", "a b", "a[0]b", "a.[0]", "[0]",
+        ] {
             assert!(KeyPath::parse(bad).is_err(), "{bad:?} should be refused");
         }
     }
@@ -395,10 +402,11 @@ mod tests {
             &p("team.robots[2].mass")
         ));
         assert!(overlaps(&p("team.robots[2]"), &p("team.robots[2].mass")));
-        assert!(overlaps(
+        assert!(!overlaps(
             &p("team.robots[2].camera.rate"),
             &p("team.robots[2].camera")
         ));
+        assert!(!overlaps(&p("team.robots[0].mass"), &p("team.robots")));
         assert!(!overlaps(
             &p("team.robots[1].mass"),
             &p("team.robots[2].mass")
