@@ -21,6 +21,14 @@ pub enum Error {
         key: String,
         message: String,
     },
+    /// The simulation produced a number that is not finite; the state was restored to that
+    /// before the call.
+    #[error("the {quantity} of the {body} became non-finite at t = {time:.4} s")]
+    NonFinite {
+        body: String,
+        quantity: &'static str,
+        time: f64,
+    },
     /// An argument of a library call that is out of its domain (shape, finiteness, range).
     #[error("{0}")]
     InvalidInput(String),

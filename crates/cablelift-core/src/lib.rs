@@ -5,8 +5,10 @@
 //! Conventions: inertial frame I with z up and gravity `−g e3`; `R_A` maps frame-A coordinates
 //! to I; angular velocities are in the body frame; SI units throughout (m, kg, s, rad, N).
 
+pub mod dynamics;
 pub mod error;
 pub mod math;
 pub mod model;
+pub mod sim;
 
 pub use error::{Error, Result};

@@ -47,10 +47,21 @@ impl Scenario {
         let check = Checker { origin };
         check.rates(&spec.rates, &spec.team.airframe, &spec.team.robots)?;
         check.at_least("physics.gravity", spec.physics.gravity, 0.0)?;
+        let contact_points = match &spec.payload.contact_points {
+            Some(points) if points.is_empty() => {
+                return Err(check.model(
+                    "payload.contact_points",
+                    "the payload needs at least one contact point to rest on the ground".into(),
+                ))
+            }
+            Some(points) => points.iter().map(|p| Vector3::from(*p)).collect(),
+            None => spec.team.robots.iter().map(|r| Vector3::from(r.attach_point)).collect(),
+        };
         let payload = Payload {
             mass: check.positive("payload.mass", spec.payload.mass)?,
             inertia: check.inertia("payload.inertia", &spec.payload.inertia)?,
             drag: spec.payload.drag,
+            contact_points,
         };
         check.at_least("payload.drag.linear", payload.drag.linear, 0.0)?;
         check.at_least("payload.drag.quadratic", payload.drag.quadratic, 0.0)?;
@@ -90,7 +101,7 @@ impl Scenario {
         check.positive("wind.gust_time_constant", spec.wind.gust_time_constant)?;
         check.gains(&spec.gains)?;
         check.trajectory(&spec.trajectory)?;
-        check.phases(&spec.phases)?;
+        check.phases(&spec.phases, &team)?;
         Ok(Self {
             name: spec.name.clone(),
             description: spec.description.clone(),
@@ -264,6 +275,7 @@ impl Checker<'_> {
             &key("arm_length", entry.arm_length.is_some()),
             entry.arm_length.unwrap_or(airframe.arm_length),
         )?;
+        self.at_least("team.airframe.gear_height", airframe.gear_height, 0.0)?;
         let rotor = entry.rotor.unwrap_or(airframe.rotor);
         let rotor_key = key("rotor", entry.rotor.is_some());
         self.positive(
@@ -301,6 +313,7 @@ impl Checker<'_> {
             mass,
             inertia,
             arm_length,
+            gear_height: airframe.gear_height,
             rotor,
             drag,
             camera,
@@ -434,7 +447,19 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn phases(&self, phases: &Phases) -> Result<()> {
+    fn phases(&self, phases: &Phases, team: &Team) -> Result<()> {
+        self.at_least("phases.start_slack", phases.start_slack, 0.0)?;
+        let shortest = team.robots.iter().map(|r| r.cable_length).fold(f64::INFINITY, f64::min);
+        if phases.start_slack >= shortest {
+            return Err(self.model(
+                "phases.start_slack",
+                format!(
+                    "{} m would start a robot at or below its attach point (shortest cable \
+                     {shortest} m)",
+                    phases.start_slack
+                ),
+            ));
+        }
         self.at_least("phases.rest", phases.rest, 0.0)?;
         self.positive("phases.takeoff_speed", phases.takeoff_speed)?;
         self.at_least("phases.calibration", phases.calibration, 0.0)?;

@@ -135,6 +135,11 @@ pub struct PayloadSpec {
     pub inertia: Inertia,
     #[serde(default)]
     pub drag: Drag,
+    /// Points of the payload that touch the ground, in L, m (the corners of its underside).
+    /// The ground is the plane on which the payload rests at the start, with L = I. Default:
+    /// the attach points.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_points: Option<Vec<[f64; 3]>>,
 }
 
 /// The robots: one airframe shared by all, and each robot's cable, attach point and overrides.
@@ -157,6 +162,10 @@ pub struct Airframe {
     pub inertia: Inertia,
     /// Distance from the centre of mass to each rotor axis, m.
     pub arm_length: f64,
+    /// Height of the centre of mass above the feet of the landing gear, m: the robot's centre
+    /// of mass never comes closer to the ground than this.
+    #[serde(default)]
+    pub gear_height: f64,
     pub rotor: Rotor,
     #[serde(default)]
     pub drag: Drag,
@@ -415,6 +424,9 @@ impl Trajectory {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Phases {
+    /// How far below taut each robot starts, m: robot k starts at rest `l_k − start_slack`
+    /// above its attach point, its rotors holding its own weight, its cable slack.
+    pub start_slack: f64,
     /// Time on the ground before the robots take off, s.
     pub rest: f64,
     /// Climb speed of the robots until their cables are taut, m/s.

@@ -14,6 +14,8 @@ pub struct Payload {
     pub inertia: Matrix3<f64>,
     /// Air drag on the payload.
     pub drag: Drag,
+    /// Points that touch the ground, in L, m.
+    pub contact_points: Vec<Vector3<f64>>,
 }
 
 /// A robot's tag camera, resolved.
@@ -51,6 +53,8 @@ pub struct Robot {
     pub inertia: Matrix3<f64>,
     /// Centre-to-rotor distance, m.
     pub arm_length: f64,
+    /// Height of the centre of mass above the landing gear's feet, m.
+    pub gear_height: f64,
     pub rotor: Rotor,
     pub drag: Drag,
     pub camera: Camera,
@@ -86,6 +90,17 @@ impl Team {
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.robots.is_empty()
+    }
+
+    /// Height of the ground plane in I, m: the payload rests on it at the start with L = I, so
+    /// it is the lowest of the payload's contact points.
+    #[must_use]
+    pub fn ground_height(&self) -> f64 {
+        self.payload
+            .contact_points
+            .iter()
+            .map(|c| c.z)
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// Payload plus robots, kg.

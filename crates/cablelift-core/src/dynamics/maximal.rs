@@ -1,0 +1,305 @@
+//! The maximal-coordinate model: payload and robots are free rigid bodies; each cable is a
+//! unilateral distance constraint `‖x_k − p_k‖ ≤ l_k` between the robot's centre of mass and its
+//! attach point; the ground is a unilateral constraint on the payload's contact points and on
+//! each robot's landing gear. Constraint forces are the multipliers of a complementarity
+//! problem (a cable pulls, never pushes; the ground pushes, never pulls).
+//!
+//! Every constraint is a row with a gap `g ≥ 0` (cable: `l − d`; contact: height above the
+//! ground), a Jacobian `ġ = J V` over the payload's linear and angular velocity and one robot's
+//! linear velocity, and the velocity-product term `J̇ V` of `g̈ = J V̇ + J̇ V`. The rows feed both
+//! the acceleration-level problem of [`taut_accelerations_maximal`] (exact tensions) and the
+//! velocity-level time step of the simulator.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+use super::lcp::{Lcp, LcpFailure};
+use crate::error::{Error, Result};
+use crate::model::Team;
+
+/// Position, velocity, attitude and body rate of one rigid body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BodyState {
+    /// Centre of mass in I, m.
+    pub position: Vector3<f64>,
+    /// Velocity of the centre of mass in I, m/s.
+    pub velocity: Vector3<f64>,
+    /// Body-to-world rotation.
+    pub orientation: UnitQuaternion<f64>,
+    /// Angular velocity in the body frame, rad/s.
+    pub angular_velocity: Vector3<f64>,
+}
+
+impl BodyState {
+    /// At rest at `position`, level.
+    #[must_use]
+    pub fn at_rest(position: Vector3<f64>) -> Self {
+        Self {
+            position,
+            velocity: Vector3::zeros(),
+            orientation: UnitQuaternion::identity(),
+            angular_velocity: Vector3::zeros(),
+        }
+    }
+
+    /// Whether every number is finite; else which quantity is not.
+    #[must_use]
+    pub fn non_finite(&self) -> Option<&'static str> {
+        if !self.position.iter().all(|v| v.is_finite()) {
+            Some("position")
+        } else if !self.velocity.iter().all(|v| v.is_finite()) {
+            Some("velocity")
+        } else if !self.orientation.coords.iter().all(|v| v.is_finite()) {
+            Some("orientation")
+        } else if !self.angular_velocity.iter().all(|v| v.is_finite()) {
+            Some("angular velocity")
+        } else {
+            None
+        }
+    }
+}
+
+/// One robot: its rigid body and its rotor speeds (rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotState {
+    pub body: BodyState,
+    pub rotor_speeds: [f64; 4],
+}
+
+/// The whole team at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TeamState {
+    /// Simulated time, s.
+    pub time: f64,
+    pub payload: BodyState,
+    pub robots: Vec<RobotState>,
+}
+
+/// What a constraint row ties together.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// Cable k.
+    Cable(usize),
+    /// Payload contact point i on the ground.
+    PayloadContact(usize),
+    /// Robot k's landing gear on the ground.
+    RobotContact(usize),
+}
+
+/// Marks a row that involves no robot.
+pub(crate) const NO_ROBOT: usize = usize::MAX;
+
+/// One unilateral constraint at the current configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Row {
+    pub kind: ConstraintKind,
+    /// ∂ġ/∂v_L (I).
+    pub payload_linear: Vector3<f64>,
+    /// ∂ġ/∂Ω_L (L).
+    pub payload_angular: Vector3<f64>,
+    /// The robot in the row, or [`NO_ROBOT`].
+    pub robot: usize,
+    /// ∂ġ/∂v_k (I).
+    pub robot_linear: Vector3<f64>,
+    /// g, m (≥ 0 when satisfied).
+    pub gap: f64,
+    /// J̇ V: the part of g̈ that comes from velocities, m/s².
+    pub velocity_term: f64,
+}
+
+impl Row {
+    /// ġ = J V.
+    #[inline]
+    pub fn rate(&self, payload: &BodyState, robots: &[RobotState]) -> f64 {
+        let mut v = self.payload_linear.dot(&payload.velocity)
+            + self.payload_angular.dot(&payload.angular_velocity);
+        if self.robot != NO_ROBOT {
+            v += self.robot_linear.dot(&robots[self.robot].body.velocity);
+        }
+        v
+    }
+}
+
+/// Inverse masses and inertias, computed once per team.
+#[derive(Debug, Clone)]
+pub(crate) struct InverseMass {
+    pub payload_mass: f64,
+    pub payload_inertia: Matrix3<f64>,
+    pub robot_mass: Vec<f64>,
+    pub robot_inertia: Vec<Matrix3<f64>>,
+}
+
+impl InverseMass {
+    pub fn new(team: &Team) -> Result<Self> {
+        let invert = |m: &Matrix3<f64>| {
+            m.try_inverse()
+                .ok_or_else(|| Error::InvalidInput("an inertia is not invertible".into()))
+        };
+        Ok(Self {
+            payload_mass: 1.0 / team.payload.mass,
+            payload_inertia: invert(&team.payload.inertia)?,
+            robot_mass: team.robots.iter().map(|r| 1.0 / r.mass).collect(),
+            robot_inertia: team.robots.iter().map(|r| invert(&r.inertia)).collect::<Result<_>>()?,
+        })
+    }
+
+    /// `J_a M⁻¹ J_bᵀ`: the change of row a's rate per unit impulse of row b.
+    #[inline]
+    pub fn coupling(&self, a: &Row, b: &Row) -> f64 {
+        let mut v = self.payload_mass * a.payload_linear.dot(&b.payload_linear)
+            + a.payload_angular.dot(&(self.payload_inertia * b.payload_angular));
+        if a.robot != NO_ROBOT && a.robot == b.robot {
+            v += self.robot_mass[a.robot] * a.robot_linear.dot(&b.robot_linear);
+        }
+        v
+    }
+}
+
+/// The row of cable k: gap `l_k − ‖p_k − x_k‖`, `ġ = −ξ·(ṗ_k − ẋ_k)`.
+pub(crate) fn cable_row(team: &Team, k: usize, payload: &BodyState, robot: &BodyState) -> Row {
+    let spec = &team.robots[k];
+    let r_l = payload.orientation.to_rotation_matrix();
+    let rho = &spec.attach_point;
+    let r_rho = r_l * rho;
+    let attach = payload.position + r_rho;
+    let offset = attach - robot.position;
+    let d = offset.norm();
+    // ξ from robot to attach point; a cable of zero length has no direction: take −e3.
+    let xi = if d > 1e-12 { offset / d } else { -Vector3::z() };
+    let omega = &payload.angular_velocity;
+    let attach_velocity = payload.velocity + r_l * omega.cross(rho);
+    let rel = attach_velocity - robot.velocity;
+    let along = xi.dot(&rel);
+    let perp_sq = (rel.norm_squared() - along * along).max(0.0);
+    let centripetal = r_l * omega.cross(&omega.cross(rho));
+    Row {
+        kind: ConstraintKind::Cable(k),
+        payload_linear: -xi,
+        payload_angular: -rho.cross(&(r_l.inverse() * xi)),
+        robot: k,
+        robot_linear: xi,
+        gap: spec.cable_length - d,
+        // g̈ = −d̈, d̈ = ξ·r̈ + (‖ṙ‖² − (ξ·ṙ)²)/d
+        velocity_term: -(xi.dot(&centripetal) + if d > 1e-12 { perp_sq / d } else { 0.0 }),
+    }
+}
+
+/// The row of payload contact point i on the ground at height `ground`.
+pub(crate) fn payload_contact_row(team: &Team, i: usize, payload: &BodyState, ground: f64) -> Row {
+    let c = &team.payload.contact_points[i];
+    let r_l = payload.orientation.to_rotation_matrix();
+    let omega = &payload.angular_velocity;
+    let e3_body = r_l.inverse() * Vector3::z();
+    Row {
+        kind: ConstraintKind::PayloadContact(i),
+        payload_linear: Vector3::z(),
+        payload_angular: c.cross(&e3_body),
+        robot: NO_ROBOT,
+        robot_linear: Vector3::zeros(),
+        gap: payload.position.z + (r_l * c).z - ground,
+        velocity_term: (r_l * omega.cross(&omega.cross(c))).z,
+    }
+}
+
+/// The row of robot k's landing gear on the ground at height `ground`.
+pub(crate) fn robot_contact_row(team: &Team, k: usize, robot: &BodyState, ground: f64) -> Row {
+    Row {
+        kind: ConstraintKind::RobotContact(k),
+        payload_linear: Vector3::zeros(),
+        payload_angular: Vector3::zeros(),
+        robot: k,
+        robot_linear: Vector3::z(),
+        gap: robot.position.z - team.robots[k].gear_height - ground,
+        velocity_term: 0.0,
+    }
+}
+
+/// Accelerations of the maximal-coordinate model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MaximalAccelerations {
+    /// ẍ_L in I, m/s².
+    pub payload_acceleration: Vector3<f64>,
+    /// Ω̇_L in L, rad/s².
+    pub payload_angular_acceleration: Vector3<f64>,
+    /// ẍ_k in I, m/s².
+    pub robot_accelerations: Vec<Vector3<f64>>,
+    /// Cable tensions T_k ≥ 0, N.
+    pub tensions: Vec<f64>,
+}
+
+/// Accelerations of the maximal-coordinate model with every cable at its length (`|g| ≤ 1e-9`
+/// m and not separating), no ground, and external forces `robot_forces[k]` on each robot
+/// (thrust and anything else, in I, N; gravity added here). The tensions solve the
+/// acceleration-level complementarity problem `g̈ ≥ 0 ⊥ T ≥ 0`, so a cable whose tension would be
+/// negative goes slack. Robots' attitudes do not matter: cables are tied at centres of mass.
+pub fn taut_accelerations_maximal(
+    team: &Team,
+    gravity: f64,
+    payload: &BodyState,
+    robots: &[RobotState],
+    robot_forces: &[Vector3<f64>],
+) -> Result<MaximalAccelerations> {
+    let n = team.len();
+    if robots.len() != n || robot_forces.len() != n {
+        return Err(Error::InvalidInput(format!(
+            "{} robot states and {} forces for a team of {n}",
+            robots.len(),
+            robot_forces.len()
+        )));
+    }
+    let inv = InverseMass::new(team)?;
+    let rows: Vec<Row> = (0..n)
+        .map(|k| cable_row(team, k, payload, &robots[k].body))
+        .collect();
+    if let Some(row) = rows.iter().find(|r| r.gap.abs() > 1e-9) {
+        return Err(Error::InvalidInput(format!(
+            "cable {:?} is not at its length (gap {:.3e} m)",
+            row.kind, row.gap
+        )));
+    }
+    // Free accelerations: gravity and the given forces; the payload's gyroscopic term.
+    let g = Vector3::z() * gravity;
+    let a_l = -g;
+    let j_l = &team.payload.inertia;
+    let w = &payload.angular_velocity;
+    let alpha_l = -(inv.payload_inertia * w.cross(&(j_l * w)));
+    let a_r: Vec<Vector3<f64>> = (0..n)
+        .map(|k| robot_forces[k] * inv.robot_mass[k] - g)
+        .collect();
+    // g̈_free = J A_free + J̇ V; K = J M⁻¹ Jᵀ.
+    let mut k_mat = vec![0.0; n * n];
+    let mut q = vec![0.0; n];
+    for (i, row) in rows.iter().enumerate() {
+        q[i] = row.payload_linear.dot(&a_l)
+            + row.payload_angular.dot(&alpha_l)
+            + row.robot_linear.dot(&a_r[row.robot])
+            + row.velocity_term;
+        for (j, other) in rows.iter().enumerate() {
+            k_mat[i * n + j] = inv.coupling(row, other);
+        }
+    }
+    let mut tension = vec![0.0; n];
+    let mut active = vec![true; n];
+    Lcp::with_capacity(n)
+        .solve(&k_mat, n, &q, &mut tension, &mut active)
+        .map_err(|e| Error::InvalidInput(format!("the tension problem has no solution: {e:?}")))?;
+    let mut payload_acceleration = a_l;
+    let mut payload_angular_acceleration = alpha_l;
+    let mut robot_accelerations = a_r;
+    for (row, t) in rows.iter().zip(&tension) {
+        payload_acceleration += row.payload_linear * (t * inv.payload_mass);
+        payload_angular_acceleration += inv.payload_inertia * row.payload_angular * *t;
+        robot_accelerations[row.robot] += row.robot_linear * (t * inv.robot_mass[row.robot]);
+    }
+    Ok(MaximalAccelerations {
+        payload_acceleration,
+        payload_angular_acceleration,
+        robot_accelerations,
+        tensions: tension,
+    })
+}
+
+impl From<LcpFailure> for Error {
+    fn from(failure: LcpFailure) -> Self {
+        Error::InvalidInput(format!("constraint solver failed: {failure:?}"))
+    }
+}

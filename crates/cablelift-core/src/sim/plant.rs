@@ -1,0 +1,399 @@
+//! The analytic plant: the maximal-coordinate model stepped at the physics rate.
+//!
+//! One step (semi-implicit Euler with a velocity-level constraint solve):
+//! 1. external forces at the start of the step (gravity, rotor thrust and moments, air drag in
+//!    the wind) give free velocities `V*`; rotor speeds then follow their commands;
+//! 2. every cable and contact that could close within the step becomes a row; the impulses
+//!    `Λ ≥ 0` solve `K Λ + J V* + (g + ½ dt² J̇V)/dt ≥ 0 ⊥ Λ ≥ 0`, i.e. no constraint ends the
+//!    step violated to second order. A cable that tautens while its ends separate is stopped
+//!    by this impulse (inelastic), cables that tauten together are solved together, and a
+//!    small drift is taken back in the next step, so length errors do not accumulate;
+//! 3. positions move with the new velocities, attitudes by the exponential map on SO(3);
+//!    each body's angular momentum in I is carried through the rotation unchanged, which makes
+//!    the gyroscopic term exact and keeps total angular momentum conserved when no external
+//!    torque acts.
+//!
+//! Cable tensions are the impulses over the step. Constraint impulses are internal, so linear
+//! and angular momentum are conserved to rounding without gravity, rotors, drag and ground.
+//! The ground is frictionless.
+
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::dynamics::lcp::Lcp;
+use crate::dynamics::maximal::{
+    cable_row, payload_contact_row, robot_contact_row, ConstraintKind, InverseMass, Row, NO_ROBOT,
+};
+use crate::dynamics::quadrotor::{rotor_step, rotor_wrench, speed_for_thrust};
+use crate::dynamics::{BodyState, RobotState, TeamState};
+use crate::error::{Error, Result};
+use crate::model::{Drag, Scenario};
+
+use super::wind::WindField;
+
+/// A constraint whose predicted gap at the end of the step is below this joins the step's
+/// problem, m. Rows that stay open get no impulse, so a generous margin costs only time.
+const SPECULATIVE_MARGIN: f64 = 1e-4;
+
+/// Relative diagonal regularisation of contact rows: four or more contact points on one flat
+/// payload are linearly dependent, which would make K singular.
+const CONTACT_REGULARIZATION: f64 = 1e-9;
+
+/// What a plant offers whatever its physics.
+pub trait Plant {
+    /// The scenario it simulates.
+    fn scenario(&self) -> &Scenario;
+    /// The state now.
+    fn state(&self) -> &TeamState;
+    /// Replaces the state (validated: sizes, finite numbers, unit quaternions).
+    fn set_state(&mut self, state: &TeamState) -> Result<()>;
+    /// Runs `steps` physics steps with the same rotor speed commands (rad/s, one row of four
+    /// per robot). On error the state is that before the call.
+    fn step(&mut self, commands: &[[f64; 4]], steps: usize) -> Result<()>;
+    /// Tension of each cable during the last step, N.
+    fn cable_tensions(&self) -> &[f64];
+    /// Whether each cable was taut (pulling) during the last step.
+    fn cable_taut(&self) -> &[bool];
+}
+
+/// Counters of the last call to [`Plant::step`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// Constraint rows solved in the last step.
+    pub rows: usize,
+    /// Pivots of the complementarity solver in the last step.
+    pub pivots: usize,
+}
+
+/// The analytic plant of the module documentation.
+#[derive(Debug, Clone)]
+pub struct AnalyticPlant {
+    scenario: Scenario,
+    dt: f64,
+    ground: Option<f64>,
+    inv: InverseMass,
+    rotor_decay: Vec<f64>,
+    state: TeamState,
+    backup: TeamState,
+    rng: Xoshiro256PlusPlus,
+    wind: WindField,
+    rows: Vec<Row>,
+    k: Vec<f64>,
+    q: Vec<f64>,
+    impulse: Vec<f64>,
+    active: Vec<bool>,
+    warm: Vec<bool>,
+    lcp: Lcp,
+    tensions: Vec<f64>,
+    taut: Vec<bool>,
+    report: StepReport,
+}
+
+impl AnalyticPlant {
+    /// The plant at the scenario's start: payload at rest on the ground at the origin with
+    /// L = I, each robot at rest `l_k − start_slack` above its attach point with its rotors
+    /// holding its own weight.
+    pub fn new(scenario: &Scenario) -> Result<Self> {
+        let team = &scenario.team;
+        let n = team.len();
+        let dt = scenario.physics_step();
+        let contacts = team.payload.contact_points.len();
+        let capacity = 2 * n + contacts;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(scenario.seed);
+        let wind = WindField::new(&scenario.wind, dt, &mut rng);
+        let state = Self::initial_state(scenario);
+        Ok(Self {
+            scenario: scenario.clone(),
+            dt,
+            ground: scenario.physics.ground.then(|| team.ground_height()),
+            inv: InverseMass::new(team)?,
+            rotor_decay: team
+                .robots
+                .iter()
+                .map(|r| (-dt / r.rotor.time_constant).exp())
+                .collect(),
+            backup: state.clone(),
+            state,
+            rng,
+            wind,
+            rows: Vec::with_capacity(capacity),
+            k: vec![0.0; capacity * capacity],
+            q: vec![0.0; capacity],
+            impulse: vec![0.0; capacity],
+            active: vec![false; capacity],
+            warm: vec![false; capacity],
+            lcp: Lcp::with_capacity(capacity),
+            tensions: vec![0.0; n],
+            taut: vec![false; n],
+            report: StepReport::default(),
+        })
+    }
+
+    /// The scenario's initial state (see [`AnalyticPlant::new`]).
+    #[must_use]
+    pub fn initial_state(scenario: &Scenario) -> TeamState {
+        let g = scenario.physics.gravity;
+        let robots = scenario
+            .team
+            .robots
+            .iter()
+            .map(|r| {
+                let height = r.cable_length - scenario.phases.start_slack;
+                RobotState {
+                    body: BodyState::at_rest(r.attach_point + Vector3::z() * height),
+                    rotor_speeds: [speed_for_thrust(&r.rotor, r.mass * g); 4],
+                }
+            })
+            .collect();
+        TeamState {
+            time: 0.0,
+            payload: BodyState::at_rest(Vector3::zeros()),
+            robots,
+        }
+    }
+
+    /// Counters of the last physics step.
+    #[must_use]
+    pub fn report(&self) -> StepReport {
+        self.report
+    }
+
+    /// Wind velocity now, m/s in I.
+    #[must_use]
+    pub fn wind_velocity(&self) -> Vector3<f64> {
+        self.wind.velocity()
+    }
+
+    fn check_commands(&self, commands: &[[f64; 4]]) -> Result<()> {
+        let n = self.scenario.team.len();
+        if commands.len() != n {
+            return Err(Error::InvalidInput(format!(
+                "rotor speed commands have {} rows, the team has {n} robots (shape (n, 4))",
+                commands.len()
+            )));
+        }
+        for (k, row) in commands.iter().enumerate() {
+            for (i, &w) in row.iter().enumerate() {
+                if !w.is_finite() || w < 0.0 {
+                    return Err(Error::InvalidInput(format!(
+                        "rotor speed command of robot {} rotor {i} is {w}: commands are finite \
+                         speeds ≥ 0 rad/s",
+                        k + 1
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The first body whose state is not finite, as an error.
+    fn check_finite(&self) -> Result<()> {
+        let bodies = std::iter::once(("payload".to_owned(), &self.state.payload)).chain(
+            self.state
+                .robots
+                .iter()
+                .enumerate()
+                .map(|(k, r)| (format!("robot {}", k + 1), &r.body)),
+        );
+        for (name, body) in bodies {
+            if let Some(quantity) = body.non_finite() {
+                return Err(Error::NonFinite {
+                    body: name,
+                    quantity,
+                    time: self.state.time,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Index of a constraint in the warm-start memory.
+    fn slot(&self, kind: ConstraintKind) -> usize {
+        let n = self.scenario.team.len();
+        match kind {
+            ConstraintKind::Cable(k) => k,
+            ConstraintKind::PayloadContact(i) => n + i,
+            ConstraintKind::RobotContact(k) => n + self.scenario.team.payload.contact_points.len() + k,
+        }
+    }
+
+    fn step_once(&mut self, commands: &[[f64; 4]]) -> Result<()> {
+        let dt = self.dt;
+        let team = &self.scenario.team;
+        let gravity = Vector3::z() * self.scenario.physics.gravity;
+        let wind = self.wind.velocity();
+        let drag = |d: &Drag, v: &Vector3<f64>| {
+            let rel = v - wind;
+            -rel * (d.linear + d.quadratic * rel.norm())
+        };
+
+        // 1. Free velocities.
+        let payload = &mut self.state.payload;
+        let f_drag = drag(&team.payload.drag, &payload.velocity);
+        payload.velocity += (f_drag * self.inv.payload_mass - gravity) * dt;
+        for (k, robot) in self.state.robots.iter_mut().enumerate() {
+            let spec = &team.robots[k];
+            let (thrust, moment) = rotor_wrench(spec, &robot.rotor_speeds);
+            let u = robot.body.orientation * Vector3::new(0.0, 0.0, thrust);
+            let f = u + drag(&spec.drag, &robot.body.velocity);
+            robot.body.velocity += (f * self.inv.robot_mass[k] - gravity) * dt;
+            robot.body.angular_velocity += self.inv.robot_inertia[k] * moment * dt;
+            rotor_step(&spec.rotor, &mut robot.rotor_speeds, &commands[k], self.rotor_decay[k]);
+        }
+
+        // 2. Rows that could close within the step, and their impulses.
+        self.rows.clear();
+        let include = |row: &Row, state: &TeamState| {
+            row.gap + dt * row.rate(&state.payload, &state.robots) + 0.5 * dt * dt * row.velocity_term
+                <= SPECULATIVE_MARGIN
+        };
+        for k in 0..team.len() {
+            let row = cable_row(team, k, &self.state.payload, &self.state.robots[k].body);
+            if include(&row, &self.state) {
+                self.rows.push(row);
+            }
+        }
+        if let Some(ground) = self.ground {
+            for i in 0..team.payload.contact_points.len() {
+                let row = payload_contact_row(team, i, &self.state.payload, ground);
+                if include(&row, &self.state) {
+                    self.rows.push(row);
+                }
+            }
+            for k in 0..team.len() {
+                let row = robot_contact_row(team, k, &self.state.robots[k].body, ground);
+                if include(&row, &self.state) {
+                    self.rows.push(row);
+                }
+            }
+        }
+        let m = self.rows.len();
+        for i in 0..m {
+            let row = &self.rows[i];
+            self.q[i] = row.rate(&self.state.payload, &self.state.robots)
+                + (row.gap + 0.5 * dt * dt * row.velocity_term) / dt;
+            for j in 0..m {
+                self.k[i * m + j] = self.inv.coupling(row, &self.rows[j]);
+            }
+            if !matches!(row.kind, ConstraintKind::Cable(_)) {
+                self.k[i * m + i] *= 1.0 + CONTACT_REGULARIZATION;
+            }
+        }
+        for i in 0..m {
+            self.active[i] = self.warm[self.slot(self.rows[i].kind)];
+        }
+        self.warm.fill(false);
+        let pivots = self
+            .lcp
+            .solve(&self.k, m, &self.q, &mut self.impulse, &mut self.active)?;
+        self.report = StepReport { rows: m, pivots };
+
+        // Apply the impulses.
+        self.tensions.fill(0.0);
+        self.taut.fill(false);
+        for i in 0..m {
+            let row = self.rows[i];
+            let lambda = self.impulse[i];
+            let slot = self.slot(row.kind);
+            self.warm[slot] = self.active[i];
+            if lambda == 0.0 {
+                continue;
+            }
+            let payload = &mut self.state.payload;
+            payload.velocity += row.payload_linear * (lambda * self.inv.payload_mass);
+            payload.angular_velocity += self.inv.payload_inertia * row.payload_angular * lambda;
+            if row.robot != NO_ROBOT {
+                self.state.robots[row.robot].body.velocity +=
+                    row.robot_linear * (lambda * self.inv.robot_mass[row.robot]);
+            }
+            if let ConstraintKind::Cable(k) = row.kind {
+                self.tensions[k] = lambda / dt;
+                self.taut[k] = true;
+            }
+        }
+
+        // 3. Positions and attitudes.
+        advance(&mut self.state.payload, &team.payload.inertia, &self.inv.payload_inertia, dt);
+        for (k, robot) in self.state.robots.iter_mut().enumerate() {
+            advance(&mut robot.body, &team.robots[k].inertia, &self.inv.robot_inertia[k], dt);
+        }
+        self.state.time += dt;
+        self.wind.step(&mut self.rng);
+        Ok(())
+    }
+}
+
+/// `x += dt v`, `R ← R exp(dt Ω)`, and Ω re-expressed so that `R J Ω` (the angular momentum in
+/// I) is unchanged by the rotation: `J Ω⁺ = Qᵀ J Ω` with `Q = exp(dt Ω)`.
+#[inline]
+fn advance(body: &mut BodyState, inertia: &Matrix3<f64>, inv_inertia: &Matrix3<f64>, dt: f64) {
+    body.position += body.velocity * dt;
+    let q = UnitQuaternion::from_scaled_axis(body.angular_velocity * dt);
+    let momentum_body = inertia * body.angular_velocity;
+    body.angular_velocity = inv_inertia * (q.inverse() * momentum_body);
+    body.orientation = UnitQuaternion::new_normalize((body.orientation * q).into_inner());
+}
+
+impl Plant for AnalyticPlant {
+    fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    fn state(&self) -> &TeamState {
+        &self.state
+    }
+
+    fn set_state(&mut self, state: &TeamState) -> Result<()> {
+        let n = self.scenario.team.len();
+        if state.robots.len() != n {
+            return Err(Error::InvalidInput(format!(
+                "a state of {} robots for a team of {n}",
+                state.robots.len()
+            )));
+        }
+        let bodies = std::iter::once(("payload".to_owned(), &state.payload))
+            .chain(state.robots.iter().enumerate().map(|(k, r)| (format!("robot {}", k + 1), &r.body)));
+        for (name, body) in bodies {
+            if let Some(quantity) = body.non_finite() {
+                return Err(Error::InvalidInput(format!("the {quantity} of the {name} is not finite")));
+            }
+        }
+        if !state.time.is_finite() {
+            return Err(Error::InvalidInput("the time is not finite".into()));
+        }
+        for (k, r) in state.robots.iter().enumerate() {
+            if r.rotor_speeds.iter().any(|w| !w.is_finite() || *w < 0.0) {
+                return Err(Error::InvalidInput(format!(
+                    "rotor speeds of robot {} must be finite and ≥ 0, got {:?}",
+                    k + 1,
+                    r.rotor_speeds
+                )));
+            }
+        }
+        self.state.clone_from(state);
+        self.warm.fill(false);
+        Ok(())
+    }
+
+    fn step(&mut self, commands: &[[f64; 4]], steps: usize) -> Result<()> {
+        self.check_commands(commands)?;
+        self.backup.clone_from(&self.state);
+        for _ in 0..steps {
+            let result = self.step_once(commands).and_then(|()| self.check_finite());
+            if let Err(e) = result {
+                self.state.clone_from(&self.backup);
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    fn cable_tensions(&self) -> &[f64] {
+        &self.tensions
+    }
+
+    fn cable_taut(&self) -> &[bool] {
+        &self.taut
+    }
+}
