@@ -56,7 +56,8 @@ fn maximal_omega_dot(
             }
         })
         .collect();
-    let acc = taut_accelerations_maximal(&s.team, s.physics.gravity, &payload, &robots, thrust).unwrap();
+    let acc =
+        taut_accelerations_maximal(&s.team, s.physics.gravity, &payload, &robots, thrust).unwrap();
     let omega_dot = s
         .team
         .robots
@@ -174,23 +175,57 @@ fn both_formulations_reproduce_the_reference_vectors() {
         let omega: Vec<_> = case.omega.iter().map(|v| Vector3::from(*v)).collect();
         let thrust: Vec<_> = case.thrusts.iter().map(|v| Vector3::from(*v)).collect();
         let mut omega_dot = vec![Vector3::zeros(); 3];
-        let reduced = taut_accelerations(&s.team, 9.81, &r_l, &omega_l, &xi, &omega, &thrust,
-                                         &mut omega_dot).unwrap();
+        let reduced = taut_accelerations(
+            &s.team,
+            9.81,
+            &r_l,
+            &omega_l,
+            &xi,
+            &omega,
+            &thrust,
+            &mut omega_dot,
+        )
+        .unwrap();
         let expected_acc = Vector3::from(case.x_L_ddot);
         let expected_alpha = Vector3::from(case.Omega_L_dot);
-        assert!(close(&reduced.payload_acceleration, &expected_acc, expected_acc.norm()));
-        assert!(close(&reduced.payload_angular_acceleration, &expected_alpha, expected_alpha.norm()));
+        assert!(close(
+            &reduced.payload_acceleration,
+            &expected_acc,
+            expected_acc.norm()
+        ));
+        assert!(close(
+            &reduced.payload_angular_acceleration,
+            &expected_alpha,
+            expected_alpha.norm()
+        ));
         for k in 0..3 {
             let e = Vector3::from(case.omega_dot[k]);
-            assert!(close(&omega_dot[k], &e, e.norm()), "{} vs {e}", omega_dot[k]);
+            assert!(
+                close(&omega_dot[k], &e, e.norm()),
+                "{} vs {e}",
+                omega_dot[k]
+            );
         }
         let mut tension = vec![0.0; 3];
-        cable_tensions(&s.team, 9.81, &r_l, &omega_l, &xi, &omega, &thrust, &reduced,
-                       &mut tension);
+        cable_tensions(
+            &s.team,
+            9.81,
+            &r_l,
+            &omega_l,
+            &xi,
+            &omega,
+            &thrust,
+            &reduced,
+            &mut tension,
+        );
         let (full, full_omega_dot, _) = maximal_omega_dot(&s, &r_l, &omega_l, &xi, &omega, &thrust);
         if tension.iter().all(|&t| t > 0.0) {
             taut_cases += 1;
-            assert!(close(&full.payload_acceleration, &expected_acc, expected_acc.norm()));
+            assert!(close(
+                &full.payload_acceleration,
+                &expected_acc,
+                expected_acc.norm()
+            ));
             for k in 0..3 {
                 let e = Vector3::from(case.omega_dot[k]);
                 assert!(close(&full_omega_dot[k], &e, e.norm()));
@@ -198,5 +233,8 @@ fn both_formulations_reproduce_the_reference_vectors() {
         }
     }
     // Where the reference state would slacken a cable, the maximal model rightly differs.
-    assert!(taut_cases >= 10, "only {taut_cases} of 20 reference cases are taut");
+    assert!(
+        taut_cases >= 10,
+        "only {taut_cases} of 20 reference cases are taut"
+    );
 }

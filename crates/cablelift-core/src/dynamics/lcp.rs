@@ -190,7 +190,8 @@ mod tests {
         let mut x = [0.0; 2];
         let mut active = [false; 2];
         let mut lcp = Lcp::with_capacity(2);
-        lcp.solve(&k, 2, &[-3.0, -3.0], &mut x, &mut active).unwrap();
+        lcp.solve(&k, 2, &[-3.0, -3.0], &mut x, &mut active)
+            .unwrap();
         assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 1.0).abs() < 1e-15);
         assert_eq!(active, [true, true]);
         // q = [−3, 3]: the second would be negative, so x = [1.5, 0], w_2 = 4.5.

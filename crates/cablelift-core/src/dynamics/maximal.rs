@@ -44,14 +44,15 @@ impl BodyState {
     /// Whether every number is finite; else which quantity is not.
     #[must_use]
     pub fn non_finite(&self) -> Option<&'static str> {
-        if !self.position.iter().all(|v| v.is_finite()) {
-            Some("position")
-        } else if !self.velocity.iter().all(|v| v.is_finite()) {
+        // Rates first: a blow-up starts in a rate and reaches the pose in the same step.
+        if !self.velocity.iter().all(|v| v.is_finite()) {
             Some("velocity")
-        } else if !self.orientation.coords.iter().all(|v| v.is_finite()) {
-            Some("orientation")
         } else if !self.angular_velocity.iter().all(|v| v.is_finite()) {
             Some("angular velocity")
+        } else if !self.position.iter().all(|v| v.is_finite()) {
+            Some("position")
+        } else if !self.orientation.coords.iter().all(|v| v.is_finite()) {
+            Some("orientation")
         } else {
             None
         }
@@ -138,7 +139,11 @@ impl InverseMass {
             payload_mass: 1.0 / team.payload.mass,
             payload_inertia: invert(&team.payload.inertia)?,
             robot_mass: team.robots.iter().map(|r| 1.0 / r.mass).collect(),
-            robot_inertia: team.robots.iter().map(|r| invert(&r.inertia)).collect::<Result<_>>()?,
+            robot_inertia: team
+                .robots
+                .iter()
+                .map(|r| invert(&r.inertia))
+                .collect::<Result<_>>()?,
         })
     }
 
@@ -146,7 +151,8 @@ impl InverseMass {
     #[inline]
     pub fn coupling(&self, a: &Row, b: &Row) -> f64 {
         let mut v = self.payload_mass * a.payload_linear.dot(&b.payload_linear)
-            + a.payload_angular.dot(&(self.payload_inertia * b.payload_angular));
+            + a.payload_angular
+                .dot(&(self.payload_inertia * b.payload_angular));
         if a.robot != NO_ROBOT && a.robot == b.robot {
             v += self.robot_mass[a.robot] * a.robot_linear.dot(&b.robot_linear);
         }

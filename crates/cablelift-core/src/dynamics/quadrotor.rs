@@ -32,7 +32,10 @@ pub fn rotor_wrench(robot: &Robot, speeds: &[f64; 4]) -> (f64, Vector3<f64>) {
     // x_i = a·[+, −, −, +], y_i = a·[+, +, −, −]; M = Σ r_i × f_i e3 + Σ s_i k_m ω_i² e3.
     let mx = a * (f[0] + f[1] - f[2] - f[3]);
     let my = -a * (f[0] - f[1] - f[2] + f[3]);
-    let mz = km * (0..4).map(|i| YAW_SIGN[i] * speeds[i] * speeds[i]).sum::<f64>();
+    let mz = km
+        * (0..4)
+            .map(|i| YAW_SIGN[i] * speeds[i] * speeds[i])
+            .sum::<f64>();
     (thrust, Vector3::new(mx, my, mz))
 }
 
@@ -104,7 +107,8 @@ mod tests {
         }
         // After one time constant: 1 − e⁻¹ of the way from speed_min to speed_max.
         let expected = rotor.speed_max
-            - (rotor.speed_max - rotor.speed_min) * (-(steps as f64) * dt / rotor.time_constant).exp();
+            - (rotor.speed_max - rotor.speed_min)
+                * (-(steps as f64) * dt / rotor.time_constant).exp();
         assert_relative_eq!(speeds[0], expected, epsilon = 1e-9);
         for _ in 0..10_000 {
             rotor_step(&rotor, &mut speeds, &command, decay);

@@ -87,9 +87,16 @@ pub fn taut_accelerations(
     let y1: Vector3<f64> = y.fixed_rows::<3>(0).into();
     let payload_angular_acceleration: Vector3<f64> = y.fixed_rows::<3>(3).into();
     for (k, robot) in team.robots.iter().enumerate() {
-        let a_k = attach_acceleration(r, &robot.attach_point, omega_l, &y1, &payload_angular_acceleration);
+        let a_k = attach_acceleration(
+            r,
+            &robot.attach_point,
+            omega_l,
+            &y1,
+            &payload_angular_acceleration,
+        );
         // (4) m_k l_k ω̇_k = ξ̂_k (m_k a_k − u_k)
-        omega_dot[k] = xi[k].cross(&(a_k * robot.mass - thrust[k])) / (robot.mass * robot.cable_length);
+        omega_dot[k] =
+            xi[k].cross(&(a_k * robot.mass - thrust[k])) / (robot.mass * robot.cable_length);
     }
     Ok(TautAccelerations {
         payload_acceleration: y1 - Vector3::z() * gravity,

@@ -55,7 +55,12 @@ impl Scenario {
                 ))
             }
             Some(points) => points.iter().map(|p| Vector3::from(*p)).collect(),
-            None => spec.team.robots.iter().map(|r| Vector3::from(r.attach_point)).collect(),
+            None => spec
+                .team
+                .robots
+                .iter()
+                .map(|r| Vector3::from(r.attach_point))
+                .collect(),
         };
         let payload = Payload {
             mass: check.positive("payload.mass", spec.payload.mass)?,
@@ -449,7 +454,11 @@ impl Checker<'_> {
 
     fn phases(&self, phases: &Phases, team: &Team) -> Result<()> {
         self.at_least("phases.start_slack", phases.start_slack, 0.0)?;
-        let shortest = team.robots.iter().map(|r| r.cable_length).fold(f64::INFINITY, f64::min);
+        let shortest = team
+            .robots
+            .iter()
+            .map(|r| r.cable_length)
+            .fold(f64::INFINITY, f64::min);
         if phases.start_slack >= shortest {
             return Err(self.model(
                 "phases.start_slack",

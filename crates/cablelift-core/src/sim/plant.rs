@@ -36,6 +36,11 @@ use super::wind::WindField;
 /// problem, m. Rows that stay open get no impulse, so a generous margin costs only time.
 const SPECULATIVE_MARGIN: f64 = 1e-4;
 
+/// Largest speed at which a violated constraint is pushed back, m/s. Drift in flight is of the
+/// order of 1e-9 m and is taken back in one step; a state set with a cable far beyond its
+/// length is brought back gradually instead of with an impulse that would throw the bodies.
+const MAX_CORRECTION_SPEED: f64 = 0.05;
+
 /// Relative diagonal regularisation of contact rows: four or more contact points on one flat
 /// payload are linearly dependent, which would make K singular.
 const CONTACT_REGULARIZATION: f64 = 1e-9;
@@ -214,7 +219,9 @@ impl AnalyticPlant {
         match kind {
             ConstraintKind::Cable(k) => k,
             ConstraintKind::PayloadContact(i) => n + i,
-            ConstraintKind::RobotContact(k) => n + self.scenario.team.payload.contact_points.len() + k,
+            ConstraintKind::RobotContact(k) => {
+                n + self.scenario.team.payload.contact_points.len() + k
+            }
         }
     }
 
@@ -239,13 +246,20 @@ impl AnalyticPlant {
             let f = u + drag(&spec.drag, &robot.body.velocity);
             robot.body.velocity += (f * self.inv.robot_mass[k] - gravity) * dt;
             robot.body.angular_velocity += self.inv.robot_inertia[k] * moment * dt;
-            rotor_step(&spec.rotor, &mut robot.rotor_speeds, &commands[k], self.rotor_decay[k]);
+            rotor_step(
+                &spec.rotor,
+                &mut robot.rotor_speeds,
+                &commands[k],
+                self.rotor_decay[k],
+            );
         }
 
         // 2. Rows that could close within the step, and their impulses.
         self.rows.clear();
         let include = |row: &Row, state: &TeamState| {
-            row.gap + dt * row.rate(&state.payload, &state.robots) + 0.5 * dt * dt * row.velocity_term
+            row.gap
+                + dt * row.rate(&state.payload, &state.robots)
+                + 0.5 * dt * dt * row.velocity_term
                 <= SPECULATIVE_MARGIN
         };
         for k in 0..team.len() {
@@ -271,8 +285,9 @@ impl AnalyticPlant {
         let m = self.rows.len();
         for i in 0..m {
             let row = &self.rows[i];
+            let predicted_gap = row.gap + 0.5 * dt * dt * row.velocity_term;
             self.q[i] = row.rate(&self.state.payload, &self.state.robots)
-                + (row.gap + 0.5 * dt * dt * row.velocity_term) / dt;
+                + (predicted_gap / dt).max(-MAX_CORRECTION_SPEED);
             for j in 0..m {
                 self.k[i * m + j] = self.inv.coupling(row, &self.rows[j]);
             }
@@ -314,9 +329,19 @@ impl AnalyticPlant {
         }
 
         // 3. Positions and attitudes.
-        advance(&mut self.state.payload, &team.payload.inertia, &self.inv.payload_inertia, dt);
+        advance(
+            &mut self.state.payload,
+            &team.payload.inertia,
+            &self.inv.payload_inertia,
+            dt,
+        );
         for (k, robot) in self.state.robots.iter_mut().enumerate() {
-            advance(&mut robot.body, &team.robots[k].inertia, &self.inv.robot_inertia[k], dt);
+            advance(
+                &mut robot.body,
+                &team.robots[k].inertia,
+                &self.inv.robot_inertia[k],
+                dt,
+            );
         }
         self.state.time += dt;
         self.wind.step(&mut self.rng);
@@ -352,11 +377,18 @@ impl Plant for AnalyticPlant {
                 state.robots.len()
             )));
         }
-        let bodies = std::iter::once(("payload".to_owned(), &state.payload))
-            .chain(state.robots.iter().enumerate().map(|(k, r)| (format!("robot {}", k + 1), &r.body)));
+        let bodies = std::iter::once(("payload".to_owned(), &state.payload)).chain(
+            state
+                .robots
+                .iter()
+                .enumerate()
+                .map(|(k, r)| (format!("robot {}", k + 1), &r.body)),
+        );
         for (name, body) in bodies {
             if let Some(quantity) = body.non_finite() {
-                return Err(Error::InvalidInput(format!("the {quantity} of the {name} is not finite")));
+                return Err(Error::InvalidInput(format!(
+                    "the {quantity} of the {name} is not finite"
+                )));
             }
         }
         if !state.time.is_finite() {

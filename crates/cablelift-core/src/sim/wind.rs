@@ -89,6 +89,9 @@ mod tests {
         assert!((var - 0.25).abs() < 0.03 * 0.25, "variance {var}");
         // Autocorrelation after one time constant: e⁻¹.
         let rho = lag_sum / (n - lag) as f64 / var;
-        assert!((rho - (-1.0f64).exp()).abs() < 0.03, "autocorrelation {rho}");
+        assert!(
+            (rho - (-1.0f64).exp()).abs() < 0.03,
+            "autocorrelation {rho}"
+        );
     }
 }

@@ -1,0 +1,570 @@
+//! The analytic plant: conservation laws, slack and taut cables, ground, determinism.
+
+mod common;
+
+use cablelift_core::dynamics::quadrotor::{rotor_wrench, speed_for_thrust};
+use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
+use cablelift_core::model::Scenario;
+use cablelift_core::sim::{AnalyticPlant, Plant};
+use cablelift_core::Error;
+use nalgebra::{UnitQuaternion, Vector3};
+
+const NO_DRAG: [(&str, &str); 2] = [
+    ("payload.drag", "{ linear = 0.0, quadratic = 0.0 }"),
+    ("team.airframe.drag", "{ linear = 0.0, quadratic = 0.0 }"),
+];
+
+fn scenario(extra: &[(&str, &str)]) -> Scenario {
+    let mut all: Vec<(&str, &str)> = NO_DRAG.to_vec();
+    all.extend_from_slice(extra);
+    common::circle(&all)
+}
+
+/// Total mechanical energy: kinetic (translation and rotation) plus gravitational, J.
+fn energy(s: &Scenario, state: &TeamState) -> f64 {
+    let g = s.physics.gravity;
+    let body = |m: f64, j: &nalgebra::Matrix3<f64>, b: &BodyState| {
+        0.5 * m * b.velocity.norm_squared()
+            + 0.5 * b.angular_velocity.dot(&(j * b.angular_velocity))
+            + m * g * b.position.z
+    };
+    let team = &s.team;
+    body(team.payload.mass, &team.payload.inertia, &state.payload)
+        + state
+            .robots
+            .iter()
+            .zip(&team.robots)
+            .map(|(r, spec)| body(spec.mass, &spec.inertia, &r.body))
+            .sum::<f64>()
+}
+
+/// Linear momentum and angular momentum about the origin, in I.
+fn momentum(s: &Scenario, state: &TeamState) -> (Vector3<f64>, Vector3<f64>) {
+    let team = &s.team;
+    let mut bodies = vec![(team.payload.mass, team.payload.inertia, state.payload)];
+    for (r, spec) in state.robots.iter().zip(&team.robots) {
+        bodies.push((spec.mass, spec.inertia, r.body));
+    }
+    let mut p = Vector3::zeros();
+    let mut l = Vector3::zeros();
+    for (m, j, b) in bodies {
+        p += b.velocity * m;
+        l += b.position.cross(&(b.velocity * m)) + b.orientation * (j * b.angular_velocity);
+    }
+    (p, l)
+}
+
+/// Distance from each robot to its attach point minus the cable length, m.
+fn length_errors(s: &Scenario, state: &TeamState) -> Vec<f64> {
+    s.team
+        .robots
+        .iter()
+        .zip(&state.robots)
+        .map(|(spec, r)| {
+            let attach = state.payload.position + state.payload.orientation * spec.attach_point;
+            (attach - r.body.position).norm() - spec.cable_length
+        })
+        .collect()
+}
+
+/// A taut team in the air: payload at `height`, each robot on its cable along `xi[k]`, with
+/// the given payload velocity and body rate and each robot moving with its attach point plus a
+/// swing `ξ̇_k = swing[k] × ξ_k` (so the cables start at their lengths and not separating).
+#[allow(clippy::too_many_arguments)]
+fn taut_state(
+    s: &Scenario,
+    height: f64,
+    attitude: UnitQuaternion<f64>,
+    xi: &[Vector3<f64>],
+    payload_velocity: Vector3<f64>,
+    payload_rate: Vector3<f64>,
+    swing: &[Vector3<f64>],
+    rotor_speeds: &[[f64; 4]],
+) -> TeamState {
+    let payload = BodyState {
+        position: Vector3::new(0.0, 0.0, height),
+        velocity: payload_velocity,
+        orientation: attitude,
+        angular_velocity: payload_rate,
+    };
+    let robots = s
+        .team
+        .robots
+        .iter()
+        .enumerate()
+        .map(|(k, spec)| {
+            let r = payload.orientation.to_rotation_matrix();
+            let attach = payload.position + r * spec.attach_point;
+            let attach_velocity = payload.velocity + r * payload_rate.cross(&spec.attach_point);
+            let xi_k = xi[k].normalize();
+            let xi_dot = swing[k].cross(&xi_k);
+            RobotState {
+                body: BodyState {
+                    position: attach - xi_k * spec.cable_length,
+                    velocity: attach_velocity - xi_dot * spec.cable_length,
+                    orientation: UnitQuaternion::identity(),
+                    angular_velocity: Vector3::new(0.01, -0.005 * k as f64, 0.02),
+                },
+                rotor_speeds: rotor_speeds[k],
+            }
+        })
+        .collect();
+    TeamState {
+        time: 0.0,
+        payload,
+        robots,
+    }
+}
+
+fn outward_cables(s: &Scenario, tilt: f64) -> Vec<Vector3<f64>> {
+    s.team
+        .robots
+        .iter()
+        .map(|r| Vector3::new(-r.attach_point.x * tilt, -r.attach_point.y * tilt, -1.0).normalize())
+        .collect()
+}
+
+#[test]
+fn a_spinning_swinging_team_conserves_momentum() {
+    // No gravity, drag, ground or rotor thrust: only the cables act, and they act internally.
+    let s = scenario(&[
+        ("physics.gravity", "0.0"),
+        ("physics.ground", "false"),
+        ("team.airframe.rotor.speed_min", "0.0"),
+    ]);
+    let xi = outward_cables(&s, 1.5);
+    let swing = [
+        Vector3::new(0.5, -0.2, 0.0),
+        Vector3::new(-0.3, 0.4, 0.1),
+        Vector3::new(0.2, 0.3, -0.2),
+    ];
+    let attitude = UnitQuaternion::from_euler_angles(0.05, -0.03, 0.2);
+    let state = taut_state(
+        &s,
+        1.0,
+        attitude,
+        &xi,
+        Vector3::new(0.2, -0.1, 0.3),
+        Vector3::new(0.4, -0.3, 1.5),
+        &swing,
+        &[[0.0; 4]; 3],
+    );
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    plant.set_state(&state).unwrap();
+    let (p0, l0) = momentum(&s, plant.state());
+    let (mut taut_steps, mut slack_steps) = (0, 0);
+    for _ in 0..10_000 {
+        plant.step(&[[0.0; 4]; 3], 1).unwrap();
+        for &t in plant.cable_taut() {
+            if t {
+                taut_steps += 1
+            } else {
+                slack_steps += 1
+            }
+        }
+    }
+    let (p1, l1) = momentum(&s, plant.state());
+    // Each step adds rounding of a few ulp of the momenta; 10⁴ steps stay below 1e-11 of scale.
+    let p_scale = 1.0;
+    let l_scale = l0.norm();
+    assert!(
+        (p1 - p0).norm() < 1e-11 * p_scale,
+        "linear momentum drifted by {:e}",
+        (p1 - p0).norm()
+    );
+    assert!(
+        (l1 - l0).norm() < 1e-11 * l_scale,
+        "angular momentum drifted by {:e}",
+        (l1 - l0).norm()
+    );
+    // The motion exercised both states of the cables, and impulses at each tautening.
+    assert!(
+        taut_steps > 1000 && slack_steps > 0,
+        "taut {taut_steps}, slack {slack_steps}"
+    );
+}
+
+/// Runs the hovering, rocking team for `seconds` at physics step `dt`, returning the largest
+/// |E(t) − E(0) − W(t)| with W the rotor work, and the bound `dt Σ_b max|F_b| max|v_b|` (see
+/// the test below).
+fn energy_balance(dt: f64, seconds: f64) -> (f64, f64, usize) {
+    let rate = format!("{}", 1.0 / dt);
+    let s = scenario(&[
+        ("physics.ground", "false"),
+        ("rates.physics", &rate),
+        ("rates.control", &rate),
+        ("rates.imu", &rate),
+        ("team.airframe.camera.rate", &rate),
+    ]);
+    let g = s.physics.gravity;
+    let hover: Vec<f64> = s
+        .team
+        .robots
+        .iter()
+        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
+        .collect();
+    let speeds: Vec<[f64; 4]> = hover.iter().map(|&w| [w; 4]).collect();
+    let xi = outward_cables(&s, 0.0);
+    let swing = [
+        Vector3::new(0.1, 0.0, 0.0),
+        Vector3::new(0.0, 0.1, 0.0),
+        Vector3::new(-0.05, 0.05, 0.0),
+    ];
+    let state = taut_state(
+        &s,
+        1.0,
+        UnitQuaternion::identity(),
+        &xi,
+        Vector3::new(0.05, 0.0, 0.0),
+        Vector3::new(0.02, 0.0, 0.05),
+        &swing,
+        &speeds,
+    );
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    plant.set_state(&state).unwrap();
+    let e0 = energy(&s, plant.state());
+    let (mut work, mut worst) = (0.0, 0.0f64);
+    let mut max_force = vec![0.0f64; 4];
+    let mut max_speed = vec![0.0f64; 4];
+    let steps = (seconds / dt).round() as usize;
+    let mut slack_steps = 0;
+    for i in 0..steps {
+        let t = i as f64 * dt;
+        // Rock each robot: ±1.5 % on opposite rotor pairs, at 0.7 Hz, out of phase.
+        let commands: Vec<[f64; 4]> = (0..3)
+            .map(|k| {
+                let a = 0.015 * (2.0 * std::f64::consts::PI * 0.7 * t + k as f64).sin();
+                let w = hover[k];
+                [w * (1.0 + a), w * (1.0 - a), w * (1.0 + a), w * (1.0 - a)]
+            })
+            .collect();
+        let before = plant.state().clone();
+        plant.step(&commands, 1).unwrap();
+        let after = plant.state();
+        slack_steps += plant.cable_taut().iter().filter(|t| !**t).count();
+        for k in 0..3 {
+            let spec = &s.team.robots[k];
+            let (b, a) = (&before.robots[k], &after.robots[k]);
+            let (thrust, moment) = rotor_wrench(spec, &b.rotor_speeds);
+            let u = b.body.orientation * Vector3::new(0.0, 0.0, thrust);
+            // The scheme's own work: force times the mean of the velocities across the step.
+            work += dt
+                * (u.dot(&(b.body.velocity + a.body.velocity)) * 0.5
+                    + moment.dot(&(b.body.angular_velocity + a.body.angular_velocity)) * 0.5);
+            max_force[k + 1] =
+                max_force[k + 1].max((u - Vector3::z() * spec.mass * g).norm() + moment.norm());
+            max_speed[k + 1] =
+                max_speed[k + 1].max(a.body.velocity.norm() + a.body.angular_velocity.norm());
+        }
+        max_force[0] =
+            max_force[0].max(s.team.payload.mass * g + plant.cable_tensions().iter().sum::<f64>());
+        max_speed[0] =
+            max_speed[0].max(after.payload.velocity.norm() + after.payload.angular_velocity.norm());
+        worst = worst.max((energy(&s, after) - e0 - work).abs());
+    }
+    let bound = dt
+        * max_force
+            .iter()
+            .zip(&max_speed)
+            .map(|(f, v)| f * v)
+            .sum::<f64>();
+    (worst, bound, slack_steps)
+}
+
+#[test]
+fn energy_changes_by_the_rotor_work_to_first_order_in_the_step() {
+    // Semi-implicit Euler changes the energy of a body under force F by dt F·(v + v⁺)/2 plus a
+    // residual ½ dt F·Δv per step; summed, the residuals telescope to at most dt max|F| max|v|
+    // per body (forces, moments and rates alike), and halving dt halves the error.
+    let (err_1ms, bound_1ms, slack_1ms) = energy_balance(1e-3, 10.0);
+    let (err_half, _, slack_half) = energy_balance(5e-4, 10.0);
+    assert_eq!(
+        (slack_1ms, slack_half),
+        (0, 0),
+        "no tautening event: every cable stays taut"
+    );
+    assert!(
+        err_1ms <= bound_1ms,
+        "|ΔE − W| = {err_1ms:e} J exceeds the bound {bound_1ms:e} J"
+    );
+    let ratio = err_1ms / err_half;
+    assert!(
+        (1.6..2.5).contains(&ratio),
+        "first order: halving dt should halve the error, ratio {ratio}"
+    );
+    eprintln!("energy balance over 10 s: |ΔE − W| = {err_1ms:.3e} J at 1 ms (bound {bound_1ms:.3e} J), {err_half:.3e} J at 0.5 ms");
+}
+
+#[test]
+fn a_robot_on_a_slack_cable_flies_freely_and_the_payload_does_not_feel_it() {
+    let s = scenario(&[("physics.ground", "false")]);
+    let g = s.physics.gravity;
+    let hover: Vec<f64> = s
+        .team
+        .robots
+        .iter()
+        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
+        .collect();
+    let speeds: Vec<[f64; 4]> = hover.iter().map(|&w| [w; 4]).collect();
+    let swing = [Vector3::zeros(); 3];
+    let mut state = taut_state(
+        &s,
+        1.0,
+        UnitQuaternion::identity(),
+        &outward_cables(&s, 0.0),
+        Vector3::zeros(),
+        Vector3::zeros(),
+        &swing,
+        &speeds,
+    );
+    // Robot 3 is 15 cm closer to its attach point than its cable is long.
+    state.robots[2].body.position.z -= 0.15;
+    let run = |commands_3: [f64; 4]| {
+        let mut plant = AnalyticPlant::new(&s).unwrap();
+        plant.set_state(&state).unwrap();
+        let mut commands = speeds.clone();
+        commands[2] = commands_3;
+        let mut states = Vec::new();
+        for _ in 0..100 {
+            let before = plant.state().robots[2];
+            plant.step(&commands, 1).unwrap();
+            assert!(!plant.cable_taut()[2]);
+            assert_eq!(plant.cable_tensions()[2], 0.0);
+            // Free flight: Δv = dt (u/m − g e3), exactly what thrust and gravity give.
+            let (thrust, _) = rotor_wrench(&s.team.robots[2], &before.rotor_speeds);
+            let u = before.body.orientation * Vector3::new(0.0, 0.0, thrust);
+            let expected = before.body.velocity
+                + (u / s.team.robots[2].mass - Vector3::z() * g) * s.physics_step();
+            assert!((plant.state().robots[2].body.velocity - expected).norm() < 1e-14);
+            states.push(plant.state().payload);
+        }
+        states
+    };
+    // Whatever robot 3 does on its slack cable, the payload moves the same, bit for bit.
+    let a = run([1200.0, 1250.0, 1200.0, 1250.0]);
+    let b = run([900.0, 900.0, 950.0, 950.0]);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn tensions_are_never_negative_and_only_taut_cables_pull() {
+    let s = common::circle(&[]);
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    let w_max = s.team.robots[0].rotor.speed_max;
+    let (mut taut, mut slack) = (0, 0);
+    // Take off hard, then cut and restore thrust: cables tauten, slacken and tauten again.
+    for i in 0..3000 {
+        let phase = (i / 300) % 3;
+        let w = match phase {
+            0 => 0.95 * w_max,
+            1 => 0.5 * w_max,
+            _ => 0.9 * w_max,
+        };
+        plant.step(&[[w; 4]; 3], 1).unwrap();
+        for (t, &is_taut) in plant.cable_tensions().iter().zip(plant.cable_taut()) {
+            assert!(*t >= 0.0, "negative tension {t}");
+            assert_eq!(*t > 0.0, is_taut);
+            if is_taut {
+                taut += 1
+            } else {
+                slack += 1
+            }
+        }
+    }
+    assert!(taut > 1000 && slack > 1000, "taut {taut}, slack {slack}");
+}
+
+#[test]
+fn a_dropped_payload_is_caught_with_an_impulse_and_no_energy_is_created() {
+    let s = scenario(&[("physics.ground", "false")]);
+    let g = s.physics.gravity;
+    // Robots hover in place (thrust = own weight, level); the payload starts 15 cm above the
+    // height at which its cables are taut, at rest, and falls.
+    let speeds: Vec<[f64; 4]> = s
+        .team
+        .robots
+        .iter()
+        .map(|r| [speed_for_thrust(&r.rotor, r.mass * g); 4])
+        .collect();
+    let mut state = taut_state(
+        &s,
+        1.0,
+        UnitQuaternion::identity(),
+        &outward_cables(&s, 0.0),
+        Vector3::zeros(),
+        Vector3::zeros(),
+        &[Vector3::zeros(); 3],
+        &speeds,
+    );
+    for r in &mut state.robots {
+        r.body.angular_velocity = Vector3::zeros();
+    }
+    state.payload.position.z += 0.15;
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    plant.set_state(&state).unwrap();
+    let mut balance = vec![energy(&s, plant.state())]; // E − W, W the rotor work
+    let mut work = 0.0;
+    let mut catch_step: Option<usize> = None;
+    let mut peak_tension = 0.0f64;
+    for i in 0..400 {
+        let before = plant.state().clone();
+        plant.step(&speeds, 1).unwrap();
+        for k in 0..3 {
+            let (thrust, _) = rotor_wrench(&s.team.robots[k], &before.robots[k].rotor_speeds);
+            let u = before.robots[k].body.orientation * Vector3::new(0.0, 0.0, thrust);
+            work += s.physics_step()
+                * u.dot(&(before.robots[k].body.velocity + plant.state().robots[k].body.velocity))
+                * 0.5;
+        }
+        balance.push(energy(&s, plant.state()) - work);
+        if plant.cable_taut().iter().all(|t| *t) && catch_step.is_none() {
+            catch_step = Some(i);
+        }
+        peak_tension = peak_tension.max(plant.cable_tensions()[0]);
+    }
+    let i = catch_step.expect("the cables tauten");
+    // Free fall of 15 cm takes √(2 h / g) = 175 ms.
+    assert!(
+        (i as f64 * 1e-3 - (2.0 * 0.15 / g).sqrt()).abs() < 0.01,
+        "caught at step {i}"
+    );
+    // Perfectly inelastic catch of the payload by the three robots: the relative speed
+    // √(2 g h) is lost on the reduced mass m_L·3m_r/(m_L + 3m_r).
+    let (m_l, m_r) = (s.team.payload.mass, 3.0 * s.team.robots[0].mass);
+    let ideal_loss = 0.5 * m_l * m_r / (m_l + m_r) * 2.0 * g * 0.15;
+    let lost = balance[i.saturating_sub(2)] - balance[i + 5];
+    assert!(lost > 0.0, "energy was created: {lost:e} J");
+    assert!(
+        (lost - ideal_loss).abs() < 0.05 * ideal_loss,
+        "lost {lost} J, inelastic catch loses {ideal_loss} J"
+    );
+    assert!(
+        *balance.last().unwrap() < balance[0],
+        "no energy is created over the whole drop"
+    );
+    // The catch is an impulse: the tension in that step is far above the static load.
+    assert!(
+        peak_tension > 20.0 * m_l * g / 3.0,
+        "peak tension {peak_tension} N"
+    );
+    // And the cables end at their length.
+    assert!(length_errors(&s, plant.state())
+        .iter()
+        .all(|e| e.abs() < 1e-6));
+}
+
+#[test]
+fn taut_cable_lengths_stay_within_a_micrometre_over_a_minute() {
+    let s = common::circle(&[("physics.ground", "false")]);
+    let g = s.physics.gravity;
+    let hover: Vec<f64> = s
+        .team
+        .robots
+        .iter()
+        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
+        .collect();
+    let speeds: Vec<[f64; 4]> = hover.iter().map(|&w| [w; 4]).collect();
+    let swing = [
+        Vector3::new(0.3, 0.0, 0.0),
+        Vector3::new(0.0, 0.3, 0.0),
+        Vector3::new(-0.2, 0.2, 0.0),
+    ];
+    let state = taut_state(
+        &s,
+        1.0,
+        UnitQuaternion::identity(),
+        &outward_cables(&s, 0.0),
+        Vector3::new(0.2, 0.0, 0.0),
+        Vector3::new(0.1, 0.0, 0.3),
+        &swing,
+        &speeds,
+    );
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    plant.set_state(&state).unwrap();
+    let mut worst = 0.0f64;
+    let mut taut_samples = 0;
+    for _ in 0..60_000 {
+        plant.step(&speeds, 1).unwrap();
+        for (e, taut) in length_errors(&s, plant.state())
+            .iter()
+            .zip(plant.cable_taut())
+        {
+            assert!(*e < 1e-6, "a cable is {e:e} m too long");
+            if *taut {
+                worst = worst.max(e.abs());
+                taut_samples += 1;
+            }
+        }
+    }
+    assert!(taut_samples > 100_000, "{taut_samples}");
+    assert!(worst < 1e-6, "taut length error {worst:e} m");
+    eprintln!("largest taut cable length error over 60 s: {worst:.3e} m");
+}
+
+#[test]
+fn the_ground_holds_the_payload_and_stops_falling_robots() {
+    let s = common::circle(&[("team.airframe.rotor.speed_min", "0.0")]);
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    let ground = s.team.ground_height();
+    // Rotors off: the robots fall onto the ground beside the resting payload.
+    for _ in 0..3000 {
+        plant.step(&[[0.0; 4]; 3], 1).unwrap();
+        let st = plant.state();
+        assert!(
+            st.payload.position.z > -1e-6,
+            "payload sank to {}",
+            st.payload.position.z
+        );
+        for (r, spec) in st.robots.iter().zip(&s.team.robots) {
+            assert!(r.body.position.z - spec.gear_height > ground - 1e-6);
+        }
+    }
+    let st = plant.state();
+    assert!(st.payload.velocity.norm() < 1e-6 && st.payload.position.norm() < 1e-6);
+    for (r, spec) in st.robots.iter().zip(&s.team.robots) {
+        assert!((r.body.position.z - spec.gear_height - ground).abs() < 1e-6);
+        assert!(r.body.velocity.norm() < 1e-6);
+    }
+}
+
+#[test]
+fn the_same_seed_gives_the_same_flight_bit_for_bit() {
+    let run = |seed: &str| {
+        let s = common::circle(&[("wind.gust_std", "0.8"), ("seed", seed)]);
+        let mut plant = AnalyticPlant::new(&s).unwrap();
+        let w = 0.9 * s.team.robots[0].rotor.speed_max;
+        plant.step(&[[w; 4]; 3], 2000).unwrap();
+        plant.state().clone()
+    };
+    assert_eq!(run("7"), run("7"));
+    assert_ne!(run("7"), run("8"));
+}
+
+#[test]
+fn bad_commands_and_non_finite_states_are_refused_and_lose_nothing() {
+    let s = common::circle(&[]);
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    let start = plant.state().clone();
+    for bad in [
+        vec![[1000.0; 4]; 2],
+        vec![[1000.0, f64::NAN, 0.0, 0.0]; 3],
+        vec![[-1.0; 4]; 3],
+    ] {
+        assert!(matches!(plant.step(&bad, 10), Err(Error::InvalidInput(_))));
+        assert_eq!(plant.state(), &start);
+    }
+    // A velocity so large that the drag overflows: the error names the body, the state is kept.
+    let mut wild = start.clone();
+    wild.robots[1].body.velocity = Vector3::new(1e200, 0.0, 0.0);
+    plant.set_state(&wild).unwrap();
+    match plant.step(&[[1000.0; 4]; 3], 5) {
+        Err(Error::NonFinite { body, quantity, .. }) => {
+            assert_eq!((body.as_str(), quantity), ("robot 2", "velocity"));
+        }
+        other => panic!("expected a non-finite error, got {other:?}"),
+    }
+    assert_eq!(plant.state(), &wild);
+    let mut nan = start.clone();
+    nan.payload.angular_velocity.x = f64::NAN;
+    assert!(matches!(plant.set_state(&nan), Err(Error::InvalidInput(_))));
+}
