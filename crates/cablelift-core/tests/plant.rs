@@ -224,8 +224,8 @@ fn energy_balance(dt: f64, seconds: f64) -> (f64, f64, usize) {
     plant.set_state(&state).unwrap();
     let e0 = energy(&s, plant.state());
     let (mut work, mut worst) = (0.0, 0.0f64);
-    let mut max_force = vec![0.0f64; 4];
-    let mut max_speed = vec![0.0f64; 4];
+    let mut max_force = [0.0f64; 4];
+    let mut max_speed = [0.0f64; 4];
     let steps = (seconds / dt).round() as usize;
     let mut slack_steps = 0;
     for i in 0..steps {
