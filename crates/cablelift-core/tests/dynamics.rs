@@ -1,6 +1,9 @@
 //! The two formulations of the taut dynamics agree: the paper's reduced model (2)–(5) and the
 //! maximal-coordinate model with cables as unilateral constraints.
 
+// Robots are indexed by k as in the paper.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use approx::relative_eq;

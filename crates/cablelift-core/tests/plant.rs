@@ -1,5 +1,8 @@
 //! The analytic plant: conservation laws, slack and taut cables, ground, determinism.
 
+// Robots are indexed by k as in the paper.
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use cablelift_core::dynamics::quadrotor::{rotor_wrench, speed_for_thrust};

@@ -67,12 +67,29 @@ pub struct RobotState {
 }
 
 /// The whole team at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, PartialEq)]
 pub struct TeamState {
     /// Simulated time, s.
     pub time: f64,
     pub payload: BodyState,
     pub robots: Vec<RobotState>,
+}
+
+impl Clone for TeamState {
+    fn clone(&self) -> Self {
+        Self {
+            time: self.time,
+            payload: self.payload,
+            robots: self.robots.clone(),
+        }
+    }
+
+    /// Reuses the robots' buffer: copying a state of the same team allocates nothing.
+    fn clone_from(&mut self, source: &Self) {
+        self.time = source.time;
+        self.payload = source.payload;
+        self.robots.clone_from(&source.robots);
+    }
 }
 
 /// What a constraint row ties together.

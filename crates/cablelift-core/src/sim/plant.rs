@@ -192,22 +192,19 @@ impl AnalyticPlant {
         Ok(())
     }
 
-    /// The first body whose state is not finite, as an error.
+    /// The first body whose state is not finite, as an error (allocation-free when all is).
     fn check_finite(&self) -> Result<()> {
-        let bodies = std::iter::once(("payload".to_owned(), &self.state.payload)).chain(
-            self.state
-                .robots
-                .iter()
-                .enumerate()
-                .map(|(k, r)| (format!("robot {}", k + 1), &r.body)),
-        );
-        for (name, body) in bodies {
-            if let Some(quantity) = body.non_finite() {
-                return Err(Error::NonFinite {
-                    body: name,
-                    quantity,
-                    time: self.state.time,
-                });
+        let error = |body: String, quantity| Error::NonFinite {
+            body,
+            quantity,
+            time: self.state.time,
+        };
+        if let Some(quantity) = self.state.payload.non_finite() {
+            return Err(error("payload".to_owned(), quantity));
+        }
+        for (k, robot) in self.state.robots.iter().enumerate() {
+            if let Some(quantity) = robot.body.non_finite() {
+                return Err(error(format!("robot {}", k + 1), quantity));
             }
         }
         Ok(())
