@@ -40,6 +40,14 @@ fn physics_steps_do_not_allocate() {
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     plant.step(&commands, 2000).unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(plant.cable_taut().iter().all(|t| *t), "the cables are taut by now");
-    assert_eq!(after - before, 0, "{} allocations in 2000 steps", after - before);
+    assert!(
+        plant.cable_taut().iter().all(|t| *t),
+        "the cables are taut by now"
+    );
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 2000 steps",
+        after - before
+    );
 }

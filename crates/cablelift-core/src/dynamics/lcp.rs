@@ -26,6 +26,7 @@ pub struct Lcp {
     factor: Vec<f64>,
     index: Vec<usize>,
     rhs: Vec<f64>,
+    diag: Vec<f64>,
 }
 
 impl Lcp {
@@ -36,6 +37,7 @@ impl Lcp {
             factor: vec![0.0; capacity * capacity],
             index: vec![0; capacity],
             rhs: vec![0.0; capacity],
+            diag: vec![0.0; capacity],
         }
     }
 
@@ -89,7 +91,9 @@ impl Lcp {
         Err(LcpFailure::PivotBudget)
     }
 
-    /// `x_A = −K_AA⁻¹ q_A`, `x = 0` off the active set.
+    /// `x_A = −K_AA⁻¹ q_A`, `x = 0` off the active set, by `K_AA = L D Lᵀ` (unit lower `L`):
+    /// one division per active row and no square root, which keeps the dependent chain of
+    /// long-latency operations short for the small systems of a time step.
     fn solve_active(
         &mut self,
         k: &[f64],
@@ -106,39 +110,47 @@ impl Lcp {
                 na += 1;
             }
         }
-        let (f, idx) = (&mut self.factor, &self.index);
-        // Cholesky K_AA = L Lᵀ, L stored row-major in the lower triangle of f (stride na).
+        let idx = &self.index[..na];
+        let f = &mut self.factor[..na * na];
+        let diag = &mut self.diag[..na];
+        // f[r * na + c] holds L_rc for c < r and 1/D_r on the diagonal; diag holds D.
         for r in 0..na {
-            for c in 0..=r {
-                let mut sum = k[idx[r] * m + idx[c]];
+            let row_k = &k[idx[r] * m..idx[r] * m + m];
+            let mut d = row_k[idx[r]];
+            for c in 0..r {
+                let mut sum = row_k[idx[c]];
                 for p in 0..c {
-                    sum -= f[r * na + p] * f[c * na + p];
+                    sum -= f[r * na + p] * f[c * na + p] * diag[p];
                 }
-                if r == c {
-                    if sum <= 0.0 || !sum.is_finite() {
-                        return Err(LcpFailure::NotPositiveDefinite);
-                    }
-                    f[r * na + r] = sum.sqrt();
-                } else {
-                    f[r * na + c] = sum / f[c * na + c];
-                }
+                // sum = L_rc D_c
+                let l = sum * f[c * na + c];
+                f[r * na + c] = l;
+                d -= l * sum;
             }
+            if d <= 0.0 || !d.is_finite() {
+                return Err(LcpFailure::NotPositiveDefinite);
+            }
+            diag[r] = d;
+            f[r * na + r] = 1.0 / d;
         }
-        // L z = −q_A, then Lᵀ x_A = z.
-        let z = &mut self.rhs;
+        // L z = −q_A; z ← D⁻¹ z; Lᵀ x_A = z.
+        let z = &mut self.rhs[..na];
         for r in 0..na {
             let mut sum = -q[idx[r]];
             for p in 0..r {
                 sum -= f[r * na + p] * z[p];
             }
-            z[r] = sum / f[r * na + r];
+            z[r] = sum;
+        }
+        for r in 0..na {
+            z[r] *= f[r * na + r];
         }
         for r in (0..na).rev() {
             let mut sum = z[r];
             for p in r + 1..na {
                 sum -= f[p * na + r] * x[idx[p]];
             }
-            x[idx[r]] = sum / f[r * na + r];
+            x[idx[r]] = sum;
         }
         Ok(())
     }
@@ -196,7 +208,7 @@ mod tests {
         assert_eq!(active, [true, true]);
         // q = [−3, 3]: the second would be negative, so x = [1.5, 0], w_2 = 4.5.
         lcp.solve(&k, 2, &[-3.0, 3.0], &mut x, &mut active).unwrap();
-        assert_eq!(x, [1.5, 0.0]);
+        assert!((x[0] - 1.5).abs() < 1e-15 && x[1] == 0.0, "{x:?}");
         assert_eq!(active, [true, false]);
     }
 }

@@ -114,27 +114,18 @@ pub(crate) struct Row {
     pub payload_linear: Vector3<f64>,
     /// ∂ġ/∂Ω_L (L).
     pub payload_angular: Vector3<f64>,
+    /// J_L⁻¹ ∂ġ/∂Ω_L: the payload's change of body rate per unit impulse of this row.
+    pub payload_angular_response: Vector3<f64>,
     /// The robot in the row, or [`NO_ROBOT`].
     pub robot: usize,
     /// ∂ġ/∂v_k (I).
     pub robot_linear: Vector3<f64>,
     /// g, m (≥ 0 when satisfied).
     pub gap: f64,
+    /// ġ = J V at the velocities the row was made with, m/s.
+    pub rate: f64,
     /// J̇ V: the part of g̈ that comes from velocities, m/s².
     pub velocity_term: f64,
-}
-
-impl Row {
-    /// ġ = J V.
-    #[inline]
-    pub fn rate(&self, payload: &BodyState, robots: &[RobotState]) -> f64 {
-        let mut v = self.payload_linear.dot(&payload.velocity)
-            + self.payload_angular.dot(&payload.angular_velocity);
-        if self.robot != NO_ROBOT {
-            v += self.robot_linear.dot(&robots[self.robot].body.velocity);
-        }
-        v
-    }
 }
 
 /// Inverse masses and inertias, computed once per team.
@@ -168,8 +159,7 @@ impl InverseMass {
     #[inline]
     pub fn coupling(&self, a: &Row, b: &Row) -> f64 {
         let mut v = self.payload_mass * a.payload_linear.dot(&b.payload_linear)
-            + a.payload_angular
-                .dot(&(self.payload_inertia * b.payload_angular));
+            + a.payload_angular.dot(&b.payload_angular_response);
         if a.robot != NO_ROBOT && a.robot == b.robot {
             v += self.robot_mass[a.robot] * a.robot_linear.dot(&b.robot_linear);
         }
@@ -177,49 +167,88 @@ impl InverseMass {
     }
 }
 
+/// The payload's attitude as a matrix, and its inverse inertia, shared by the rows of a step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PayloadFrame {
+    pub rotation: Matrix3<f64>,
+    pub inv_inertia: Matrix3<f64>,
+}
+
+impl PayloadFrame {
+    pub fn new(payload: &BodyState, inv: &InverseMass) -> Self {
+        Self {
+            rotation: *payload.orientation.to_rotation_matrix().matrix(),
+            inv_inertia: inv.payload_inertia,
+        }
+    }
+}
+
 /// The row of cable k: gap `l_k − ‖p_k − x_k‖`, `ġ = −ξ·(ṗ_k − ẋ_k)`.
-pub(crate) fn cable_row(team: &Team, k: usize, payload: &BodyState, robot: &BodyState) -> Row {
+pub(crate) fn cable_row(
+    team: &Team,
+    k: usize,
+    payload: &BodyState,
+    frame: &PayloadFrame,
+    robot: &BodyState,
+) -> Row {
     let spec = &team.robots[k];
-    let r_l = payload.orientation.to_rotation_matrix();
+    let r_l = &frame.rotation;
     let rho = &spec.attach_point;
-    let r_rho = r_l * rho;
-    let attach = payload.position + r_rho;
+    let attach = payload.position + r_l * rho;
     let offset = attach - robot.position;
     let d = offset.norm();
     // ξ from robot to attach point; a cable of zero length has no direction: take −e3.
-    let xi = if d > 1e-12 { offset / d } else { -Vector3::z() };
+    let inv_d = if d > 1e-12 { 1.0 / d } else { 0.0 };
+    let xi = if d > 1e-12 {
+        offset * inv_d
+    } else {
+        -Vector3::z()
+    };
     let omega = &payload.angular_velocity;
-    let attach_velocity = payload.velocity + r_l * omega.cross(rho);
+    let omega_rho = omega.cross(rho);
+    let attach_velocity = payload.velocity + r_l * omega_rho;
     let rel = attach_velocity - robot.velocity;
     let along = xi.dot(&rel);
     let perp_sq = (rel.norm_squared() - along * along).max(0.0);
-    let centripetal = r_l * omega.cross(&omega.cross(rho));
+    let centripetal = r_l * omega.cross(&omega_rho);
+    let payload_angular = -rho.cross(&r_l.tr_mul(&xi));
     Row {
         kind: ConstraintKind::Cable(k),
         payload_linear: -xi,
-        payload_angular: -rho.cross(&(r_l.inverse() * xi)),
+        payload_angular,
+        payload_angular_response: frame.inv_inertia * payload_angular,
         robot: k,
         robot_linear: xi,
         gap: spec.cable_length - d,
+        rate: -along,
         // g̈ = −d̈, d̈ = ξ·r̈ + (‖ṙ‖² − (ξ·ṙ)²)/d
-        velocity_term: -(xi.dot(&centripetal) + if d > 1e-12 { perp_sq / d } else { 0.0 }),
+        velocity_term: -(xi.dot(&centripetal) + perp_sq * inv_d),
     }
 }
 
 /// The row of payload contact point i on the ground at height `ground`.
-pub(crate) fn payload_contact_row(team: &Team, i: usize, payload: &BodyState, ground: f64) -> Row {
+pub(crate) fn payload_contact_row(
+    team: &Team,
+    i: usize,
+    payload: &BodyState,
+    frame: &PayloadFrame,
+    ground: f64,
+) -> Row {
     let c = &team.payload.contact_points[i];
-    let r_l = payload.orientation.to_rotation_matrix();
+    let r_l = &frame.rotation;
     let omega = &payload.angular_velocity;
-    let e3_body = r_l.inverse() * Vector3::z();
+    let e3_body = Vector3::new(r_l[(2, 0)], r_l[(2, 1)], r_l[(2, 2)]);
+    let payload_angular = c.cross(&e3_body);
     Row {
         kind: ConstraintKind::PayloadContact(i),
         payload_linear: Vector3::z(),
-        payload_angular: c.cross(&e3_body),
+        payload_angular,
+        payload_angular_response: frame.inv_inertia * payload_angular,
         robot: NO_ROBOT,
         robot_linear: Vector3::zeros(),
-        gap: payload.position.z + (r_l * c).z - ground,
-        velocity_term: (r_l * omega.cross(&omega.cross(c))).z,
+        gap: payload.position.z + e3_body.dot(c) - ground,
+        rate: payload.velocity.z + e3_body.dot(&omega.cross(c)),
+        velocity_term: e3_body.dot(&omega.cross(&omega.cross(c))),
     }
 }
 
@@ -229,9 +258,11 @@ pub(crate) fn robot_contact_row(team: &Team, k: usize, robot: &BodyState, ground
         kind: ConstraintKind::RobotContact(k),
         payload_linear: Vector3::zeros(),
         payload_angular: Vector3::zeros(),
+        payload_angular_response: Vector3::zeros(),
         robot: k,
         robot_linear: Vector3::z(),
         gap: robot.position.z - team.robots[k].gear_height - ground,
+        rate: robot.velocity.z,
         velocity_term: 0.0,
     }
 }
@@ -270,8 +301,9 @@ pub fn taut_accelerations_maximal(
         )));
     }
     let inv = InverseMass::new(team)?;
+    let frame = PayloadFrame::new(payload, &inv);
     let rows: Vec<Row> = (0..n)
-        .map(|k| cable_row(team, k, payload, &robots[k].body))
+        .map(|k| cable_row(team, k, payload, &frame, &robots[k].body))
         .collect();
     if let Some(row) = rows.iter().find(|r| r.gap.abs() > 1e-9) {
         return Err(Error::InvalidInput(format!(
@@ -310,7 +342,7 @@ pub fn taut_accelerations_maximal(
     let mut robot_accelerations = a_r;
     for (row, t) in rows.iter().zip(&tension) {
         payload_acceleration += row.payload_linear * (t * inv.payload_mass);
-        payload_angular_acceleration += inv.payload_inertia * row.payload_angular * *t;
+        payload_angular_acceleration += row.payload_angular_response * *t;
         robot_accelerations[row.robot] += row.robot_linear * (t * inv.robot_mass[row.robot]);
     }
     Ok(MaximalAccelerations {

@@ -23,7 +23,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::dynamics::lcp::Lcp;
 use crate::dynamics::maximal::{
-    cable_row, payload_contact_row, robot_contact_row, ConstraintKind, InverseMass, Row, NO_ROBOT,
+    cable_row, payload_contact_row, robot_contact_row, ConstraintKind, InverseMass, PayloadFrame,
+    Row, NO_ROBOT,
 };
 use crate::dynamics::quadrotor::{rotor_step, rotor_wrench, speed_for_thrust};
 use crate::dynamics::{BodyState, RobotState, TeamState};
@@ -93,6 +94,9 @@ pub struct AnalyticPlant {
     tensions: Vec<f64>,
     taut: Vec<bool>,
     report: StepReport,
+    max_stretch: f64,
+    /// Largest distance of a payload contact point from the centre of mass, m.
+    contact_reach: f64,
 }
 
 impl AnalyticPlant {
@@ -132,6 +136,13 @@ impl AnalyticPlant {
             tensions: vec![0.0; n],
             taut: vec![false; n],
             report: StepReport::default(),
+            max_stretch: 0.0,
+            contact_reach: team
+                .payload
+                .contact_points
+                .iter()
+                .map(|c| c.norm())
+                .fold(0.0, f64::max),
         })
     }
 
@@ -156,6 +167,40 @@ impl AnalyticPlant {
             payload: BodyState::at_rest(Vector3::zeros()),
             robots,
         }
+    }
+
+    /// A state in the air: payload level and at rest at `height` (m) above the origin, every
+    /// cable vertical and at its length, each robot level with its rotors carrying its own
+    /// weight and an equal share of the payload's. That is an equilibrium when the payload's
+    /// centre of mass lies below the centroid of its attach points, as in the built-in teams.
+    #[must_use]
+    pub fn hover_state(scenario: &Scenario, height: f64) -> TeamState {
+        let g = scenario.physics.gravity;
+        let team = &scenario.team;
+        let share = team.payload.mass / team.len() as f64;
+        let payload = BodyState::at_rest(Vector3::new(0.0, 0.0, height));
+        let robots = team
+            .robots
+            .iter()
+            .map(|r| RobotState {
+                body: BodyState::at_rest(
+                    payload.position + r.attach_point + Vector3::z() * r.cable_length,
+                ),
+                rotor_speeds: [speed_for_thrust(&r.rotor, (r.mass + share) * g); 4],
+            })
+            .collect();
+        TeamState {
+            time: 0.0,
+            payload,
+            robots,
+        }
+    }
+
+    /// Largest stretch `‖x_k − p_k‖ − l_k` of a cable seen at the start of a step since the
+    /// plant was made or its state set, m: the constraint drift that the solver takes back.
+    #[must_use]
+    pub fn max_cable_stretch(&self) -> f64 {
+        self.max_stretch
     }
 
     /// Counters of the last physics step.
@@ -193,7 +238,26 @@ impl AnalyticPlant {
     }
 
     /// The first body whose state is not finite, as an error (allocation-free when all is).
+    /// A sum of every number is finite when they all are: one pass of additions decides the
+    /// common case, and only a non-finite sum (or an overflow of huge finite values) looks
+    /// body by body.
     fn check_finite(&self) -> Result<()> {
+        let sum_body = |b: &BodyState| {
+            b.position.sum()
+                + b.velocity.sum()
+                + b.angular_velocity.sum()
+                + b.orientation.coords.sum()
+        };
+        let total = sum_body(&self.state.payload)
+            + self
+                .state
+                .robots
+                .iter()
+                .map(|r| sum_body(&r.body))
+                .sum::<f64>();
+        if total.is_finite() {
+            return Ok(());
+        }
         let error = |body: String, quantity| Error::NonFinite {
             body,
             quantity,
@@ -208,18 +272,6 @@ impl AnalyticPlant {
             }
         }
         Ok(())
-    }
-
-    /// Index of a constraint in the warm-start memory.
-    fn slot(&self, kind: ConstraintKind) -> usize {
-        let n = self.scenario.team.len();
-        match kind {
-            ConstraintKind::Cable(k) => k,
-            ConstraintKind::PayloadContact(i) => n + i,
-            ConstraintKind::RobotContact(k) => {
-                n + self.scenario.team.payload.contact_points.len() + k
-            }
-        }
     }
 
     fn step_once(&mut self, commands: &[[f64; 4]]) -> Result<()> {
@@ -253,29 +305,42 @@ impl AnalyticPlant {
 
         // 2. Rows that could close within the step, and their impulses.
         self.rows.clear();
-        let include = |row: &Row, state: &TeamState| {
-            row.gap
-                + dt * row.rate(&state.payload, &state.robots)
-                + 0.5 * dt * dt * row.velocity_term
-                <= SPECULATIVE_MARGIN
-        };
+        let frame = PayloadFrame::new(&self.state.payload, &self.inv);
+        let predicted = |row: &Row| row.gap + dt * row.rate + 0.5 * dt * dt * row.velocity_term;
         for k in 0..team.len() {
-            let row = cable_row(team, k, &self.state.payload, &self.state.robots[k].body);
-            if include(&row, &self.state) {
+            let row = cable_row(
+                team,
+                k,
+                &self.state.payload,
+                &frame,
+                &self.state.robots[k].body,
+            );
+            self.max_stretch = self.max_stretch.max(-row.gap);
+            if predicted(&row) <= SPECULATIVE_MARGIN {
                 self.rows.push(row);
             }
         }
         if let Some(ground) = self.ground {
-            for i in 0..team.payload.contact_points.len() {
-                let row = payload_contact_row(team, i, &self.state.payload, ground);
-                if include(&row, &self.state) {
-                    self.rows.push(row);
+            // No contact point can be lower than the centre of mass less the farthest point's
+            // distance; while that is well clear of the ground, no contact row is made.
+            let p = &self.state.payload;
+            let reach = self.contact_reach;
+            let lowest = p.position.z
+                - reach
+                - dt * (p.velocity.z.abs() + p.angular_velocity.norm() * reach);
+            if lowest - ground <= SPECULATIVE_MARGIN {
+                for i in 0..team.payload.contact_points.len() {
+                    let row = payload_contact_row(team, i, p, &frame, ground);
+                    if predicted(&row) <= SPECULATIVE_MARGIN {
+                        self.rows.push(row);
+                    }
                 }
             }
             for k in 0..team.len() {
-                let row = robot_contact_row(team, k, &self.state.robots[k].body, ground);
-                if include(&row, &self.state) {
-                    self.rows.push(row);
+                let body = &self.state.robots[k].body;
+                let gap = body.position.z - team.robots[k].gear_height - ground;
+                if gap + dt * body.velocity.z <= SPECULATIVE_MARGIN {
+                    self.rows.push(robot_contact_row(team, k, body, ground));
                 }
             }
         }
@@ -283,8 +348,7 @@ impl AnalyticPlant {
         for i in 0..m {
             let row = &self.rows[i];
             let predicted_gap = row.gap + 0.5 * dt * dt * row.velocity_term;
-            self.q[i] = row.rate(&self.state.payload, &self.state.robots)
-                + (predicted_gap / dt).max(-MAX_CORRECTION_SPEED);
+            self.q[i] = row.rate + (predicted_gap / dt).max(-MAX_CORRECTION_SPEED);
             for j in 0..m {
                 self.k[i * m + j] = self.inv.coupling(row, &self.rows[j]);
             }
@@ -293,7 +357,7 @@ impl AnalyticPlant {
             }
         }
         for i in 0..m {
-            self.active[i] = self.warm[self.slot(self.rows[i].kind)];
+            self.active[i] = self.warm[slot(self.rows[i].kind, team)];
         }
         self.warm.fill(false);
         let pivots = self
@@ -304,19 +368,17 @@ impl AnalyticPlant {
         // Apply the impulses.
         self.tensions.fill(0.0);
         self.taut.fill(false);
-        for i in 0..m {
-            let row = self.rows[i];
+        let state = &mut self.state;
+        for (i, row) in self.rows[..m].iter().enumerate() {
             let lambda = self.impulse[i];
-            let slot = self.slot(row.kind);
-            self.warm[slot] = self.active[i];
+            self.warm[slot(row.kind, team)] = self.active[i];
             if lambda == 0.0 {
                 continue;
             }
-            let payload = &mut self.state.payload;
-            payload.velocity += row.payload_linear * (lambda * self.inv.payload_mass);
-            payload.angular_velocity += self.inv.payload_inertia * row.payload_angular * lambda;
+            state.payload.velocity += row.payload_linear * (lambda * self.inv.payload_mass);
+            state.payload.angular_velocity += row.payload_angular_response * lambda;
             if row.robot != NO_ROBOT {
-                self.state.robots[row.robot].body.velocity +=
+                state.robots[row.robot].body.velocity +=
                     row.robot_linear * (lambda * self.inv.robot_mass[row.robot]);
             }
             if let ConstraintKind::Cable(k) = row.kind {
@@ -346,15 +408,54 @@ impl AnalyticPlant {
     }
 }
 
+/// Index of a constraint in the warm-start memory: cables, payload contacts, robot contacts.
+#[inline]
+fn slot(kind: ConstraintKind, team: &crate::model::Team) -> usize {
+    match kind {
+        ConstraintKind::Cable(k) => k,
+        ConstraintKind::PayloadContact(c) => team.len() + c,
+        ConstraintKind::RobotContact(k) => team.len() + team.payload.contact_points.len() + k,
+    }
+}
+
 /// `x += dt v`, `R ← R exp(dt Ω)`, and Ω re-expressed so that `R J Ω` (the angular momentum in
 /// I) is unchanged by the rotation: `J Ω⁺ = Qᵀ J Ω` with `Q = exp(dt Ω)`.
 #[inline]
 fn advance(body: &mut BodyState, inertia: &Matrix3<f64>, inv_inertia: &Matrix3<f64>, dt: f64) {
     body.position += body.velocity * dt;
-    let q = UnitQuaternion::from_scaled_axis(body.angular_velocity * dt);
+    let q = exp_so3(&(body.angular_velocity * dt));
     let momentum_body = inertia * body.angular_velocity;
     body.angular_velocity = inv_inertia * (q.inverse() * momentum_body);
-    body.orientation = UnitQuaternion::new_normalize((body.orientation * q).into_inner());
+    // The product of two unit quaternions is unit to rounding; one Newton step for 1/‖q‖
+    // (q (3 − ‖q‖²)/2) removes that rounding without a square root or a division.
+    let product = (body.orientation * q).into_inner();
+    let correction = 1.5 - 0.5 * product.norm_squared();
+    body.orientation = UnitQuaternion::new_unchecked(product * correction);
+}
+
+/// The unit quaternion of the rotation vector `theta` (rad). For the small angles of one
+/// physics step the half-angle cosine and sinc come from their Taylor series, exact to rounding
+/// for |θ|/2 < 0.02 (the first omitted term is below 1e-18); larger angles use the trigonometric
+/// functions, as nalgebra's `from_scaled_axis` does. This is the step's only exponential map,
+/// run once per body per step, where the trigonometric calls are a measurable share.
+#[inline]
+fn exp_so3(theta: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let x2 = 0.25 * theta.norm_squared(); // (|θ|/2)²
+    let (w, s) = if x2 < 4e-4 {
+        (
+            1.0 - x2 / 2.0 + x2 * x2 / 24.0 - x2 * x2 * x2 / 720.0,
+            0.5 * (1.0 - x2 / 6.0 + x2 * x2 / 120.0 - x2 * x2 * x2 / 5040.0),
+        )
+    } else {
+        let half = x2.sqrt();
+        (half.cos(), 0.5 * half.sin() / half)
+    };
+    UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+        w,
+        s * theta.x,
+        s * theta.y,
+        s * theta.z,
+    ))
 }
 
 impl Plant for AnalyticPlant {
@@ -402,6 +503,7 @@ impl Plant for AnalyticPlant {
         }
         self.state.clone_from(state);
         self.warm.fill(false);
+        self.max_stretch = 0.0;
         Ok(())
     }
 
@@ -424,5 +526,24 @@ impl Plant for AnalyticPlant {
 
     fn cable_taut(&self) -> &[bool] {
         &self.taut
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exp_so3;
+    use nalgebra::{UnitQuaternion, Vector3};
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn exp_matches_nalgebra(dir in prop::array::uniform3(-1.0f64..1.0), scale in -8.0f64..0.5) {
+            // Angles from 1e-8 to 3 rad, on both sides of the series' range.
+            let theta = Vector3::from(dir) * 10f64.powf(scale);
+            let reference = UnitQuaternion::from_scaled_axis(theta);
+            let q = exp_so3(&theta);
+            prop_assert!((q.coords - reference.coords).norm() < 2e-16 * 4.0, "{:?}", q.coords - reference.coords);
+            prop_assert!((q.norm() - 1.0).abs() < 4e-16);
+        }
     }
 }
