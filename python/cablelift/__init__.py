@@ -18,6 +18,8 @@ from cablelift._native import (
     builtin_scenarios,
     load_config,
 )
+from cablelift import dynamics
+from cablelift.sim import SimState, Simulator
 
 __all__ = [
     "CableliftError",
@@ -26,9 +28,12 @@ __all__ = [
     "InputError",
     "InternalError",
     "ModelError",
+    "SimState",
     "SimulationError",
+    "Simulator",
     "__version__",
     "builtin_scenario_text",
     "builtin_scenarios",
+    "dynamics",
     "load_config",
 ]

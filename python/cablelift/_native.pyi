@@ -15,11 +15,13 @@ __all__ = [
     "InternalError",
     "ModelError",
     "SimulationError",
+    "Simulator",
     "__version__",
     "_panic_barrier_selftest",
     "builtin_scenario_text",
     "builtin_scenarios",
     "load_config",
+    "taut_accelerations",
 ]
 
 __version__: str
@@ -41,7 +43,10 @@ class InputError(CableliftError, ValueError):
     """An argument out of its domain: wrong shape, not finite, out of range."""
 
 class SimulationError(CableliftError, RuntimeError):
-    """A simulation that cannot go on."""
+    """A simulation that cannot go on; ``body`` and ``quantity`` say what became non-finite."""
+
+    body: str
+    quantity: str
 
 class InternalError(CableliftError, RuntimeError):
     """A bug in cablelift: a Rust panic stopped at the boundary."""
@@ -94,3 +99,27 @@ def load_config(path_or_name: str | os.PathLike[str]) -> Config: ...
 def builtin_scenarios() -> list[str]: ...
 def builtin_scenario_text(name: str) -> str: ...
 def _panic_barrier_selftest() -> None: ...
+
+@final
+class Simulator:
+    """Native plant of ``cablelift.Simulator``."""
+
+    def __new__(cls, config: Config, backend: str = "analytic") -> Simulator: ...
+    def step(self, rotor_speed_cmd: npt.ArrayLike, steps: int = 1) -> None: ...
+    def state(self) -> dict[str, Any]: ...
+    def set_state(self, state: dict[str, Any]) -> None: ...
+    def initial_state(self) -> dict[str, Any]: ...
+    def hover_state(self, height: float) -> dict[str, Any]: ...
+    @property
+    def max_cable_stretch(self) -> float: ...
+    @property
+    def time(self) -> float: ...
+
+def taut_accelerations(
+    config: Config,
+    R_L: npt.ArrayLike,
+    Omega_L: npt.ArrayLike,
+    xi: npt.ArrayLike,
+    omega: npt.ArrayLike,
+    thrusts: npt.ArrayLike,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...

@@ -14,6 +14,7 @@ struct Classes {
     config: Py<PyType>,
     model: Py<PyType>,
     input: Py<PyType>,
+    simulation: Py<PyType>,
     internal: Py<PyType>,
 }
 
@@ -85,6 +86,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
         config: config.unbind(),
         model: model.unbind(),
         input: input.unbind(),
+        simulation: simulation.unbind(),
         internal: internal.unbind(),
     };
     // A second initialisation (a sub-interpreter) keeps the first classes.
@@ -136,6 +138,12 @@ pub fn to_py(py: Python<'_>, error: Error) -> PyErr {
             &[("origin", origin), ("key", key), ("reason", reason)],
         ),
         Error::InvalidInput(_) => raise(py, &c.input, message, &[]),
+        Error::NonFinite { body, quantity, .. } => raise(
+            py,
+            &c.simulation,
+            message,
+            &[("body", body), ("quantity", quantity)],
+        ),
     }
 }
 

@@ -6,7 +6,9 @@
 
 mod config;
 mod convert;
+mod dynamics;
 mod errors;
+mod sim;
 
 use pyo3::prelude::*;
 
@@ -21,6 +23,8 @@ fn _panic_barrier_selftest(py: Python<'_>) -> PyResult<()> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<config::Config>()?;
+    m.add_class::<sim::Simulator>()?;
+    m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenario_text, m)?)?;

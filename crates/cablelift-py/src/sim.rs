@@ -1,0 +1,313 @@
+//! `Simulator`: the plant alone, stepped from Python in batches with the GIL released.
+
+use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
+use cablelift_core::sim::{AnalyticPlant, Plant};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::config::Config;
+use crate::errors::{guard, input_error, IntoPyResult};
+
+/// The plant of one scenario (native part of `cablelift.Simulator`).
+#[pyclass(module = "cablelift._native", name = "Simulator")]
+pub struct Simulator {
+    plant: AnalyticPlant,
+    /// Commands as rows of four, reused between calls.
+    commands: Vec<[f64; 4]>,
+}
+
+fn flat<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
+    let array = PyArray1::from_vec(py, values);
+    Ok(match shape {
+        [_] => array.into_any(),
+        [a, b] => array.reshape([*a, *b])?.into_any(),
+        _ => unreachable!("1-D and 2-D arrays only"),
+    })
+}
+
+fn wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+/// The state as a dict of numpy arrays (names of `cablelift.SimState`).
+fn state_dict<'py>(
+    py: Python<'py>,
+    state: &TeamState,
+    tensions: &[f64],
+    taut: &[bool],
+) -> PyResult<Bound<'py, PyDict>> {
+    let n = state.robots.len();
+    let d = PyDict::new(py);
+    let p = &state.payload;
+    d.set_item("time", state.time)?;
+    d.set_item(
+        "payload_position",
+        flat(py, p.position.as_slice().to_vec(), &[3])?,
+    )?;
+    d.set_item(
+        "payload_quaternion_wxyz",
+        flat(py, wxyz(&p.orientation).to_vec(), &[4])?,
+    )?;
+    d.set_item(
+        "payload_velocity",
+        flat(py, p.velocity.as_slice().to_vec(), &[3])?,
+    )?;
+    d.set_item(
+        "payload_angular_velocity",
+        flat(py, p.angular_velocity.as_slice().to_vec(), &[3])?,
+    )?;
+    let rows =
+        |f: &dyn Fn(&RobotState) -> Vec<f64>| state.robots.iter().flat_map(f).collect::<Vec<f64>>();
+    d.set_item(
+        "robot_position",
+        flat(py, rows(&|r| r.body.position.as_slice().to_vec()), &[n, 3])?,
+    )?;
+    d.set_item(
+        "robot_quaternion_wxyz",
+        flat(py, rows(&|r| wxyz(&r.body.orientation).to_vec()), &[n, 4])?,
+    )?;
+    d.set_item(
+        "robot_velocity",
+        flat(py, rows(&|r| r.body.velocity.as_slice().to_vec()), &[n, 3])?,
+    )?;
+    d.set_item(
+        "robot_angular_velocity",
+        flat(
+            py,
+            rows(&|r| r.body.angular_velocity.as_slice().to_vec()),
+            &[n, 3],
+        )?,
+    )?;
+    d.set_item(
+        "rotor_speed",
+        flat(py, rows(&|r| r.rotor_speeds.to_vec()), &[n, 4])?,
+    )?;
+    d.set_item("cable_tension", flat(py, tensions.to_vec(), &[n])?)?;
+    d.set_item("cable_taut", PyArray1::from_iter(py, taut.iter().copied()))?;
+    Ok(d)
+}
+
+fn get_array1(py: Python<'_>, d: &Bound<'_, PyDict>, key: &str, len: usize) -> PyResult<Vec<f64>> {
+    let item = d
+        .get_item(key)?
+        .ok_or_else(|| input_error(py, format!("the state has no `{key}`")))?;
+    let array: PyReadonlyArray1<'_, f64> = item.extract().map_err(|_| {
+        input_error(
+            py,
+            format!("`{key}` must be a float64 array of shape ({len},)"),
+        )
+    })?;
+    let v = array
+        .as_slice()
+        .map(<[f64]>::to_vec)
+        .unwrap_or_else(|_| array.as_array().to_vec());
+    if v.len() != len {
+        return Err(input_error(
+            py,
+            format!("`{key}` has {} elements, expected {len}", v.len()),
+        ));
+    }
+    Ok(v)
+}
+
+fn get_array2(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    key: &str,
+    rows: usize,
+    cols: usize,
+) -> PyResult<Vec<f64>> {
+    let item = d
+        .get_item(key)?
+        .ok_or_else(|| input_error(py, format!("the state has no `{key}`")))?;
+    let array: PyReadonlyArray2<'_, f64> = item.extract().map_err(|_| {
+        input_error(
+            py,
+            format!("`{key}` must be a float64 array of shape ({rows}, {cols})"),
+        )
+    })?;
+    let view = array.as_array();
+    let shape = view.shape();
+    if shape != [rows, cols] {
+        return Err(input_error(
+            py,
+            format!("`{key}` has shape {shape:?}, expected ({rows}, {cols})"),
+        ));
+    }
+    Ok(view.iter().copied().collect())
+}
+
+fn quaternion(py: Python<'_>, key: &str, q: &[f64]) -> PyResult<UnitQuaternion<f64>> {
+    let raw = Quaternion::new(q[0], q[1], q[2], q[3]);
+    let norm = raw.norm();
+    if !norm.is_finite() || (norm - 1.0).abs() > 1e-6 {
+        return Err(input_error(
+            py,
+            format!("`{key}` must be a unit quaternion [w, x, y, z], got norm {norm}"),
+        ));
+    }
+    Ok(UnitQuaternion::new_normalize(raw))
+}
+
+/// A `TeamState` from the dict that `state_dict` makes (every key checked).
+fn state_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<TeamState> {
+    let time: f64 = d
+        .get_item("time")?
+        .ok_or_else(|| input_error(py, "the state has no `time`".into()))?
+        .extract()?;
+    let v3 = |key: &str| -> PyResult<Vector3<f64>> {
+        Ok(Vector3::from_column_slice(&get_array1(py, d, key, 3)?))
+    };
+    let payload = BodyState {
+        position: v3("payload_position")?,
+        velocity: v3("payload_velocity")?,
+        orientation: quaternion(
+            py,
+            "payload_quaternion_wxyz",
+            &get_array1(py, d, "payload_quaternion_wxyz", 4)?,
+        )?,
+        angular_velocity: v3("payload_angular_velocity")?,
+    };
+    let position = get_array2(py, d, "robot_position", n, 3)?;
+    let velocity = get_array2(py, d, "robot_velocity", n, 3)?;
+    let rate = get_array2(py, d, "robot_angular_velocity", n, 3)?;
+    let quat = get_array2(py, d, "robot_quaternion_wxyz", n, 4)?;
+    let speeds = get_array2(py, d, "rotor_speed", n, 4)?;
+    let robots = (0..n)
+        .map(|k| {
+            Ok(RobotState {
+                body: BodyState {
+                    position: Vector3::from_column_slice(&position[3 * k..3 * k + 3]),
+                    velocity: Vector3::from_column_slice(&velocity[3 * k..3 * k + 3]),
+                    orientation: quaternion(py, "robot_quaternion_wxyz", &quat[4 * k..4 * k + 4])?,
+                    angular_velocity: Vector3::from_column_slice(&rate[3 * k..3 * k + 3]),
+                },
+                rotor_speeds: [
+                    speeds[4 * k],
+                    speeds[4 * k + 1],
+                    speeds[4 * k + 2],
+                    speeds[4 * k + 3],
+                ],
+            })
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    Ok(TeamState {
+        time,
+        payload,
+        robots,
+    })
+}
+
+#[pymethods]
+impl Simulator {
+    #[new]
+    #[pyo3(signature = (config, backend = "analytic"))]
+    fn new(py: Python<'_>, config: &Bound<'_, Config>, backend: &str) -> PyResult<Self> {
+        guard(py, || {
+            if backend != "analytic" {
+                return Err(input_error(
+                    py,
+                    format!("backend `{backend}` is not available: this build has the `analytic` backend only"),
+                ));
+            }
+            let scenario = &config.get().scenario;
+            let plant = AnalyticPlant::new(scenario).py_err(py)?;
+            Ok(Self {
+                commands: vec![[0.0; 4]; scenario.team.len()],
+                plant,
+            })
+        })
+    }
+
+    /// Runs `steps` physics steps with rotor speed commands `rotor_speed_cmd` (rad/s, shape
+    /// (n, 4)), inside Rust with the GIL released.
+    #[pyo3(signature = (rotor_speed_cmd, steps = 1))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        rotor_speed_cmd: PyArrayLike2<'_, f64, AllowTypeChange>,
+        steps: usize,
+    ) -> PyResult<()> {
+        guard(py, || {
+            let n = self.commands.len();
+            let array = rotor_speed_cmd.as_array();
+            if array.shape() != [n, 4] {
+                return Err(input_error(
+                    py,
+                    format!(
+                        "rotor_speed_cmd has shape {:?}, expected ({n}, 4)",
+                        array.shape()
+                    ),
+                ));
+            }
+            for (k, row) in self.commands.iter_mut().enumerate() {
+                for (i, w) in row.iter_mut().enumerate() {
+                    *w = array[[k, i]];
+                }
+            }
+            let (plant, commands) = (&mut self.plant, &self.commands);
+            py.detach(|| plant.step(commands, steps)).py_err(py)
+        })
+    }
+
+    /// The state as a dict of numpy arrays.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || {
+            state_dict(
+                py,
+                self.plant.state(),
+                self.plant.cable_tensions(),
+                self.plant.cable_taut(),
+            )
+        })
+    }
+
+    /// Replaces the state from a dict shaped like `state()` (tension and taut are ignored).
+    fn set_state(&mut self, py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<()> {
+        guard(py, || {
+            let n = self.commands.len();
+            let state = state_from_dict(py, state, n)?;
+            self.plant.set_state(&state).py_err(py)
+        })
+    }
+
+    /// The scenario's initial state, as a dict.
+    fn initial_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || {
+            let state = AnalyticPlant::initial_state(self.plant.scenario());
+            let n = state.robots.len();
+            state_dict(py, &state, &vec![0.0; n], &vec![false; n])
+        })
+    }
+
+    /// A taut hover at `height` m, as a dict (see `cablelift.Simulator.hover_state`).
+    fn hover_state<'py>(&self, py: Python<'py>, height: f64) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || {
+            if !height.is_finite() {
+                return Err(input_error(
+                    py,
+                    format!("height must be finite, got {height}"),
+                ));
+            }
+            let state = AnalyticPlant::hover_state(self.plant.scenario(), height);
+            let n = state.robots.len();
+            state_dict(py, &state, &vec![0.0; n], &vec![true; n])
+        })
+    }
+
+    /// Largest cable stretch seen since the state was set, m.
+    #[getter]
+    fn max_cable_stretch(&self) -> f64 {
+        self.plant.max_cable_stretch()
+    }
+
+    /// Simulated time, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.plant.state().time
+    }
+}

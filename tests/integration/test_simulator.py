@@ -1,0 +1,125 @@
+"""The simulator from Python: batches in Rust with the GIL released, state as numpy arrays,
+clear errors that lose nothing."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+
+import cablelift
+from cablelift import Config, Simulator
+
+
+def test_initial_state_is_the_scenarios_start() -> None:
+    config = Config.default()
+    sim = Simulator(config)
+    s = sim.state
+    np.testing.assert_array_equal(s.payload_position, [0, 0, 0])
+    np.testing.assert_array_equal(s.payload_quaternion_wxyz, [1, 0, 0, 0])
+    # Robots at rest l − start_slack above their attach points: slack by start_slack.
+    slack = config.get("phases.start_slack")
+    np.testing.assert_allclose(s.robot_position, config.attach_points + [0, 0, 0.5 - slack])
+    np.testing.assert_allclose(sim.cable_lengths(), 0.5 - slack)
+    assert s.robot_position.shape == (3, 3) and s.rotor_speed.shape == (3, 4)
+    assert not s.cable_taut.any()
+
+
+def test_take_off_tautens_the_cables_and_lifts_the_payload() -> None:
+    sim = Simulator(Config.default())
+    w = 0.92 * Config.default().get("team.airframe.rotor.speed_max")
+    sim.step(np.full((3, 4), w), steps=1500)
+    s = sim.state
+    assert s.cable_taut.all()
+    assert (s.cable_tension > 0).all()
+    assert s.payload_position[2] > 0.05, "the payload has left the ground"
+    # Taut cables are at their length to well below a micrometre.
+    np.testing.assert_allclose(sim.cable_lengths(), 0.5, atol=1e-6)
+    # The cables hang from the robots down to the attach points.
+    assert (sim.cable_directions()[:, 2] < -0.9).all()
+    assert sim.time == pytest.approx(1.5)
+
+
+def test_a_taut_hover_is_an_equilibrium() -> None:
+    sim = Simulator(Config.default())
+    hover = sim.hover_state(1.0)
+    sim.set_state(hover)
+    sim.step(hover.rotor_speed, steps=1000)
+    s = sim.state
+    np.testing.assert_allclose(s.payload_position, [0, 0, 1.0], atol=1e-9)
+    np.testing.assert_allclose(s.robot_velocity, 0.0, atol=1e-9)
+    # Each cable carries a third of the payload's weight.
+    np.testing.assert_allclose(s.cable_tension, 0.25 * 9.81 / 3, rtol=1e-9)
+
+
+def test_state_round_trips_and_reset_restores_the_start() -> None:
+    sim = Simulator(Config.default())
+    start = sim.state
+    sim.step(np.full((3, 4), 1500.0), steps=200)
+    moved = sim.state
+    sim.reset()
+    np.testing.assert_array_equal(sim.state.robot_position, start.robot_position)
+    sim.set_state(moved)
+    after = sim.state
+    for name in ("payload_position", "robot_position", "robot_quaternion_wxyz", "rotor_speed"):
+        np.testing.assert_array_equal(getattr(after, name), getattr(moved, name))
+
+
+@pytest.mark.parametrize(
+    "command",
+    [np.zeros((2, 4)), np.zeros((3, 3)), np.full((3, 4), np.nan), np.full((3, 4), -5.0),
+     [[1.0, 2.0]]],
+)
+def test_bad_commands_are_value_errors_and_change_nothing(command: object) -> None:
+    sim = Simulator(Config.default())
+    before = sim.state
+    with pytest.raises(ValueError):
+        sim.step(command)  # type: ignore[arg-type]
+    np.testing.assert_array_equal(sim.state.robot_position, before.robot_position)
+    assert sim.time == 0.0
+
+
+def test_a_state_that_blows_up_names_the_body_and_is_rolled_back() -> None:
+    sim = Simulator(Config.default())
+    wild = sim.state.replace(robot_velocity=np.array([[0, 0, 0], [1e200, 0, 0], [0, 0, 0.0]]))
+    sim.set_state(wild)
+    with pytest.raises(cablelift.SimulationError, match="robot 2") as info:
+        sim.step(np.full((3, 4), 1000.0), steps=5)
+    assert (info.value.body, info.value.quantity) == ("robot 2", "velocity")
+    np.testing.assert_array_equal(sim.state.robot_velocity, wild.robot_velocity)
+
+
+def test_bad_states_and_backends_are_refused() -> None:
+    sim = Simulator(Config.default())
+    s = sim.state
+    with pytest.raises(cablelift.InputError, match="robot_position"):
+        sim.set_state(s.replace(robot_position=np.zeros((2, 3))))
+    with pytest.raises(cablelift.InputError, match="unit quaternion"):
+        sim.set_state(s.replace(payload_quaternion_wxyz=np.array([2.0, 0, 0, 0])))
+    with pytest.raises(cablelift.InputError, match="not finite"):
+        sim.set_state(s.replace(payload_velocity=np.array([np.inf, 0, 0])))
+    with pytest.raises(cablelift.InputError, match="analytic"):
+        Simulator(Config.default(), backend="rapier")
+    with pytest.raises(cablelift.InputError, match="steps"):
+        sim.step(np.full((3, 4), 1000.0), steps=-1)
+
+
+def test_steps_run_with_the_gil_released() -> None:
+    sim = Simulator(Config.default())
+    hover = sim.hover_state(1.0)
+    sim.set_state(hover)
+    done = threading.Event()
+
+    def run() -> None:
+        sim.step(hover.rotor_speed, steps=1_500_000)
+        done.set()
+
+    worker = threading.Thread(target=run)
+    worker.start()
+    count = 0
+    while not done.is_set():
+        count += 1  # runs only while the worker does not hold the GIL
+    worker.join()
+    assert count > 1000, f"the main thread ran {count} times while the simulator stepped"
+    assert sim.time == pytest.approx(1500.0)
