@@ -42,6 +42,11 @@ fn step(c: &mut Criterion) {
         let commands: Vec<[f64; 4]> = hover.robots.iter().map(|r| r.rotor_speeds).collect();
         let mut plant = AnalyticPlant::new(&scenario).unwrap();
         plant.set_state(&hover).unwrap();
+        plant.step(&commands, 1).unwrap();
+        assert!(
+            plant.cable_taut().iter().all(|t| *t),
+            "n = {n}: every cable is taut"
+        );
         let name = if n == 3 {
             "n3/budget_333ns".to_owned()
         } else {

@@ -129,12 +129,30 @@ fn outward_cables(s: &Scenario, tilt: f64) -> Vec<Vector3<f64>> {
 
 #[test]
 fn a_spinning_swinging_team_conserves_momentum() {
+    spinning_team_conserves_momentum(&[]);
+}
+
+#[test]
+fn momentum_is_conserved_with_a_payload_inertia_off_its_axes() {
+    // Principal axes not along the payload's body axes: the full-matrix path of the step.
+    spinning_team_conserves_momentum(&[(
+        "payload.inertia",
+        // diag(0.005, 0.007, 0.01) turned 0.4 rad about z and 0.3 rad about x.
+        "[[0.005343024193, -0.000811328511, 0.000329823204], \
+          [-0.000811328511, 0.006918972385, -0.000780105237], \
+          [0.000329823204, -0.000780105237, 0.009738003422]]",
+    )]);
+}
+
+fn spinning_team_conserves_momentum(extra: &[(&str, &str)]) {
     // No gravity, drag, ground or rotor thrust: only the cables act, and they act internally.
-    let s = scenario(&[
+    let mut overrides = vec![
         ("physics.gravity", "0.0"),
         ("physics.ground", "false"),
         ("team.airframe.rotor.speed_min", "0.0"),
-    ]);
+    ];
+    overrides.extend_from_slice(extra);
+    let s = scenario(&overrides);
     let xi = outward_cables(&s, 1.5);
     let swing = [
         Vector3::new(0.5, -0.2, 0.0),

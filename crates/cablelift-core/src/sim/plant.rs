@@ -97,6 +97,8 @@ pub struct AnalyticPlant {
     max_stretch: f64,
     /// Largest distance of a payload contact point from the centre of mass, m.
     contact_reach: f64,
+    payload_inertia: BodyInertia,
+    robot_inertia: Vec<BodyInertia>,
 }
 
 impl AnalyticPlant {
@@ -112,11 +114,19 @@ impl AnalyticPlant {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(scenario.seed);
         let wind = WindField::new(&scenario.wind, dt, &mut rng);
         let state = Self::initial_state(scenario);
+        let inv = InverseMass::new(team)?;
         Ok(Self {
+            payload_inertia: BodyInertia::new(&team.payload.inertia, &inv.payload_inertia),
+            robot_inertia: team
+                .robots
+                .iter()
+                .zip(&inv.robot_inertia)
+                .map(|(r, i)| BodyInertia::new(&r.inertia, i))
+                .collect(),
             scenario: scenario.clone(),
             dt,
             ground: scenario.physics.ground.then(|| team.ground_height()),
-            inv: InverseMass::new(team)?,
+            inv,
             rotor_decay: team
                 .robots
                 .iter()
@@ -242,20 +252,20 @@ impl AnalyticPlant {
     /// common case, and only a non-finite sum (or an overflow of huge finite values) looks
     /// body by body.
     fn check_finite(&self) -> Result<()> {
-        let sum_body = |b: &BodyState| {
-            b.position.sum()
-                + b.velocity.sum()
-                + b.angular_velocity.sum()
-                + b.orientation.coords.sum()
+        // Three lanes summed side by side keep the chain of dependent additions short.
+        let lanes = |b: &BodyState| {
+            b.position
+                + b.velocity
+                + b.angular_velocity
+                + b.orientation.coords.xyz()
+                + Vector3::repeat(b.orientation.w)
         };
-        let total = sum_body(&self.state.payload)
-            + self
-                .state
-                .robots
-                .iter()
-                .map(|r| sum_body(&r.body))
-                .sum::<f64>();
-        if total.is_finite() {
+        let total = self
+            .state
+            .robots
+            .iter()
+            .fold(lanes(&self.state.payload), |acc, r| acc + lanes(&r.body));
+        if total.sum().is_finite() {
             return Ok(());
         }
         let error = |body: String, quantity| Error::NonFinite {
@@ -291,10 +301,16 @@ impl AnalyticPlant {
         for (k, robot) in self.state.robots.iter_mut().enumerate() {
             let spec = &team.robots[k];
             let (thrust, moment) = rotor_wrench(spec, &robot.rotor_speeds);
-            let u = robot.body.orientation * Vector3::new(0.0, 0.0, thrust);
+            // Thrust along the body z axis: the third column of R, from the quaternion.
+            let q = &robot.body.orientation;
+            let u = Vector3::new(
+                2.0 * (q.i * q.k + q.w * q.j),
+                2.0 * (q.j * q.k - q.w * q.i),
+                1.0 - 2.0 * (q.i * q.i + q.j * q.j),
+            ) * thrust;
             let f = u + drag(&spec.drag, &robot.body.velocity);
             robot.body.velocity += (f * self.inv.robot_mass[k] - gravity) * dt;
-            robot.body.angular_velocity += self.inv.robot_inertia[k] * moment * dt;
+            robot.body.angular_velocity += self.robot_inertia[k].apply_inverse(&moment) * dt;
             rotor_step(
                 &spec.rotor,
                 &mut robot.rotor_speeds,
@@ -388,19 +404,9 @@ impl AnalyticPlant {
         }
 
         // 3. Positions and attitudes.
-        advance(
-            &mut self.state.payload,
-            &team.payload.inertia,
-            &self.inv.payload_inertia,
-            dt,
-        );
-        for (k, robot) in self.state.robots.iter_mut().enumerate() {
-            advance(
-                &mut robot.body,
-                &team.robots[k].inertia,
-                &self.inv.robot_inertia[k],
-                dt,
-            );
+        advance(&mut self.state.payload, &self.payload_inertia, dt);
+        for (robot, inertia) in self.state.robots.iter_mut().zip(&self.robot_inertia) {
+            advance(&mut robot.body, inertia, dt);
         }
         self.state.time += dt;
         self.wind.step(&mut self.rng);
@@ -418,14 +424,56 @@ fn slot(kind: ConstraintKind, team: &crate::model::Team) -> usize {
     }
 }
 
+/// A body's inertia and its inverse; a diagonal one (principal axes along the body axes, the
+/// common case) is applied element by element.
+#[derive(Debug, Clone, Copy)]
+enum BodyInertia {
+    Diagonal { j: Vector3<f64>, inv: Vector3<f64> },
+    Full { j: Matrix3<f64>, inv: Matrix3<f64> },
+}
+
+impl BodyInertia {
+    fn new(j: &Matrix3<f64>, inv: &Matrix3<f64>) -> Self {
+        let off_diagonal = (0..3).any(|r| (0..3).any(|c| r != c && j[(r, c)] != 0.0));
+        if !off_diagonal {
+            Self::Diagonal {
+                j: j.diagonal(),
+                inv: inv.diagonal(),
+            }
+        } else {
+            Self::Full { j: *j, inv: *inv }
+        }
+    }
+
+    #[inline]
+    fn apply(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Self::Diagonal { j, .. } => j.component_mul(v),
+            Self::Full { j, .. } => j * v,
+        }
+    }
+
+    #[inline]
+    fn apply_inverse(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        match self {
+            Self::Diagonal { inv, .. } => inv.component_mul(v),
+            Self::Full { inv, .. } => inv * v,
+        }
+    }
+}
+
 /// `x += dt v`, `R ← R exp(dt Ω)`, and Ω re-expressed so that `R J Ω` (the angular momentum in
 /// I) is unchanged by the rotation: `J Ω⁺ = Qᵀ J Ω` with `Q = exp(dt Ω)`.
 #[inline]
-fn advance(body: &mut BodyState, inertia: &Matrix3<f64>, inv_inertia: &Matrix3<f64>, dt: f64) {
+fn advance(body: &mut BodyState, inertia: &BodyInertia, dt: f64) {
     body.position += body.velocity * dt;
     let q = exp_so3(&(body.angular_velocity * dt));
-    let momentum_body = inertia * body.angular_velocity;
-    body.angular_velocity = inv_inertia * (q.inverse() * momentum_body);
+    let momentum = inertia.apply(&body.angular_velocity);
+    // Qᵀ m for the unit quaternion q = (w, u): m − w t + u × t with t = 2 u × m.
+    let u = q.imag();
+    let t = u.cross(&momentum) * 2.0;
+    let rotated = momentum - t * q.w + u.cross(&t);
+    body.angular_velocity = inertia.apply_inverse(&rotated);
     // The product of two unit quaternions is unit to rounding; one Newton step for 1/‖q‖
     // (q (3 − ‖q‖²)/2) removes that rounding without a square root or a division.
     let product = (body.orientation * q).into_inner();
