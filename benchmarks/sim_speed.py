@@ -152,7 +152,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", nargs="?", default="circle")
     parser.add_argument("--seconds", type=float, default=60.0, help="simulated seconds per run")
-    parser.add_argument("--repeats", type=int, default=5, help="runs per engine; medians are printed")
+    parser.add_argument("--repeats", type=int, default=5,
+                        help="MuJoCo runs (cablelift, being cheaper, runs 4× as many); medians are printed")
     parser.add_argument("--no-mujoco", action="store_true", help="time cablelift alone")
     args = parser.parse_args()
     try:
@@ -161,10 +162,11 @@ def main() -> int:
         pass
     config = cablelift.load_config(args.scenario)
     print(f"scenario {config.name}: {config.robots} robots, physics step {config.physics_step * 1e3:g} ms, "
-          f"{args.seconds:g} s simulated, median of {args.repeats}")
+          f"{args.seconds:g} s simulated per run")
 
-    walls = [run_cablelift(config, args.seconds) for _ in range(args.repeats)]
-    ours = statistics.median(walls) / args.seconds
+    run_cablelift(config, min(args.seconds, 5.0))  # warm-up
+    our_walls = [run_cablelift(config, args.seconds) for _ in range(4 * args.repeats)]
+    ours = statistics.median(our_walls) / args.seconds
     our_stretch = cablelift_stretch(config, args.seconds)
     rows = [("cablelift (analytic)", ours, our_stretch)]
 
@@ -182,7 +184,9 @@ def main() -> int:
     print(f"{'engine':<22} {'wall per sim s':>15} {'real-time factor':>17} {'max cable stretch':>18}")
     for name, per_second, stretch in rows:
         print(f"{name:<22} {per_second * 1e3:>12.3f} ms {1 / per_second:>16.0f}× {stretch:>16.3e} m")
-    print(f"target: ≥ 3000× real time -> {'met' if 1 / ours >= 3000 else 'NOT met'} ({1 / ours:.0f}×)")
+    spread = sorted(w / args.seconds for w in our_walls)
+    print(f"cablelift runs: fastest {1 / spread[0]:.0f}×, median {1 / ours:.0f}×, slowest {1 / spread[-1]:.0f}× real time")
+    print(f"target: ≥ 3000× real time -> {'met' if 1 / ours >= 3000 else 'NOT met'} ({1 / ours:.0f}×, median)")
     if len(rows) == 2:
         ratio = rows[1][1] / ours
         print(f"cablelift is {ratio:.1f}× cheaper per simulated second than MuJoCo (target ≥ 5×), "
