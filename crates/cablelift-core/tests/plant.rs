@@ -589,3 +589,36 @@ fn bad_commands_and_non_finite_states_are_refused_and_lose_nothing() {
     nan.payload.angular_velocity.x = f64::NAN;
     assert!(matches!(plant.set_state(&nan), Err(Error::InvalidInput(_))));
 }
+
+#[test]
+fn drag_carries_a_free_robot_to_the_wind_speed_with_its_time_constant() {
+    // Linear drag only, a steady 1.5 m/s wind along x: a robot hovering on a slack cable
+    // (thrust = weight, level) is blown along with v(t) = w (1 − e^{−c t/m}).
+    let s = common::circle(&[
+        ("physics.ground", "false"),
+        ("payload.drag", "{ linear = 0.0, quadratic = 0.0 }"),
+        ("team.airframe.drag", "{ linear = 0.05, quadratic = 0.0 }"),
+        ("wind.velocity", "[1.5, 0.0, 0.0]"),
+    ]);
+    let g = s.physics.gravity;
+    let spec = &s.team.robots[0];
+    let speeds: Vec<[f64; 4]> =
+        s.team.robots.iter().map(|r| [speed_for_thrust(&r.rotor, r.mass * g); 4]).collect();
+    let mut state = AnalyticPlant::initial_state(&s);
+    for (r, w) in state.robots.iter_mut().zip(&speeds) {
+        r.rotor_speeds = *w;
+    }
+    // The payload falls freely (no ground) away from the robots: the cables stay slack while
+    // its fall lasts; the robots are all alike, so look at robot 1.
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    plant.set_state(&state).unwrap();
+    let tau = spec.mass / 0.05; // 5 s
+    let t = 0.1; // the payload falls 5 cm of its 10 cm of slack
+    plant.step(&speeds, (t / s.physics_step()).round() as usize).unwrap();
+    assert!(plant.cable_taut().iter().all(|t| !*t), "the cables are slack");
+    let v = plant.state().robots[0].body.velocity;
+    let expected = 1.5 * (1.0 - (-t / tau).exp());
+    // Semi-implicit Euler follows the exponential to first order: relative error ≈ dt/(2τ).
+    assert!((v.x - expected).abs() < expected * 1e-3, "{} vs {expected}", v.x);
+    assert!(v.z.abs() < 1e-12 && v.y.abs() < 1e-12, "{v}");
+}
