@@ -18,7 +18,7 @@ from cablelift._native import (
     builtin_scenarios,
     load_config,
 )
-from cablelift import dynamics
+from cablelift import control, dynamics
 from cablelift.sim import SimState, Simulator
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "__version__",
     "builtin_scenario_text",
     "builtin_scenarios",
+    "control",
     "dynamics",
     "load_config",
 ]

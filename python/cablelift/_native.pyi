@@ -20,6 +20,7 @@ __all__ = [
     "_panic_barrier_selftest",
     "builtin_scenario_text",
     "builtin_scenarios",
+    "distribute_wrench",
     "load_config",
     "taut_accelerations",
 ]
@@ -123,3 +124,7 @@ def taut_accelerations(
     omega: npt.ArrayLike,
     thrusts: npt.ArrayLike,
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+
+def distribute_wrench(
+    rho: npt.ArrayLike, R_L: npt.ArrayLike, F: npt.ArrayLike, M: npt.ArrayLike
+) -> npt.NDArray[np.float64]: ...

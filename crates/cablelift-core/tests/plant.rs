@@ -602,8 +602,12 @@ fn drag_carries_a_free_robot_to_the_wind_speed_with_its_time_constant() {
     ]);
     let g = s.physics.gravity;
     let spec = &s.team.robots[0];
-    let speeds: Vec<[f64; 4]> =
-        s.team.robots.iter().map(|r| [speed_for_thrust(&r.rotor, r.mass * g); 4]).collect();
+    let speeds: Vec<[f64; 4]> = s
+        .team
+        .robots
+        .iter()
+        .map(|r| [speed_for_thrust(&r.rotor, r.mass * g); 4])
+        .collect();
     let mut state = AnalyticPlant::initial_state(&s);
     for (r, w) in state.robots.iter_mut().zip(&speeds) {
         r.rotor_speeds = *w;
@@ -614,11 +618,20 @@ fn drag_carries_a_free_robot_to_the_wind_speed_with_its_time_constant() {
     plant.set_state(&state).unwrap();
     let tau = spec.mass / 0.05; // 5 s
     let t = 0.1; // the payload falls 5 cm of its 10 cm of slack
-    plant.step(&speeds, (t / s.physics_step()).round() as usize).unwrap();
-    assert!(plant.cable_taut().iter().all(|t| !*t), "the cables are slack");
+    plant
+        .step(&speeds, (t / s.physics_step()).round() as usize)
+        .unwrap();
+    assert!(
+        plant.cable_taut().iter().all(|t| !*t),
+        "the cables are slack"
+    );
     let v = plant.state().robots[0].body.velocity;
     let expected = 1.5 * (1.0 - (-t / tau).exp());
     // Semi-implicit Euler follows the exponential to first order: relative error ≈ dt/(2τ).
-    assert!((v.x - expected).abs() < expected * 1e-3, "{} vs {expected}", v.x);
+    assert!(
+        (v.x - expected).abs() < expected * 1e-3,
+        "{} vs {expected}",
+        v.x
+    );
     assert!(v.z.abs() < 1e-12 && v.y.abs() < 1e-12, "{v}");
 }

@@ -5,6 +5,7 @@
 //! becomes `InternalError` instead of crossing into Python (plain field reads cannot panic).
 
 mod config;
+mod control;
 mod convert;
 mod dynamics;
 mod errors;
@@ -25,6 +26,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<config::Config>()?;
     m.add_class::<sim::Simulator>()?;
     m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;
+    m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenario_text, m)?)?;

@@ -11,4 +11,4 @@ pub mod value;
 pub use document::{builtin_names, builtin_text, load_scenario, ScenarioDocument};
 pub use scenario::{Scenario, RANK_TOLERANCE};
 pub use spec::*;
-pub use team::{Camera, Payload, Robot, Team};
+pub use team::{allocation_gram, Camera, Payload, Robot, Team};

@@ -109,21 +109,26 @@ impl Team {
         self.payload.mass + self.robots.iter().map(|r| r.mass).sum::<f64>()
     }
 
-    /// `P Pᵀ` of (10), `P = [I₃ … I₃; ρ̂_1 … ρ̂_n]` (6 × 3n), accumulated block by block so that
-    /// no 6 × 3n matrix is formed. It is positive definite exactly when rank(P) = 6.
+    /// `P Pᵀ` of (10) for this team's attach points (see [`allocation_gram`]).
     #[must_use]
     pub fn allocation_gram(&self) -> Matrix6<f64> {
-        let mut gram = Matrix6::zeros();
-        for robot in &self.robots {
-            let mut block = SMatrix::<f64, 6, 3>::zeros();
-            block
-                .fixed_view_mut::<3, 3>(0, 0)
-                .copy_from(&Matrix3::identity());
-            block
-                .fixed_view_mut::<3, 3>(3, 0)
-                .copy_from(&hat(&robot.attach_point));
-            gram += block * block.transpose();
-        }
-        gram
+        let rho: Vec<Vector3<f64>> = self.robots.iter().map(|r| r.attach_point).collect();
+        allocation_gram(&rho)
     }
+}
+
+/// `P Pᵀ` of (10), `P = [I₃ … I₃; ρ̂_1 … ρ̂_n]` (6 × 3n), accumulated block by block so that no
+/// 6 × 3n matrix is formed. It is positive definite exactly when rank(P) = 6.
+#[must_use]
+pub fn allocation_gram(rho: &[Vector3<f64>]) -> Matrix6<f64> {
+    let mut gram = Matrix6::zeros();
+    for r in rho {
+        let mut block = SMatrix::<f64, 6, 3>::zeros();
+        block
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        block.fixed_view_mut::<3, 3>(3, 0).copy_from(&hat(r));
+        gram += block * block.transpose();
+    }
+    gram
 }

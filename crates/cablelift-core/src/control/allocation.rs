@@ -1,0 +1,124 @@
+//! (9)–(10): the cable forces on the payload that produce a desired wrench.
+//!
+//! `P = [I₃ … I₃; ρ̂_1 … ρ̂_n]` maps the cable forces in L to the wrench about the payload's
+//! centre of mass. With rank(P) = 6 the minimum-norm forces are `P† w = Pᵀ (P Pᵀ)⁻¹ w`: one 6×6
+//! Cholesky solve with `P Pᵀ` factored once per team, then `μ_k^L = y₁ + y₂ × ρ_k` for
+//! `y = (P Pᵀ)⁻¹ w` (the k-th block of `Pᵀ y` is `y₁ + ρ̂_kᵀ y₂`).
+
+use nalgebra::{Cholesky, Const, Rotation3, Vector3, Vector6};
+
+use crate::error::{Error, Result};
+use crate::model::{allocation_gram, RANK_TOLERANCE};
+
+/// The allocation of one team, with `P Pᵀ` factored.
+#[derive(Debug, Clone)]
+pub struct Allocation {
+    gram: Cholesky<f64, Const<6>>,
+}
+
+impl Allocation {
+    /// For attach points `rho` (in L, m). Refused when rank(P) < 6.
+    pub fn new(rho: &[Vector3<f64>]) -> Result<Self> {
+        let gram = allocation_gram(rho);
+        let eig = gram.symmetric_eigenvalues();
+        if rho.len() < 3 || eig.min() <= RANK_TOLERANCE * eig.max() {
+            return Err(Error::InvalidInput(format!(
+                "the {} attach points leave rank(P) < 6: the cables cannot apply every wrench",
+                rho.len()
+            )));
+        }
+        let gram = gram
+            .cholesky()
+            .ok_or_else(|| Error::InvalidInput("P Pᵀ is not positive definite".into()))?;
+        Ok(Self { gram })
+    }
+
+    /// (9): `μ_k,des = R_L (P† [R_Lᵀ F; M])_k` for the force `force` (N, in I) and the moment
+    /// `moment` (N m, in L); writes one force per attach point into `mu` (N, in I).
+    pub fn distribute(
+        &self,
+        rho: &[Vector3<f64>],
+        r_l: &Rotation3<f64>,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+        mu: &mut [Vector3<f64>],
+    ) {
+        let f_l = r_l.inverse() * force;
+        let w = Vector6::new(f_l.x, f_l.y, f_l.z, moment.x, moment.y, moment.z);
+        let y = self.gram.solve(&w);
+        let y1 = Vector3::new(y[0], y[1], y[2]);
+        let y2 = Vector3::new(y[3], y[4], y[5]);
+        for (m, r) in mu.iter_mut().zip(rho) {
+            *m = r_l * (y1 + y2.cross(r));
+        }
+    }
+}
+
+/// (9)–(10) in one call (factors `P Pᵀ` each time; use [`Allocation`] in a loop).
+pub fn distribute_wrench(
+    rho: &[Vector3<f64>],
+    r_l: &Rotation3<f64>,
+    force: &Vector3<f64>,
+    moment: &Vector3<f64>,
+) -> Result<Vec<Vector3<f64>>> {
+    let allocation = Allocation::new(rho)?;
+    let mut mu = vec![Vector3::zeros(); rho.len()];
+    allocation.distribute(rho, r_l, force, moment, &mut mu);
+    Ok(mu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    fn points(n: usize) -> impl Strategy<Value = Vec<Vector3<f64>>> {
+        prop::collection::vec(
+            prop::array::uniform3(-0.5f64..0.5).prop_map(Vector3::from),
+            n,
+        )
+    }
+
+    fn vec3() -> impl Strategy<Value = Vector3<f64>> {
+        prop::array::uniform3(-5.0f64..5.0).prop_map(Vector3::from)
+    }
+
+    proptest! {
+        #[test]
+        fn the_forces_produce_the_wrench_with_minimum_norm(
+            rho in (3usize..10).prop_flat_map(points),
+            axis in vec3(), force in vec3(), moment in vec3(),
+            perturbation in prop::collection::vec(vec3(), 10),
+        ) {
+            let r_l = Rotation3::new(axis * 0.3);
+            let Ok(mu) = distribute_wrench(&rho, &r_l, &force, &moment) else {
+                return Ok(()); // a degenerate draw (rank < 6) is refused
+            };
+            // Σ μ_k = F and Σ ρ_k × (R_Lᵀ μ_k) = M.
+            let total: Vector3<f64> = mu.iter().sum();
+            let torque: Vector3<f64> = rho.iter().zip(&mu).map(|(r, m)| r.cross(&(r_l.inverse() * m))).sum();
+            assert_relative_eq!(total, force, epsilon = 1e-9 * (1.0 + force.norm()));
+            assert_relative_eq!(torque, moment, epsilon = 1e-8 * (1.0 + moment.norm()));
+            // Adding internal forces (a null-space vector of P) only increases the norm.
+            let dz = &perturbation[..rho.len()];
+            // Its null-space part: dz − P†P dz (in L), which applies no wrench.
+            let dw = distribute_wrench(&rho, &Rotation3::identity(), &dz.iter().sum(),
+                                       &rho.iter().zip(dz).map(|(r, d)| r.cross(d)).sum()).unwrap();
+            let null: Vec<Vector3<f64>> = dz.iter().zip(&dw).map(|(d, w)| r_l * (d - w)).collect();
+            let norm = |v: &[Vector3<f64>]| v.iter().map(|x| x.norm_squared()).sum::<f64>();
+            let moved: Vec<Vector3<f64>> = mu.iter().zip(&null).map(|(m, z)| m + z * 0.1).collect();
+            prop_assert!(norm(&moved) >= norm(&mu) - 1e-12);
+        }
+    }
+
+    #[test]
+    fn collinear_points_are_refused() {
+        let rho = [
+            Vector3::new(-1.0, 0.0, 0.0),
+            Vector3::zeros(),
+            Vector3::new(1.0, 0.0, 0.0),
+        ];
+        assert!(Allocation::new(&rho).is_err());
+    }
+}

@@ -1,0 +1,7 @@
+//! Trajectories and controllers: the payload controller (6)–(8) with the allocation (9)–(10).
+
+pub mod allocation;
+pub mod trajectory;
+
+pub use allocation::{distribute_wrench, Allocation};
+pub use trajectory::{FlatOutput, Reference};

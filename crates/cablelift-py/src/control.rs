@@ -1,0 +1,65 @@
+//! `cablelift.control`: the allocation (9)–(10).
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use numpy::{AllowTypeChange, PyArray2, PyArrayLike1, PyArrayLike2};
+use pyo3::prelude::*;
+
+use crate::convert::rows3;
+use crate::errors::{guard, input_error, IntoPyResult};
+
+fn vector(
+    py: Python<'_>,
+    name: &str,
+    a: &PyArrayLike1<'_, f64, AllowTypeChange>,
+) -> PyResult<Vector3<f64>> {
+    let v = a.as_array();
+    if v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+        return Err(input_error(py, format!("{name} must be 3 finite numbers")));
+    }
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
+/// (9)–(10): minimum-norm cable forces on the payload, `mu_des (n, 3)` in I.
+#[pyfunction]
+#[allow(non_snake_case)]
+#[pyo3(signature = (rho, R_L, F, M))]
+pub fn distribute_wrench<'py>(
+    py: Python<'py>,
+    rho: PyArrayLike2<'py, f64, AllowTypeChange>,
+    R_L: PyArrayLike2<'py, f64, AllowTypeChange>,
+    F: PyArrayLike1<'py, f64, AllowTypeChange>,
+    M: PyArrayLike1<'py, f64, AllowTypeChange>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guard(py, || {
+        let view = rho.as_array();
+        if view.ndim() != 2 || view.shape()[1] != 3 {
+            return Err(input_error(
+                py,
+                format!("rho has shape {:?}, expected (n, 3)", view.shape()),
+            ));
+        }
+        let points: Vec<Vector3<f64>> = (0..view.shape()[0])
+            .map(|k| Vector3::new(view[[k, 0]], view[[k, 1]], view[[k, 2]]))
+            .collect();
+        if points.iter().any(|p| !p.iter().all(|x| x.is_finite())) {
+            return Err(input_error(py, "rho has non-finite entries".into()));
+        }
+        let r = R_L.as_array();
+        if r.shape() != [3, 3] {
+            return Err(input_error(
+                py,
+                format!("R_L has shape {:?}, expected (3, 3)", r.shape()),
+            ));
+        }
+        let r_l = cablelift_core::math::rotation_from_matrix(&Matrix3::from_fn(|i, j| r[[i, j]]))
+            .py_err(py)?;
+        let mu = cablelift_core::control::distribute_wrench(
+            &points,
+            &Rotation3::from(r_l),
+            &vector(py, "F", &F)?,
+            &vector(py, "M", &M)?,
+        )
+        .py_err(py)?;
+        rows3(py, mu.into_iter())
+    })
+}
