@@ -29,6 +29,10 @@ pub enum Error {
         quantity: &'static str,
         time: f64,
     },
+    /// The constraint solver found no tensions and contact forces for a step (dependent
+    /// constraints, or a problem beyond its pivot budget); the state was restored.
+    #[error("the constraint solver failed at t = {time:.4} s: {reason}")]
+    Solver { reason: String, time: f64 },
     /// An argument of a library call that is out of its domain (shape, finiteness, range).
     #[error("{0}")]
     InvalidInput(String),

@@ -18,8 +18,9 @@ use proptest::prelude::*;
 /// exactly (Cholesky of well-conditioned 6×6 and 3×3 systems), so they differ by rounding only.
 const AGREEMENT: f64 = 1e-9;
 
+/// Relative agreement; the floor 1e-6 of the scale only matters for quantities that vanish.
 fn close(a: &Vector3<f64>, b: &Vector3<f64>, scale: f64) -> bool {
-    (a - b).norm() <= AGREEMENT * scale.max(1.0)
+    (a - b).norm() <= AGREEMENT * scale.max(1e-6)
 }
 
 /// The maximal-coordinate state of a taut configuration, and the robots' accelerations turned

@@ -138,6 +138,12 @@ pub fn to_py(py: Python<'_>, error: Error) -> PyErr {
             &[("origin", origin), ("key", key), ("reason", reason)],
         ),
         Error::InvalidInput(_) => raise(py, &c.input, message, &[]),
+        Error::Solver { .. } => raise(
+            py,
+            &c.simulation,
+            message,
+            &[("body", ""), ("quantity", "")],
+        ),
         Error::NonFinite { body, quantity, .. } => raise(
             py,
             &c.simulation,

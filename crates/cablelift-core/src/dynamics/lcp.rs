@@ -59,7 +59,10 @@ impl Lcp {
             active[..m].fill(false);
             return Ok(0);
         }
-        let budget = 8 * m + 16;
+        // Murty's rule ends in finitely many pivots for an SPD matrix (2^m at worst, a few in
+        // practice, none when warm-started in steady flight); the budget only stops a
+        // pathological case, which the caller then reports.
+        let budget = 64 * m + 64;
         for pivot in 0..budget {
             self.solve_active(k, m, q, x, active)?;
             let x_scale = x[..m].iter().fold(0.0f64, |a, v| a.max(v.abs()));

@@ -12,7 +12,7 @@
 
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
-use super::lcp::{Lcp, LcpFailure};
+use super::lcp::Lcp;
 use crate::error::{Error, Result};
 use crate::model::Team;
 
@@ -126,6 +126,11 @@ pub(crate) struct Row {
     pub rate: f64,
     /// J̇ V: the part of g̈ that comes from velocities, m/s².
     pub velocity_term: f64,
+    /// How strongly `velocity_term` depends on the velocities: it is about `s²/L` for a
+    /// relative speed `s` of the row's points across it and a lever `L`; these are s² (m²/s²)
+    /// and L (m).
+    pub curvature_speed_sq: f64,
+    pub curvature_length: f64,
 }
 
 /// Inverse masses and inertias, computed once per team.
@@ -184,6 +189,7 @@ impl PayloadFrame {
 }
 
 /// The row of cable k: gap `l_k − ‖p_k − x_k‖`, `ġ = −ξ·(ṗ_k − ẋ_k)`.
+#[inline(always)]
 pub(crate) fn cable_row(
     team: &Team,
     k: usize,
@@ -223,6 +229,8 @@ pub(crate) fn cable_row(
         rate: -along,
         // g̈ = −d̈, d̈ = ξ·r̈ + (‖ṙ‖² − (ξ·ṙ)²)/d
         velocity_term: -(xi.dot(&centripetal) + perp_sq * inv_d),
+        curvature_speed_sq: perp_sq + omega.norm_squared() * rho.norm_squared(),
+        curvature_length: d.min(spec.cable_length).max(1e-3),
     }
 }
 
@@ -249,6 +257,8 @@ pub(crate) fn payload_contact_row(
         gap: payload.position.z + e3_body.dot(c) - ground,
         rate: payload.velocity.z + e3_body.dot(&omega.cross(c)),
         velocity_term: e3_body.dot(&omega.cross(&omega.cross(c))),
+        curvature_speed_sq: omega.norm_squared() * c.norm_squared(),
+        curvature_length: c.norm().max(1e-3),
     }
 }
 
@@ -264,6 +274,8 @@ pub(crate) fn robot_contact_row(team: &Team, k: usize, robot: &BodyState, ground
         gap: robot.position.z - team.robots[k].gear_height - ground,
         rate: robot.velocity.z,
         velocity_term: 0.0,
+        curvature_speed_sq: 0.0,
+        curvature_length: 1.0,
     }
 }
 
@@ -305,10 +317,13 @@ pub fn taut_accelerations_maximal(
     let rows: Vec<Row> = (0..n)
         .map(|k| cable_row(team, k, payload, &frame, &robots[k].body))
         .collect();
-    if let Some(row) = rows.iter().find(|r| r.gap.abs() > 1e-9) {
+    if let Some(row) = rows
+        .iter()
+        .find(|r| r.gap.abs() > 1e-9 || r.rate.abs() > 1e-9)
+    {
         return Err(Error::InvalidInput(format!(
-            "cable {:?} is not at its length (gap {:.3e} m)",
-            row.kind, row.gap
+            "cable {:?} is not taut: gap {:.3e} m, rate {:.3e} m/s",
+            row.kind, row.gap, row.rate
         )));
     }
     // Free accelerations: gravity and the given forces; the payload's gyroscopic term.
@@ -351,10 +366,4 @@ pub fn taut_accelerations_maximal(
         robot_accelerations,
         tensions: tension,
     })
-}
-
-impl From<LcpFailure> for Error {
-    fn from(failure: LcpFailure) -> Self {
-        Error::InvalidInput(format!("constraint solver failed: {failure:?}"))
-    }
 }

@@ -42,6 +42,14 @@ const SPECULATIVE_MARGIN: f64 = 1e-4;
 /// length is brought back gradually instead of with an impulse that would throw the bodies.
 const MAX_CORRECTION_SPEED: f64 = 0.05;
 
+/// A step whose impulses move a predicted gap by more than this (m) takes its second-order
+/// terms again: 1 % of the micrometre a taut cable may stretch, and well above what steady
+/// flight produces (a few nanometres), where the step stays a single solve.
+const REFINEMENT_TOLERANCE: f64 = 1e-8;
+
+/// Most times the second-order terms are taken again within one step.
+const MAX_REFINEMENTS: usize = 2;
+
 /// Relative diagonal regularisation of contact rows: four or more contact points on one flat
 /// payload are linearly dependent, which would make K singular.
 const CONTACT_REGULARIZATION: f64 = 1e-9;
@@ -99,6 +107,8 @@ pub struct AnalyticPlant {
     contact_reach: f64,
     payload_inertia: BodyInertia,
     robot_inertia: Vec<BodyInertia>,
+    /// Robots' free velocities, kept while the second-order terms are taken again.
+    saved_velocity: Vec<Vector3<f64>>,
 }
 
 impl AnalyticPlant {
@@ -145,6 +155,7 @@ impl AnalyticPlant {
             lcp: Lcp::with_capacity(capacity),
             tensions: vec![0.0; n],
             taut: vec![false; n],
+            saved_velocity: vec![Vector3::zeros(); n],
             report: StepReport::default(),
             max_stretch: 0.0,
             contact_reach: team
@@ -284,6 +295,39 @@ impl AnalyticPlant {
         Ok(())
     }
 
+    /// Whether the impulses just solved move some row's second-order term ½dt² J̇V by more
+    /// than `tolerance` (m). J̇V is about s²/L for the relative speed s of the row's points
+    /// across the row's direction and its lever L, so a change δ of that crossing speed moves
+    /// it by about (2s + δ)δ/L. A robot's own cable pulls it along the cable, which changes
+    /// nothing across it; what crosses comes from the payload's change of velocity and rate.
+    /// Squared bounds throughout: no square root on the path of every step.
+    #[inline]
+    fn second_order_shift_exceeds(&self, m: usize, dt: f64, tolerance: f64) -> bool {
+        let mut dv_payload = Vector3::zeros();
+        let mut dw_payload = Vector3::zeros();
+        for (row, &lambda) in self.rows[..m].iter().zip(&self.impulse) {
+            dv_payload += row.payload_linear * (lambda * self.inv.payload_mass);
+            dw_payload += row.payload_angular_response * lambda;
+        }
+        let dw_sq = dw_payload.norm_squared();
+        self.rows[..m].iter().any(|row| {
+            // The row's direction: ξ for a cable, e3 for a contact.
+            let n = if row.robot == NO_ROBOT {
+                row.payload_linear
+            } else {
+                row.robot_linear
+            };
+            let along = n.dot(&dv_payload);
+            let across_sq = (dv_payload.norm_squared() - along * along).max(0.0);
+            let l = row.curvature_length;
+            // δ² ≤ 2(across² + |ΔΩ|² L²); (2sδ + δ²)/L·½dt² > tol needs 4s²δ² or δ⁴ above
+            // (tol L / dt²)², up to a factor of 2 in the estimate.
+            let delta_sq = 2.0 * (across_sq + dw_sq * l * l);
+            let threshold = tolerance * l / (dt * dt);
+            delta_sq > threshold || 4.0 * row.curvature_speed_sq * delta_sq > threshold * threshold
+        })
+    }
+
     fn step_once(&mut self, commands: &[[f64; 4]]) -> Result<()> {
         let dt = self.dt;
         let team = &self.scenario.team;
@@ -363,8 +407,9 @@ impl AnalyticPlant {
         let m = self.rows.len();
         for i in 0..m {
             let row = &self.rows[i];
-            let predicted_gap = row.gap + 0.5 * dt * dt * row.velocity_term;
-            self.q[i] = row.rate + (predicted_gap / dt).max(-MAX_CORRECTION_SPEED);
+            // ġ⁺ ≥ −(g + ½dt² J̇V)/dt; only the drift part, g < 0, is limited in speed.
+            self.q[i] =
+                row.rate + 0.5 * dt * row.velocity_term + (row.gap / dt).max(-MAX_CORRECTION_SPEED);
             for j in 0..m {
                 self.k[i * m + j] = self.inv.coupling(row, &self.rows[j]);
             }
@@ -376,30 +421,76 @@ impl AnalyticPlant {
             self.active[i] = self.warm[slot(self.rows[i].kind, team)];
         }
         self.warm.fill(false);
-        let pivots = self
+        let time = self.state.time;
+        let solver_error = |failure| Error::Solver {
+            reason: format!("{failure:?} with {m} constraint rows"),
+            time,
+        };
+        let mut pivots = self
             .lcp
-            .solve(&self.k, m, &self.q, &mut self.impulse, &mut self.active)?;
+            .solve(&self.k, m, &self.q, &mut self.impulse, &mut self.active)
+            .map_err(solver_error)?;
+        // The second-order term ½dt² J̇V was taken at the free velocities; the impulses change
+        // them. Where that moves a predicted gap by more than REFINEMENT_TOLERANCE (hard
+        // catches, fast swings) the term is taken again at the new velocities and the problem
+        // solved again.
+        let mut refinements = 0;
+        while refinements < MAX_REFINEMENTS
+            && self.second_order_shift_exceeds(m, dt, REFINEMENT_TOLERANCE)
+        {
+            refinements += 1;
+            let saved_payload = self.state.payload;
+            for (v, r) in self.saved_velocity.iter_mut().zip(&self.state.robots) {
+                *v = r.body.velocity;
+            }
+            apply_impulses(&mut self.state, &self.rows[..m], &self.impulse, &self.inv);
+            let frame = PayloadFrame::new(&self.state.payload, &self.inv);
+            for i in 0..m {
+                let row = &mut self.rows[i];
+                row.velocity_term = match row.kind {
+                    ConstraintKind::Cable(k) => {
+                        cable_row(
+                            team,
+                            k,
+                            &self.state.payload,
+                            &frame,
+                            &self.state.robots[k].body,
+                        )
+                        .velocity_term
+                    }
+                    ConstraintKind::PayloadContact(c) => {
+                        let ground = self.ground.unwrap_or(0.0);
+                        payload_contact_row(team, c, &self.state.payload, &frame, ground)
+                            .velocity_term
+                    }
+                    ConstraintKind::RobotContact(_) => 0.0,
+                };
+                self.q[i] = row.rate
+                    + 0.5 * dt * row.velocity_term
+                    + (row.gap / dt).max(-MAX_CORRECTION_SPEED);
+            }
+            self.state.payload = saved_payload;
+            for (r, v) in self.state.robots.iter_mut().zip(&self.saved_velocity) {
+                r.body.velocity = *v;
+            }
+            pivots += self
+                .lcp
+                .solve(&self.k, m, &self.q, &mut self.impulse, &mut self.active)
+                .map_err(solver_error)?;
+        }
         self.report = StepReport { rows: m, pivots };
 
         // Apply the impulses.
+        apply_impulses(&mut self.state, &self.rows[..m], &self.impulse, &self.inv);
         self.tensions.fill(0.0);
         self.taut.fill(false);
-        let state = &mut self.state;
         for (i, row) in self.rows[..m].iter().enumerate() {
-            let lambda = self.impulse[i];
             self.warm[slot(row.kind, team)] = self.active[i];
-            if lambda == 0.0 {
-                continue;
-            }
-            state.payload.velocity += row.payload_linear * (lambda * self.inv.payload_mass);
-            state.payload.angular_velocity += row.payload_angular_response * lambda;
-            if row.robot != NO_ROBOT {
-                state.robots[row.robot].body.velocity +=
-                    row.robot_linear * (lambda * self.inv.robot_mass[row.robot]);
-            }
             if let ConstraintKind::Cable(k) = row.kind {
-                self.tensions[k] = lambda / dt;
-                self.taut[k] = true;
+                if self.impulse[i] > 0.0 {
+                    self.tensions[k] = self.impulse[i] / dt;
+                    self.taut[k] = true;
+                }
             }
         }
 
@@ -411,6 +502,22 @@ impl AnalyticPlant {
         self.state.time += dt;
         self.wind.step(&mut self.rng);
         Ok(())
+    }
+}
+
+/// Adds each row's impulse to the velocities of the bodies it ties.
+#[inline]
+fn apply_impulses(state: &mut TeamState, rows: &[Row], impulse: &[f64], inv: &InverseMass) {
+    for (row, &lambda) in rows.iter().zip(impulse) {
+        if lambda == 0.0 {
+            continue;
+        }
+        state.payload.velocity += row.payload_linear * (lambda * inv.payload_mass);
+        state.payload.angular_velocity += row.payload_angular_response * lambda;
+        if row.robot != NO_ROBOT {
+            state.robots[row.robot].body.velocity +=
+                row.robot_linear * (lambda * inv.robot_mass[row.robot]);
+        }
     }
 }
 
@@ -541,9 +648,13 @@ impl Plant for AnalyticPlant {
             return Err(Error::InvalidInput("the time is not finite".into()));
         }
         for (k, r) in state.robots.iter().enumerate() {
-            if r.rotor_speeds.iter().any(|w| !w.is_finite() || *w < 0.0) {
+            let limit = self.scenario.team.robots[k].rotor.speed_max;
+            if r.rotor_speeds
+                .iter()
+                .any(|w| !w.is_finite() || *w < 0.0 || *w > limit)
+            {
                 return Err(Error::InvalidInput(format!(
-                    "rotor speeds of robot {} must be finite and ≥ 0, got {:?}",
+                    "rotor speeds of robot {} must lie in [0, {limit}] rad/s, got {:?}",
                     k + 1,
                     r.rotor_speeds
                 )));
@@ -551,6 +662,8 @@ impl Plant for AnalyticPlant {
         }
         self.state.clone_from(state);
         self.warm.fill(false);
+        self.tensions.fill(0.0);
+        self.taut.fill(false);
         self.max_stretch = 0.0;
         Ok(())
     }
@@ -558,10 +671,14 @@ impl Plant for AnalyticPlant {
     fn step(&mut self, commands: &[[f64; 4]], steps: usize) -> Result<()> {
         self.check_commands(commands)?;
         self.backup.clone_from(&self.state);
+        let (rng, wind) = (self.rng.clone(), self.wind.clone());
         for _ in 0..steps {
             let result = self.step_once(commands).and_then(|()| self.check_finite());
             if let Err(e) = result {
+                // Everything that evolves goes back, so the same call gives the same result.
                 self.state.clone_from(&self.backup);
+                self.rng = rng;
+                self.wind = wind;
                 return Err(e);
             }
         }
