@@ -46,7 +46,7 @@ class SimState:
         }
 
     def replace(self, **changes: Any) -> SimState:
-        """A copy with some fields replaced (arrays are copied as float64)."""
+        """A copy with some fields replaced (the other arrays are shared, not copied)."""
         return dataclasses.replace(self, **changes)
 
 
@@ -63,7 +63,8 @@ class Simulator:
     taut, rotors with speed lag and limits, drag and wind, the ground.
 
     ``step`` runs whole batches of physics steps in Rust with the GIL released; ``state`` is a
-    :class:`SimState` of numpy arrays. The plant starts as the scenario says: payload at rest on
+    :class:`SimState` of numpy arrays. One simulator is not for two threads at once: reading
+    ``state`` from another thread while ``step`` runs raises ``RuntimeError``. The plant starts as the scenario says: payload at rest on
     the ground at the origin, robots at rest above their attach points with slack cables.
     """
 

@@ -4,6 +4,7 @@ clear errors that lose nothing."""
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -69,7 +70,7 @@ def test_state_round_trips_and_reset_restores_the_start() -> None:
 @pytest.mark.parametrize(
     "command",
     [np.zeros((2, 4)), np.zeros((3, 3)), np.full((3, 4), np.nan), np.full((3, 4), -5.0),
-     [[1.0, 2.0]]],
+     [[1.0, 2.0]], np.zeros(12), np.zeros((3, 4, 1)), 1500.0],
 )
 def test_bad_commands_are_value_errors_and_change_nothing(command: object) -> None:
     sim = Simulator(Config.default())
@@ -106,20 +107,31 @@ def test_bad_states_and_backends_are_refused() -> None:
 
 
 def test_steps_run_with_the_gil_released() -> None:
+    # While the worker is inside step, the main thread must keep running Python: if the GIL
+    # were held, no main-thread sample could fall in the middle of the worker's step.
     sim = Simulator(Config.default())
     hover = sim.hover_state(1.0)
     sim.set_state(hover)
-    done = threading.Event()
+    window: list[float] = []
 
     def run() -> None:
+        window.append(time.perf_counter())
         sim.step(hover.rotor_speed, steps=1_500_000)
-        done.set()
+        window.append(time.perf_counter())
 
     worker = threading.Thread(target=run)
+    samples: list[float] = []
     worker.start()
-    count = 0
-    while not done.is_set():
-        count += 1  # runs only while the worker does not hold the GIL
+    while worker.is_alive():
+        samples.append(time.perf_counter())
     worker.join()
-    assert count > 1000, f"the main thread ran {count} times while the simulator stepped"
+    start, end = window
+    middle = [t for t in samples if start + 0.2 * (end - start) < t < end - 0.2 * (end - start)]
+    assert middle, f"the main thread never ran during the {end - start:.3f} s step"
     assert sim.time == pytest.approx(1500.0)
+
+
+def test_hover_state_reports_its_equilibrium_tensions() -> None:
+    sim = Simulator(Config.default())
+    np.testing.assert_allclose(sim.hover_state(1.0).cable_tension, 0.25 * 9.81 / 3)
+    assert sim.hover_state(1.0).cable_taut.all()

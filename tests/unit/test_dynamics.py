@@ -53,6 +53,10 @@ def test_static_hover_has_no_acceleration() -> None:
          "unit"),
         ((np.eye(3), [np.nan, 0, 0], [[0, 0, -1.0]] * 3, np.zeros((3, 3)), np.zeros((3, 3))),
          "Omega_L"),
+        ((np.eye(3), np.zeros((3, 1)), [[0, 0, -1.0]] * 3, np.zeros((3, 3)), np.zeros((3, 3))),
+         "Omega_L"),
+        ((np.eye(3).ravel(), np.zeros(3), [[0, 0, -1.0]] * 3, np.zeros((3, 3)), np.zeros((3, 3))),
+         "R_L"),
     ],
 )
 def test_bad_arguments_are_input_errors(args: tuple[object, ...], words: str) -> None:

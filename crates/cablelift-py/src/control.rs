@@ -1,7 +1,7 @@
 //! `cablelift.control`: the allocation (9)–(10).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use numpy::{AllowTypeChange, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::{AllowTypeChange, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::convert::rows3;
@@ -10,11 +10,14 @@ use crate::errors::{guard, input_error, IntoPyResult};
 fn vector(
     py: Python<'_>,
     name: &str,
-    a: &PyArrayLike1<'_, f64, AllowTypeChange>,
+    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
 ) -> PyResult<Vector3<f64>> {
-    let v = a.as_array();
-    if v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
-        return Err(input_error(py, format!("{name} must be 3 finite numbers")));
+    let v: Vec<f64> = a.as_array().iter().copied().collect();
+    if a.as_array().ndim() != 1 || v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+        return Err(input_error(
+            py,
+            format!("{name} must be 3 finite numbers, shape (3,)"),
+        ));
     }
     Ok(Vector3::new(v[0], v[1], v[2]))
 }
@@ -25,10 +28,10 @@ fn vector(
 #[pyo3(signature = (rho, R_L, F, M))]
 pub fn distribute_wrench<'py>(
     py: Python<'py>,
-    rho: PyArrayLike2<'py, f64, AllowTypeChange>,
-    R_L: PyArrayLike2<'py, f64, AllowTypeChange>,
-    F: PyArrayLike1<'py, f64, AllowTypeChange>,
-    M: PyArrayLike1<'py, f64, AllowTypeChange>,
+    rho: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    R_L: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    F: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    M: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     guard(py, || {
         let view = rho.as_array();

@@ -2,7 +2,7 @@
 
 use cablelift_core::dynamics::taut::taut_accelerations as core_taut_accelerations;
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2};
+use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
@@ -12,7 +12,7 @@ use crate::errors::{guard, input_error, IntoPyResult};
 fn rows_of(
     py: Python<'_>,
     name: &str,
-    a: &PyArrayLike2<'_, f64, AllowTypeChange>,
+    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
     n: usize,
 ) -> PyResult<Vec<Vector3<f64>>> {
     let view = a.as_array();
@@ -45,11 +45,11 @@ type TautResult<'py> = (
 pub fn taut_accelerations<'py>(
     py: Python<'py>,
     config: &Bound<'py, Config>,
-    R_L: PyArrayLike2<'py, f64, AllowTypeChange>,
-    Omega_L: PyArrayLike1<'py, f64, AllowTypeChange>,
-    xi: PyArrayLike2<'py, f64, AllowTypeChange>,
-    omega: PyArrayLike2<'py, f64, AllowTypeChange>,
-    thrusts: PyArrayLike2<'py, f64, AllowTypeChange>,
+    R_L: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    Omega_L: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    xi: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    omega: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    thrusts: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
 ) -> PyResult<TautResult<'py>> {
     guard(py, || {
         let scenario = &config.get().scenario;
@@ -63,9 +63,12 @@ pub fn taut_accelerations<'py>(
         }
         let r = cablelift_core::math::rotation_from_matrix(&Matrix3::from_fn(|i, j| r[[i, j]]))
             .py_err(py)?;
-        let w = Omega_L.as_array();
-        if w.len() != 3 || !w.iter().all(|v| v.is_finite()) {
-            return Err(input_error(py, "Omega_L must be 3 finite numbers".into()));
+        let w: Vec<f64> = Omega_L.as_array().iter().copied().collect();
+        if Omega_L.as_array().ndim() != 1 || w.len() != 3 || !w.iter().all(|v| v.is_finite()) {
+            return Err(input_error(
+                py,
+                "Omega_L must be 3 finite numbers, shape (3,)".into(),
+            ));
         }
         let omega_l = Vector3::new(w[0], w[1], w[2]);
         let xi = rows_of(py, "xi", &xi, n)?;

@@ -4,7 +4,7 @@ use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use numpy::{
-    AllowTypeChange, PyArray1, PyArrayLike2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -158,7 +158,8 @@ fn state_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<
     let time: f64 = d
         .get_item("time")?
         .ok_or_else(|| input_error(py, "the state has no `time`".into()))?
-        .extract()?;
+        .extract()
+        .map_err(|_| input_error(py, "`time` must be a number of seconds".into()))?;
     let v3 = |key: &str| -> PyResult<Vector3<f64>> {
         Ok(Vector3::from_column_slice(&get_array1(py, d, key, 3)?))
     };
@@ -229,7 +230,7 @@ impl Simulator {
     fn step(
         &mut self,
         py: Python<'_>,
-        rotor_speed_cmd: PyArrayLike2<'_, f64, AllowTypeChange>,
+        rotor_speed_cmd: PyArrayLikeDyn<'_, f64, AllowTypeChange>,
         steps: usize,
     ) -> PyResult<()> {
         guard(py, || {
@@ -293,9 +294,12 @@ impl Simulator {
                     format!("height must be finite, got {height}"),
                 ));
             }
-            let state = AnalyticPlant::hover_state(self.plant.scenario(), height);
+            let scenario = self.plant.scenario();
+            let state = AnalyticPlant::hover_state(scenario, height);
             let n = state.robots.len();
-            state_dict(py, &state, &vec![0.0; n], &vec![true; n])
+            // The equilibrium's tensions: each cable holds an equal share of the payload.
+            let share = scenario.team.payload.mass * scenario.physics.gravity / n as f64;
+            state_dict(py, &state, &vec![share; n], &vec![true; n])
         })
     }
 
