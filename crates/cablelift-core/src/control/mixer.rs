@@ -1,0 +1,130 @@
+//! Rotor allocation: from a robot's thrust and body moment to its four rotor speeds, with
+//! saturation that keeps thrust and roll/pitch before yaw.
+
+use nalgebra::{Matrix4, Vector3, Vector4};
+
+use crate::dynamics::quadrotor::YAW_SIGN;
+use crate::model::Robot;
+
+/// The inverse of the X-layout mixer of one airframe.
+#[derive(Debug, Clone, Copy)]
+pub struct Mixer {
+    inverse: Matrix4<f64>,
+    thrust_min: f64,
+    thrust_max: f64,
+    kf: f64,
+}
+
+impl Mixer {
+    /// For `robot`'s arm and rotor coefficients (see `dynamics::quadrotor` for the layout).
+    #[must_use]
+    pub fn new(robot: &Robot) -> Self {
+        let a = robot.arm_length * std::f64::consts::FRAC_1_SQRT_2;
+        let c = robot.rotor.moment_coefficient / robot.rotor.thrust_coefficient;
+        // [f, Mx, My, Mz] = A [f0, f1, f2, f3]
+        let forward = Matrix4::new(
+            1.0,
+            1.0,
+            1.0,
+            1.0,
+            a,
+            a,
+            -a,
+            -a,
+            -a,
+            a,
+            a,
+            -a,
+            c * YAW_SIGN[0],
+            c * YAW_SIGN[1],
+            c * YAW_SIGN[2],
+            c * YAW_SIGN[3],
+        );
+        let kf = robot.rotor.thrust_coefficient;
+        Self {
+            inverse: forward
+                .try_inverse()
+                .expect("the X mixer is invertible for a > 0, c > 0"),
+            thrust_min: kf * robot.rotor.speed_min.powi(2),
+            thrust_max: kf * robot.rotor.speed_max.powi(2),
+            kf,
+        }
+    }
+
+    /// Rotor speeds (rad/s) for total thrust `thrust` (N) and body moment `moment` (N m). When
+    /// a rotor would leave its range, the yaw moment is given up first, then roll and pitch
+    /// are scaled down together; the thrust is kept as far as the range allows.
+    #[must_use]
+    pub fn speeds(&self, thrust: f64, moment: &Vector3<f64>) -> [f64; 4] {
+        let thrust = thrust.clamp(4.0 * self.thrust_min, 4.0 * self.thrust_max);
+        let solve = |mx: f64, my: f64, mz: f64| self.inverse * Vector4::new(thrust, mx, my, mz);
+        let fits = |f: &Vector4<f64>| {
+            f.iter()
+                .all(|&x| x >= self.thrust_min - 1e-12 && x <= self.thrust_max + 1e-12)
+        };
+        let mut f = solve(moment.x, moment.y, moment.z);
+        if !fits(&f) {
+            // Largest share s of the yaw moment that fits (bisection on a monotone condition).
+            let scale = |make: &dyn Fn(f64) -> Vector4<f64>| {
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..30 {
+                    let mid = 0.5 * (lo + hi);
+                    if fits(&make(mid)) {
+                        lo = mid
+                    } else {
+                        hi = mid
+                    }
+                }
+                lo
+            };
+            if fits(&solve(moment.x, moment.y, 0.0)) {
+                let s = scale(&|s| solve(moment.x, moment.y, s * moment.z));
+                f = solve(moment.x, moment.y, s * moment.z);
+            } else {
+                let s = scale(&|s| solve(s * moment.x, s * moment.y, 0.0));
+                f = solve(s * moment.x, s * moment.y, 0.0);
+            }
+        }
+        let mut speeds = [0.0; 4];
+        for (w, fi) in speeds.iter_mut().zip(f.iter()) {
+            *w = (fi.clamp(self.thrust_min, self.thrust_max) / self.kf).sqrt();
+        }
+        speeds
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::quadrotor::rotor_wrench;
+    use crate::model::load_scenario;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn feasible_commands_are_reproduced_exactly() {
+        let s = load_scenario("circle").unwrap();
+        let robot = &s.team.robots[0];
+        let mixer = Mixer::new(robot);
+        let moment = Vector3::new(0.02, -0.015, 0.002);
+        let speeds = mixer.speeds(3.0, &moment);
+        let (thrust, m) = rotor_wrench(robot, &speeds);
+        assert_relative_eq!(thrust, 3.0, epsilon = 1e-12);
+        assert_relative_eq!(m, moment, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn saturation_gives_up_yaw_before_roll_and_pitch() {
+        let s = load_scenario("circle").unwrap();
+        let robot = &s.team.robots[0];
+        let mixer = Mixer::new(robot);
+        // Near full thrust, a large yaw demand cannot fit; roll and pitch still do.
+        let moment = Vector3::new(0.01, 0.01, 0.05);
+        let speeds = mixer.speeds(3.9, &moment);
+        let (thrust, m) = rotor_wrench(robot, &speeds);
+        assert_relative_eq!(thrust, 3.9, epsilon = 1e-9);
+        assert_relative_eq!(m.x, 0.01, epsilon = 1e-9);
+        assert_relative_eq!(m.y, 0.01, epsilon = 1e-9);
+        assert!(m.z.abs() < 0.05 && m.z >= 0.0, "{}", m.z);
+        assert!(speeds.iter().all(|&w| w <= robot.rotor.speed_max + 1e-9));
+    }
+}
