@@ -12,6 +12,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use super::trajectory::FlatOutput;
 use crate::math::{angular_velocity_error, attitude_error, hat, tangent_projector};
 use crate::model::{CableGains, RobotGains};
 
@@ -33,7 +34,7 @@ impl CableTarget {
     #[must_use]
     pub fn new(mu: Vector3<f64>, mu_dot: Vector3<f64>, mu_ddot: Vector3<f64>) -> Option<Self> {
         let n = mu.norm();
-        if !(n > 1e-9) {
+        if n.is_nan() || n <= 1e-9 {
             return None;
         }
         let xi = -mu / n;
@@ -116,15 +117,14 @@ pub fn position_thrust(
     gravity: f64,
     position: &Vector3<f64>,
     velocity: &Vector3<f64>,
-    target_position: &Vector3<f64>,
-    target_velocity: &Vector3<f64>,
-    target_acceleration: &Vector3<f64>,
+    target: &FlatOutput,
 ) -> Vector3<f64> {
+    // A quarter of K_ξ and 0.6 K_ω: a position loop about half as fast as the cable loop.
     let kp = Vector3::from(gains.kxi) * 0.25;
     let kd = Vector3::from(gains.komega) * 0.6;
-    (target_acceleration
-        + kp.component_mul(&(target_position - position))
-        + kd.component_mul(&(target_velocity - velocity))
+    (target.acceleration
+        + kp.component_mul(&(target.position - position))
+        + kd.component_mul(&(target.velocity - velocity))
         + Vector3::z() * gravity)
         * mass
 }
