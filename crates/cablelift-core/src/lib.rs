@@ -11,5 +11,6 @@ pub mod error;
 pub mod math;
 pub mod model;
 pub mod sim;
+pub mod world;
 
 pub use error::{Error, Result};

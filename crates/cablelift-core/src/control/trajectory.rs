@@ -124,6 +124,98 @@ impl Reference for Lissajous {
     }
 }
 
+/// A minimum-snap polynomial between two points whose position, velocity, acceleration and
+/// jerk are all given: with eight boundary conditions per axis the snap-optimal curve is the
+/// unique degree-7 polynomial through them (the Euler–Lagrange equation of ∫ snap² is
+/// x⁽⁸⁾ = 0), found by one 4×4 solve per axis. Yaw moves with the same profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MinSnapSegment {
+    coefficients: [Vector3<f64>; 8],
+    yaw: [f64; 8],
+    duration: f64,
+}
+
+impl MinSnapSegment {
+    /// From `start` to `end` in `duration` seconds (> 0).
+    #[must_use]
+    pub fn new(start: &FlatOutput, end: &FlatOutput, duration: f64) -> Self {
+        let t = duration.max(1e-6);
+        // p(τ) = Σ c_i τ^i; c0..c3 from the start, c4..c7 from p⁽ᵈ⁾(T) = end_d, d = 0..3.
+        let mut m = nalgebra::Matrix4::zeros();
+        for d in 0..4 {
+            for (col, i) in (4..8).enumerate() {
+                m[(d, col)] = falling(i, d) * t.powi(i as i32 - d as i32);
+            }
+        }
+        let lu = m.lu();
+        let solve_axis = |s: [f64; 4], e: [f64; 4]| -> [f64; 8] {
+            let head = [s[0], s[1], s[2] / 2.0, s[3] / 6.0];
+            let mut rhs = nalgebra::Vector4::zeros();
+            for d in 0..4 {
+                let known: f64 = (d..4)
+                    .map(|i| falling(i, d) * head[i] * t.powi(i as i32 - d as i32))
+                    .sum();
+                rhs[d] = e[d] - known;
+            }
+            let tail = lu.solve(&rhs).unwrap_or_else(nalgebra::Vector4::zeros);
+            [
+                head[0], head[1], head[2], head[3], tail[0], tail[1], tail[2], tail[3],
+            ]
+        };
+        let axis =
+            |p: &FlatOutput, a: usize| [p.position[a], p.velocity[a], p.acceleration[a], p.jerk[a]];
+        let per_axis: Vec<[f64; 8]> = (0..3)
+            .map(|a| solve_axis(axis(start, a), axis(end, a)))
+            .collect();
+        let coefficients =
+            std::array::from_fn(|i| Vector3::new(per_axis[0][i], per_axis[1][i], per_axis[2][i]));
+        let yaw = solve_axis(
+            [start.yaw, start.yaw_rate, start.yaw_acceleration, 0.0],
+            [end.yaw, end.yaw_rate, end.yaw_acceleration, 0.0],
+        );
+        Self {
+            coefficients,
+            yaw,
+            duration: t,
+        }
+    }
+}
+
+/// i (i − 1) … (i − d + 1): the factor of τ^(i−d) in the d-th derivative of τ^i.
+fn falling(i: usize, d: usize) -> f64 {
+    (0..d).map(|k| (i - k) as f64).product()
+}
+
+impl Reference for MinSnapSegment {
+    fn sample(&self, t: f64) -> FlatOutput {
+        let t = t.clamp(0.0, self.duration);
+        let derivative = |d: usize| -> Vector3<f64> {
+            (d..8)
+                .map(|i| self.coefficients[i] * (falling(i, d) * t.powi(i as i32 - d as i32)))
+                .sum()
+        };
+        let yaw = |d: usize| -> f64 {
+            (d..8)
+                .map(|i| self.yaw[i] * falling(i, d) * t.powi(i as i32 - d as i32))
+                .sum()
+        };
+        FlatOutput {
+            position: derivative(0),
+            velocity: derivative(1),
+            acceleration: derivative(2),
+            jerk: derivative(3),
+            snap: derivative(4),
+            yaw: yaw(0),
+            yaw_rate: yaw(1),
+            yaw_acceleration: yaw(2),
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        self.duration
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -160,6 +252,33 @@ mod tests {
         fn lissajous_derivatives_are_consistent(t in 0.01f64..15.9) {
             check_derivatives(&Lissajous { ax: 1.2, ay: 0.8, period: 16.0, height: 0.3, periods: 1.0 }, t);
         }
+    }
+
+    #[test]
+    fn min_snap_segments_meet_both_ends_to_the_jerk() {
+        let circle = Circle {
+            radius: 0.6,
+            period: 6.0,
+            height: 0.3,
+            periods: 2.0,
+        };
+        let start = FlatOutput::rest(Vector3::new(0.0, 0.0, 0.011), 0.0);
+        let end = circle.sample(0.0);
+        let seg = MinSnapSegment::new(&start, &end, 3.0);
+        let (a, b) = (seg.sample(0.0), seg.sample(3.0));
+        for (x, y) in [
+            (a.position, start.position),
+            (a.velocity, start.velocity),
+            (a.acceleration, start.acceleration),
+            (a.jerk, start.jerk),
+            (b.position, end.position),
+            (b.velocity, end.velocity),
+            (b.acceleration, end.acceleration),
+            (b.jerk, end.jerk),
+        ] {
+            assert!((x - y).norm() < 1e-10, "{x} vs {y}");
+        }
+        check_derivatives(&seg, 1.3);
     }
 
     #[test]

@@ -1,0 +1,537 @@
+//! The world loop: plant and controllers at their own rates, and the phases of a flight.
+//!
+//! The controllers read the plant's true state here (`state = "truth"`). Each robot's commands
+//! come from its own controllers: a position loop while its cable is slack (rest, take-off,
+//! calibration), then the payload controller (6)–(8), the allocation (9)–(10), the cable
+//! controller (11)–(16), the attitude controller (13) and the rotor mixer.
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+
+use crate::control::mixer::Mixer;
+use crate::control::robot::{
+    attach_acceleration, attitude_for_thrust, attitude_moment, cable_thrust, position_thrust,
+    CableState, CableTarget,
+};
+use crate::control::{
+    Allocation, Circle, FlatOutput, Lissajous, MinSnapSegment, PayloadController, PayloadPose,
+    PayloadTarget, Reference,
+};
+use crate::error::{Error, Result};
+use crate::model::{Scenario, Trajectory};
+use crate::sim::{AnalyticPlant, Plant};
+
+/// The phases of a flight, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Robots hold their start positions, cables slack.
+    Rest,
+    /// Robots climb until every cable is taut.
+    Takeoff,
+    /// Cables taut, payload still on the ground (VIO offsets are measured here on board).
+    Calibration,
+    /// The payload rises to the trajectory's height.
+    Lift,
+    /// The payload moves to the trajectory's start, arriving with its velocity.
+    Transfer,
+    /// The trajectory (the metrics window).
+    Fly,
+    /// Down to the ground.
+    Land,
+    /// Landed.
+    Done,
+}
+
+/// The scenario's trajectory as a reference.
+#[derive(Debug, Clone, Copy)]
+enum Flight {
+    Hold(FlatOutput, f64),
+    Circle(Circle),
+    Lissajous(Lissajous),
+}
+
+impl Flight {
+    fn new(trajectory: &Trajectory) -> Self {
+        match trajectory {
+            Trajectory::Hover(h) => {
+                Flight::Hold(FlatOutput::rest(Vector3::from(h.position), 0.0), h.duration)
+            }
+            Trajectory::Circle(c) => Flight::Circle(Circle {
+                radius: c.radius,
+                period: c.period,
+                height: c.height,
+                periods: c.periods,
+            }),
+            Trajectory::Lissajous(l) => Flight::Lissajous(Lissajous {
+                ax: l.ax,
+                ay: l.ay,
+                period: l.period,
+                height: l.height,
+                periods: l.periods,
+            }),
+        }
+    }
+}
+
+impl Reference for Flight {
+    fn sample(&self, t: f64) -> FlatOutput {
+        match self {
+            Flight::Hold(p, _) => *p,
+            Flight::Circle(c) => c.sample(t),
+            Flight::Lissajous(l) => l.sample(t),
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        match self {
+            Flight::Hold(_, d) => *d,
+            Flight::Circle(c) => c.duration(),
+            Flight::Lissajous(l) => l.duration(),
+        }
+    }
+}
+
+/// One row per control step.
+#[derive(Debug, Clone, Default)]
+pub struct FlightLog {
+    /// s
+    pub time: Vec<f64>,
+    pub phase: Vec<Option<Phase>>,
+    /// m, in I
+    pub payload_position: Vec<Vector3<f64>>,
+    pub payload_position_des: Vec<Vector3<f64>>,
+    /// roll, pitch, yaw (rad)
+    pub payload_rpy: Vec<Vector3<f64>>,
+    /// N, one per robot
+    pub cable_tension: Vec<Vec<f64>>,
+    pub cable_taut: Vec<Vec<bool>>,
+    /// Whether any rotor of any robot was at its speed limit (within 0.1 %).
+    pub rotor_at_limit: Vec<bool>,
+    /// Smallest distance between two robots' centres, m.
+    pub min_robot_distance: Vec<f64>,
+    /// Lowest height of a robot's landing gear above the ground, m.
+    pub min_gear_clearance: Vec<f64>,
+}
+
+/// Tracking over the `Fly` phase.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlightSummary {
+    /// RMSE of x, y, z (m) and roll, pitch, yaw (rad).
+    pub rmse: [f64; 6],
+    /// Share of the window with a rotor at its speed limit.
+    pub saturated_fraction: f64,
+    /// Whether every cable was taut at every step of the window.
+    pub all_taut: bool,
+    /// Over the whole flight: closest approach of two robots (m), lowest gear clearance (m).
+    pub min_robot_distance: f64,
+    pub min_gear_clearance: f64,
+    /// (start, end) of the window, s.
+    pub window: (f64, f64),
+    /// The last phase reached.
+    pub last_phase: Phase,
+}
+
+impl FlightLog {
+    /// The tracking summary over the `Fly` phase.
+    #[must_use]
+    pub fn summary(&self) -> FlightSummary {
+        let fly: Vec<usize> = (0..self.time.len())
+            .filter(|&i| self.phase[i] == Some(Phase::Fly))
+            .collect();
+        let n = fly.len().max(1) as f64;
+        let mut sq = [0.0; 6];
+        for &i in &fly {
+            let e = self.payload_position_des[i] - self.payload_position[i];
+            for a in 0..3 {
+                sq[a] += e[a] * e[a];
+                sq[3 + a] += self.payload_rpy[i][a] * self.payload_rpy[i][a];
+            }
+        }
+        FlightSummary {
+            rmse: sq.map(|s| (s / n).sqrt()),
+            saturated_fraction: fly.iter().filter(|&&i| self.rotor_at_limit[i]).count() as f64 / n,
+            all_taut: fly.iter().all(|&i| self.cable_taut[i].iter().all(|t| *t)),
+            min_robot_distance: self
+                .min_robot_distance
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min),
+            min_gear_clearance: self
+                .min_gear_clearance
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min),
+            window: (
+                fly.first().map_or(0.0, |&i| self.time[i]),
+                fly.last().map_or(0.0, |&i| self.time[i]),
+            ),
+            last_phase: self
+                .phase
+                .iter()
+                .rev()
+                .find_map(|p| *p)
+                .unwrap_or(Phase::Rest),
+        }
+    }
+}
+
+/// Plant, controllers and the phase machine of one flight.
+pub struct World {
+    scenario: Scenario,
+    plant: AnalyticPlant,
+    mixers: Vec<Mixer>,
+    allocation: Allocation,
+    rho: Vec<Vector3<f64>>,
+    payload_controller: PayloadController,
+    flight: Flight,
+    phase: Phase,
+    phase_start: f64,
+    segment: Option<MinSnapSegment>,
+    hold: Vec<Vector3<f64>>,
+    commands: Vec<[f64; 4]>,
+    steps_per_control: usize,
+    taut_streak: usize,
+    mu: Vec<Vector3<f64>>,
+    mu_dot: Vec<Vector3<f64>>,
+    mu_ddot: Vec<Vector3<f64>>,
+    /// Reference of the payload at the last control step.
+    reference: FlatOutput,
+}
+
+impl World {
+    pub fn new(scenario: &Scenario) -> Result<Self> {
+        let plant = AnalyticPlant::new(scenario)?;
+        let team = &scenario.team;
+        let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
+        let n = team.len();
+        let steps_per_control = scenario
+            .steps_per_period(scenario.rates.control)
+            .ok_or_else(|| {
+                Error::InvalidInput("the control rate does not divide the physics rate".into())
+            })? as usize;
+        let hold = plant
+            .state()
+            .robots
+            .iter()
+            .map(|r| r.body.position)
+            .collect();
+        let commands = plant
+            .state()
+            .robots
+            .iter()
+            .map(|r| r.rotor_speeds)
+            .collect();
+        Ok(Self {
+            mixers: team.robots.iter().map(Mixer::new).collect(),
+            allocation: Allocation::new(&rho)?,
+            payload_controller: PayloadController::new(
+                &scenario.gains.payload,
+                team.payload.mass,
+                team.payload.inertia,
+                scenario.physics.gravity,
+            ),
+            flight: Flight::new(&scenario.trajectory),
+            phase: Phase::Rest,
+            phase_start: 0.0,
+            segment: None,
+            hold,
+            commands,
+            steps_per_control,
+            taut_streak: 0,
+            mu: vec![Vector3::zeros(); n],
+            mu_dot: vec![Vector3::zeros(); n],
+            mu_ddot: vec![Vector3::zeros(); n],
+            reference: FlatOutput::rest(Vector3::zeros(), 0.0),
+            rho,
+            scenario: scenario.clone(),
+            plant,
+        })
+    }
+
+    /// The plant (its state, tensions).
+    #[must_use]
+    pub fn plant(&self) -> &AnalyticPlant {
+        &self.plant
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// Flies every phase and returns the log (one row per control step).
+    pub fn run(&mut self) -> Result<FlightLog> {
+        let mut log = FlightLog::default();
+        let limit = 600.0; // s: a flight that never lands is stopped and reported
+        while self.phase != Phase::Done {
+            if self.plant.state().time > limit {
+                return Err(Error::InvalidInput(format!(
+                    "the flight did not finish within {limit} s (stuck in {:?})",
+                    self.phase
+                )));
+            }
+            self.control_step()?;
+            self.plant.step(&self.commands, self.steps_per_control)?;
+            self.record(&mut log);
+        }
+        Ok(log)
+    }
+
+    fn record(&self, log: &mut FlightLog) {
+        let st = self.plant.state();
+        let team = &self.scenario.team;
+        log.time.push(st.time);
+        log.phase.push(Some(self.phase));
+        log.payload_position.push(st.payload.position);
+        log.payload_position_des.push(self.reference.position);
+        let (r, p, y) = st.payload.orientation.euler_angles();
+        log.payload_rpy.push(Vector3::new(r, p, y));
+        log.cable_tension.push(self.plant.cable_tensions().to_vec());
+        log.cable_taut.push(self.plant.cable_taut().to_vec());
+        log.rotor_at_limit
+            .push(st.robots.iter().zip(&team.robots).any(|(s, r)| {
+                s.rotor_speeds
+                    .iter()
+                    .any(|&w| w >= r.rotor.speed_max * 0.999)
+            }));
+        let mut closest = f64::INFINITY;
+        for i in 0..st.robots.len() {
+            for j in i + 1..st.robots.len() {
+                closest =
+                    closest.min((st.robots[i].body.position - st.robots[j].body.position).norm());
+            }
+        }
+        log.min_robot_distance.push(closest);
+        let ground = team.ground_height();
+        log.min_gear_clearance.push(
+            st.robots
+                .iter()
+                .zip(&team.robots)
+                .map(|(s, r)| s.body.position.z - r.gear_height - ground)
+                .fold(f64::INFINITY, f64::min),
+        );
+    }
+
+    fn enter(&mut self, phase: Phase) {
+        self.phase = phase;
+        self.phase_start = self.plant.state().time;
+        let st = self.plant.state();
+        let payload_now = FlatOutput::rest(st.payload.position, 0.0);
+        let phases = &self.scenario.phases;
+        self.segment = match phase {
+            Phase::Lift => {
+                self.payload_controller.reset();
+                let start = self.flight.sample(0.0);
+                let top = Vector3::new(
+                    st.payload.position.x,
+                    st.payload.position.y,
+                    start.position.z,
+                );
+                Some(MinSnapSegment::new(
+                    &payload_now,
+                    &FlatOutput::rest(top, 0.0),
+                    phases.lift,
+                ))
+            }
+            Phase::Transfer => {
+                let from = FlatOutput::rest(self.reference.position, 0.0);
+                Some(MinSnapSegment::new(
+                    &from,
+                    &self.flight.sample(0.0),
+                    phases.transfer.max(1e-3),
+                ))
+            }
+            Phase::Land => {
+                let from = self.flight.sample(self.flight.duration());
+                let mut down = from.position;
+                down.z = 0.0;
+                Some(MinSnapSegment::new(
+                    &from,
+                    &FlatOutput::rest(down, 0.0),
+                    phases.landing,
+                ))
+            }
+            _ => None,
+        };
+        if matches!(phase, Phase::Calibration) {
+            self.hold = st.robots.iter().map(|r| r.body.position).collect();
+        }
+    }
+
+    /// The phase machine and every robot's commands for the next control period.
+    fn control_step(&mut self) -> Result<()> {
+        let t = self.plant.state().time;
+        let since = t - self.phase_start;
+        let phases = self.scenario.phases.clone();
+        let n = self.scenario.team.len();
+        let share = self.scenario.team.payload.mass * self.scenario.physics.gravity / n as f64;
+        // Taut: every cable carries at least a tenth of its share, for 5 control steps running.
+        let taut = self.plant.cable_tensions().iter().all(|&t| t > 0.1 * share);
+        self.taut_streak = if taut { self.taut_streak + 1 } else { 0 };
+        match self.phase {
+            Phase::Rest if since >= phases.rest => self.enter(Phase::Takeoff),
+            Phase::Takeoff if self.taut_streak >= 5 => self.enter(Phase::Calibration),
+            Phase::Calibration if since >= phases.calibration => self.enter(Phase::Lift),
+            Phase::Lift if since >= phases.lift => self.enter(Phase::Transfer),
+            Phase::Transfer if since >= phases.transfer => self.enter(Phase::Fly),
+            Phase::Fly if since >= self.flight.duration() => {
+                if phases.land {
+                    self.enter(Phase::Land)
+                } else {
+                    self.enter(Phase::Done)
+                }
+            }
+            Phase::Land if since >= phases.landing + 1.0 => self.enter(Phase::Done),
+            _ => {}
+        }
+        let since = self.plant.state().time - self.phase_start;
+        match self.phase {
+            Phase::Rest | Phase::Takeoff | Phase::Calibration | Phase::Done => {
+                let climb = if self.phase == Phase::Takeoff {
+                    phases.takeoff_speed
+                } else {
+                    0.0
+                };
+                self.robots_hold(climb, since);
+                self.reference = FlatOutput::rest(self.plant.state().payload.position, 0.0);
+            }
+            Phase::Lift | Phase::Transfer | Phase::Land => {
+                let reference = self
+                    .segment
+                    .expect("set on entering the phase")
+                    .sample(since);
+                self.fly_payload(&reference);
+            }
+            Phase::Fly => {
+                let reference = self.flight.sample(since);
+                self.fly_payload(&reference);
+            }
+        }
+        Ok(())
+    }
+
+    /// Each robot's own position loop: hold (rising at `climb` m/s).
+    fn robots_hold(&mut self, climb: f64, since: f64) {
+        let st = self.plant.state();
+        let g = self.scenario.physics.gravity;
+        let gains = &self.scenario.gains;
+        for k in 0..st.robots.len() {
+            let spec = &self.scenario.team.robots[k];
+            let body = &st.robots[k].body;
+            let mut target = FlatOutput::rest(self.hold[k], 0.0);
+            target.position.z += climb * since;
+            target.velocity.z = climb;
+            let u = position_thrust(
+                &gains.cable,
+                spec.mass,
+                g,
+                &body.position,
+                &body.velocity,
+                &target,
+            );
+            self.commands[k] = self.robot_commands(k, &u);
+        }
+    }
+
+    /// The payload controller, allocation and each robot's cable controller.
+    fn fly_payload(&mut self, reference: &FlatOutput) {
+        self.reference = *reference;
+        let dt = 1.0 / self.scenario.rates.control;
+        let st = self.plant.state().clone();
+        let team = &self.scenario.team;
+        let r_l = st.payload.orientation.to_rotation_matrix();
+        let pose = PayloadPose {
+            position: st.payload.position,
+            velocity: st.payload.velocity,
+            attitude: r_l,
+            angular_velocity: st.payload.angular_velocity,
+        };
+        let target = PayloadTarget {
+            position: reference.position,
+            velocity: reference.velocity,
+            acceleration: reference.acceleration,
+            attitude: Rotation3::identity(),
+            angular_velocity: Vector3::zeros(),
+            angular_acceleration: Vector3::zeros(),
+        };
+        let cmd = self.payload_controller.update(&pose, &target, dt);
+        let m_l = team.payload.mass;
+        self.allocation
+            .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu);
+        // Rates of μ_des from the trajectory: the allocation is linear in the force.
+        self.allocation.distribute(
+            &self.rho,
+            &r_l,
+            &(reference.jerk * m_l),
+            &Vector3::zeros(),
+            &mut self.mu_dot,
+        );
+        self.allocation.distribute(
+            &self.rho,
+            &r_l,
+            &(reference.snap * m_l),
+            &Vector3::zeros(),
+            &mut self.mu_ddot,
+        );
+        for k in 0..team.len() {
+            let spec = &team.robots[k];
+            let body = &st.robots[k].body;
+            let attach = st.payload.position + r_l * spec.attach_point;
+            let attach_velocity =
+                st.payload.velocity + r_l * st.payload.angular_velocity.cross(&spec.attach_point);
+            let offset = attach - body.position;
+            let xi = offset.normalize();
+            let xi_dot = crate::math::project_tangent(&xi, &(attach_velocity - body.velocity))
+                / offset.norm();
+            let cable = CableState {
+                direction: xi,
+                rate: xi.cross(&xi_dot),
+            };
+            let u = match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
+                Some(target) => {
+                    let a_kc = attach_acceleration(
+                        &cmd.acceleration,
+                        &r_l,
+                        &st.payload.angular_velocity,
+                        &Vector3::zeros(),
+                        &spec.attach_point,
+                    );
+                    cable_thrust(
+                        &self.scenario.gains.cable,
+                        spec.mass,
+                        spec.cable_length,
+                        &cable,
+                        &target,
+                        &a_kc,
+                    )
+                }
+                None => Vector3::z() * spec.mass * self.scenario.physics.gravity,
+            };
+            self.commands[k] = self.robot_commands(k, &u);
+        }
+    }
+
+    /// Thrust vector → desired attitude → moment → rotor speeds.
+    fn robot_commands(&self, k: usize, u: &Vector3<f64>) -> [f64; 4] {
+        let body = &self.plant.state().robots[k].body;
+        let spec = &self.scenario.team.robots[k];
+        let attitude = body.orientation.to_rotation_matrix();
+        let target = attitude_for_thrust(u, 0.0);
+        let thrust = u.dot(&(attitude * Vector3::z()));
+        let moment = attitude_moment(
+            &self.scenario.gains.robot,
+            &spec.inertia,
+            &attitude,
+            &body.angular_velocity,
+            &target,
+        );
+        self.mixers[k].speeds(thrust, &moment)
+    }
+}
+
+/// Roll, pitch, yaw of a quaternion (for logs).
+#[must_use]
+pub fn rpy(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let (r, p, y) = q.euler_angles();
+    Vector3::new(r, p, y)
+}

@@ -1,0 +1,39 @@
+//! Closed-loop flights on the true state: the paper's trajectories tracked to the issue's
+//! bounds.
+
+mod common;
+
+use cablelift_core::world::{Phase, World};
+
+fn fly(name: &str) -> cablelift_core::world::FlightSummary {
+    let s = cablelift_core::model::load_scenario(name).unwrap();
+    let mut world = World::new(&s).unwrap();
+    let log = world.run().unwrap();
+    let summary = log.summary();
+    eprintln!("{name}: {summary:?}");
+    summary
+}
+
+fn check(name: &str) {
+    let s = fly(name);
+    assert_eq!(s.last_phase, Phase::Done);
+    for (axis, e) in ["x", "y", "z"].iter().zip(&s.rmse[..3]) {
+        assert!(*e <= 0.02, "{axis} RMSE {e} m");
+    }
+    for (axis, e) in ["roll", "pitch", "yaw"].iter().zip(&s.rmse[3..]) {
+        assert!(*e <= 0.02, "{axis} RMSE {e} rad");
+    }
+    assert!(s.all_taut);
+    assert!(s.saturated_fraction <= 0.01);
+    assert!(s.min_gear_clearance > 0.0);
+}
+
+#[test]
+fn circle_flight_on_the_true_state() {
+    check("circle");
+}
+
+#[test]
+fn lissajous_flight_on_the_true_state() {
+    check("lissajous");
+}
