@@ -17,7 +17,7 @@ def test_scenarios_lists_each_builtin_on_one_line(capsys: pytest.CaptureFixture[
     assert main(["scenarios"]) == 0
     lines = capsys.readouterr().out.splitlines()
     assert [line.split()[0] for line in lines] == cablelift.builtin_scenarios()
-    assert all("3 robots" in line for line in lines)
+    assert [line.split()[1] for line in lines] == ["3", "3", "4", "6"]
 
 
 def test_show_prints_the_resolved_scenario(capsys: pytest.CaptureFixture[str]) -> None:
@@ -31,7 +31,7 @@ def test_a_bad_scenario_exits_2_and_says_why(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     assert main(["show", "circel"]) == 2
-    assert "built-in scenarios: circle, lissajous" in capsys.readouterr().err
+    assert "built-in scenarios: circle, lissajous, square4, hexagon6" in capsys.readouterr().err
     assert main(["show", "circle", "--set", "team.robots[1].mas=0.3"]) == 2
     assert "team.robots[1].mas" in capsys.readouterr().err
     path = tmp_path / "bad.toml"

@@ -15,11 +15,12 @@ from cablelift import Config, ConfigError, ModelError
 
 def test_builtin_scenarios_are_listed_and_load() -> None:
     names = cablelift.builtin_scenarios()
-    assert {"circle", "lissajous"} <= set(names)
+    assert names == ["circle", "lissajous", "square4", "hexagon6"]
+    robots = {"circle": 3, "lissajous": 3, "square4": 4, "hexagon6": 6}
     for name in names:
         config = cablelift.load_config(name)
         assert config.name == name
-        assert config.robots == 3
+        assert config.robots == robots[name]
         assert config.origin == f"built-in scenario '{name}'"
 
 
@@ -130,7 +131,7 @@ def test_collinear_attach_points_are_refused(tmp_path: Path) -> None:
 
 
 def test_an_unknown_name_lists_the_known_ones() -> None:
-    with pytest.raises(ConfigError, match="built-in scenarios: circle, lissajous"):
+    with pytest.raises(ConfigError, match="built-in scenarios: circle, lissajous, square4, hexagon6"):
         cablelift.load_config("circel")
 
 

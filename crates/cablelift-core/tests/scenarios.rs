@@ -34,10 +34,23 @@ fn config_error(
 
 #[test]
 fn builtin_scenarios_load_and_validate() {
-    for name in builtin_names() {
+    let robots = [
+        ("circle", 3),
+        ("lissajous", 3),
+        ("square4", 4),
+        ("hexagon6", 6),
+    ];
+    assert_eq!(builtin_names(), robots.map(|(name, _)| name));
+    for (name, n) in robots {
         let s = load_scenario(name).unwrap();
         assert_eq!(s.name, name);
-        assert_eq!(s.team.len(), 3);
+        assert_eq!(s.team.len(), n);
+        // Every built-in team hovers with the same margin story: below 80 % of full thrust.
+        let thrust: f64 = s.team.robots.iter().map(|r| r.max_thrust()).sum();
+        assert!(
+            s.team.total_mass() * s.physics.gravity < 0.8 * thrust,
+            "{name}"
+        );
     }
 }
 

@@ -37,3 +37,13 @@ fn circle_flight_on_the_true_state() {
 fn lissajous_flight_on_the_true_state() {
     check("lissajous");
 }
+
+#[test]
+fn square4_flies_the_circle_on_the_true_state() {
+    check("square4");
+}
+
+#[test]
+fn hexagon6_flies_the_circle_on_the_true_state() {
+    check("hexagon6");
+}

@@ -15,6 +15,8 @@ use crate::error::{Error, Result};
 const BUILTIN: &[(&str, &str)] = &[
     ("circle", include_str!("../../scenarios/circle.toml")),
     ("lissajous", include_str!("../../scenarios/lissajous.toml")),
+    ("square4", include_str!("../../scenarios/square4.toml")),
+    ("hexagon6", include_str!("../../scenarios/hexagon6.toml")),
 ];
 
 /// Names of the built-in scenarios.
