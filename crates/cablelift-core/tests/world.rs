@@ -47,3 +47,24 @@ fn square4_flies_the_circle_on_the_true_state() {
 fn hexagon6_flies_the_circle_on_the_true_state() {
     check("hexagon6");
 }
+
+#[test]
+fn feeding_the_cable_rates_forward_is_what_makes_the_tracking() {
+    // The choice the paper leaves open (EQUATIONS §3): ξ̇_des, ω̇_des from the trajectory's
+    // jerk and snap, or zero. Zero leaves the cables lagging their desired directions.
+    let s = cablelift_core::model::load_scenario("circle").unwrap();
+    let with = World::new(&s).unwrap().run().unwrap().summary();
+    let without = World::new(&s)
+        .unwrap()
+        .without_cable_feedforward()
+        .run()
+        .unwrap()
+        .summary();
+    let planar = |r: &[f64; 6]| (r[0] * r[0] + r[1] * r[1]).sqrt();
+    eprintln!(
+        "circle, planar RMSE: {:.4} m with the feed-forward, {:.4} m without",
+        planar(&with.rmse),
+        planar(&without.rmse)
+    );
+    assert!(planar(&with.rmse) < 0.5 * planar(&without.rmse));
+}

@@ -195,6 +195,8 @@ pub struct World {
     mu_ddot: Vec<Vector3<f64>>,
     /// Reference of the payload at the last control step.
     reference: FlatOutput,
+    /// Whether ξ̇_des and ω̇_des are fed forward from the trajectory (else zero).
+    cable_feedforward: bool,
 }
 
 impl World {
@@ -241,10 +243,20 @@ impl World {
             mu_dot: vec![Vector3::zeros(); n],
             mu_ddot: vec![Vector3::zeros(); n],
             reference: FlatOutput::rest(Vector3::zeros(), 0.0),
+            cable_feedforward: true,
             rho,
             scenario: scenario.clone(),
             plant,
         })
+    }
+
+    /// The same flight with the desired cable rates ξ̇_des, ω̇_des set to zero instead of fed
+    /// forward from the trajectory: the choice the paper leaves open, for measuring what the
+    /// feed-forward is worth.
+    #[must_use]
+    pub fn without_cable_feedforward(mut self) -> Self {
+        self.cable_feedforward = false;
+        self
     }
 
     /// The plant (its state, tensions).
@@ -459,20 +471,16 @@ impl World {
         self.allocation
             .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu);
         // Rates of μ_des from the trajectory: the allocation is linear in the force.
-        self.allocation.distribute(
-            &self.rho,
-            &r_l,
-            &(reference.jerk * m_l),
-            &Vector3::zeros(),
-            &mut self.mu_dot,
-        );
-        self.allocation.distribute(
-            &self.rho,
-            &r_l,
-            &(reference.snap * m_l),
-            &Vector3::zeros(),
-            &mut self.mu_ddot,
-        );
+        let (jerk, snap) = if self.cable_feedforward {
+            (reference.jerk * m_l, reference.snap * m_l)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let none = Vector3::zeros();
+        self.allocation
+            .distribute(&self.rho, &r_l, &jerk, &none, &mut self.mu_dot);
+        self.allocation
+            .distribute(&self.rho, &r_l, &snap, &none, &mut self.mu_ddot);
         for k in 0..team.len() {
             let spec = &team.robots[k];
             let body = &st.robots[k].body;
