@@ -8,4 +8,4 @@ pub mod trajectory;
 
 pub use allocation::{distribute_wrench, Allocation};
 pub use payload::{PayloadCommand, PayloadController, PayloadPose, PayloadTarget};
-pub use trajectory::{Circle, FlatOutput, Lissajous, MinSnapSegment, Reference};
+pub use trajectory::{Circle, FlatOutput, Lissajous, MinSnapPath, MinSnapSegment, Reference};

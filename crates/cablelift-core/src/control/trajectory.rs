@@ -181,8 +181,141 @@ impl MinSnapSegment {
     }
 }
 
+/// A minimum-snap path through waypoints, at rest at both ends: per axis, the piecewise
+/// degree-7 polynomial that passes each waypoint at its time and minimises ∫ snap². Optimality
+/// makes the pieces meet with continuous derivatives up to the sixth, which with the positions
+/// and the rest conditions gives a square linear system: the closed form, one LU solve
+/// (nalgebra) shared by the three axes and the yaw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MinSnapPath {
+    /// Per segment: coefficients of x, y, z (local time from the segment's start) and yaw.
+    coefficients: Vec<[Vector3<f64>; 8]>,
+    yaw: Vec<[f64; 8]>,
+    /// Start time of each segment, and the end time last.
+    knots: Vec<f64>,
+}
+
+impl MinSnapPath {
+    /// Through `waypoints` at `times` (s, increasing from the first), with `yaws` (rad) at the
+    /// waypoints. `None` when fewer than two waypoints, lengths differ, or times do not
+    /// increase.
+    #[must_use]
+    pub fn through(waypoints: &[Vector3<f64>], yaws: &[f64], times: &[f64]) -> Option<Self> {
+        let m = waypoints.len().checked_sub(1)?;
+        if m == 0 || yaws.len() != m + 1 || times.len() != m + 1 {
+            return None;
+        }
+        if times
+            .windows(2)
+            .any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
+        {
+            return None;
+        }
+        let durations: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        let size = 8 * m;
+        let mut a = nalgebra::DMatrix::<f64>::zeros(size, size);
+        // Rows: (1) each segment's two end positions; (2) derivatives 1–3 zero at both ends;
+        // (3) derivatives 1–6 continuous at each interior knot.
+        let value = |i: usize, d: usize, t: f64| {
+            falling(i, d) * if i >= d { t.powi((i - d) as i32) } else { 0.0 }
+        };
+        let mut row = 0;
+        for (s, &t) in durations.iter().enumerate() {
+            for i in 0..8 {
+                a[(row, 8 * s + i)] = value(i, 0, 0.0);
+                a[(row + 1, 8 * s + i)] = value(i, 0, t);
+            }
+            row += 2;
+        }
+        for d in 1..4 {
+            for i in 0..8 {
+                a[(row, i)] = value(i, d, 0.0);
+                a[(row + 1, 8 * (m - 1) + i)] = value(i, d, durations[m - 1]);
+            }
+            row += 2;
+        }
+        for s in 0..m - 1 {
+            for d in 1..7 {
+                for i in 0..8 {
+                    a[(row, 8 * s + i)] = value(i, d, durations[s]);
+                    a[(row, 8 * (s + 1) + i)] = -value(i, d, 0.0);
+                }
+                row += 1;
+            }
+        }
+        debug_assert_eq!(row, size);
+        let lu = a.lu();
+        let solve = |values: &dyn Fn(usize) -> f64| -> Option<nalgebra::DVector<f64>> {
+            let mut b = nalgebra::DVector::zeros(size);
+            for s in 0..m {
+                b[2 * s] = values(s);
+                b[2 * s + 1] = values(s + 1);
+            }
+            lu.solve(&b)
+        };
+        let axes: Vec<nalgebra::DVector<f64>> = (0..3)
+            .map(|k| solve(&|w| waypoints[w][k]))
+            .collect::<Option<_>>()?;
+        let yaw_c = solve(&|w| yaws[w])?;
+        Some(Self {
+            coefficients: (0..m)
+                .map(|s| {
+                    std::array::from_fn(|i| {
+                        Vector3::new(axes[0][8 * s + i], axes[1][8 * s + i], axes[2][8 * s + i])
+                    })
+                })
+                .collect(),
+            yaw: (0..m)
+                .map(|s| std::array::from_fn(|i| yaw_c[8 * s + i]))
+                .collect(),
+            knots: times.to_vec(),
+        })
+    }
+}
+
+impl Reference for MinSnapPath {
+    fn sample(&self, t: f64) -> FlatOutput {
+        let t0 = self.knots[0];
+        let t = (t + t0).clamp(t0, *self.knots.last().expect("two knots at least"));
+        let s = self.knots[1..]
+            .iter()
+            .position(|&k| t <= k)
+            .unwrap_or(self.coefficients.len() - 1);
+        let tau = t - self.knots[s];
+        let c = &self.coefficients[s];
+        let y = &self.yaw[s];
+        let derivative = |d: usize| -> Vector3<f64> {
+            (d..8)
+                .map(|i| c[i] * (falling(i, d) * tau.powi((i - d) as i32)))
+                .sum()
+        };
+        let yaw = |d: usize| -> f64 {
+            (d..8)
+                .map(|i| y[i] * falling(i, d) * tau.powi((i - d) as i32))
+                .sum()
+        };
+        FlatOutput {
+            position: derivative(0),
+            velocity: derivative(1),
+            acceleration: derivative(2),
+            jerk: derivative(3),
+            snap: derivative(4),
+            yaw: yaw(0),
+            yaw_rate: yaw(1),
+            yaw_acceleration: yaw(2),
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        self.knots.last().expect("two knots at least") - self.knots[0]
+    }
+}
+
 /// i (i − 1) … (i − d + 1): the factor of τ^(i−d) in the d-th derivative of τ^i.
 fn falling(i: usize, d: usize) -> f64 {
+    if d > i {
+        return 0.0;
+    }
     (0..d).map(|k| (i - k) as f64).product()
 }
 
@@ -252,6 +385,89 @@ mod tests {
         fn lissajous_derivatives_are_consistent(t in 0.01f64..15.9) {
             check_derivatives(&Lissajous { ax: 1.2, ay: 0.8, period: 16.0, height: 0.3, periods: 1.0 }, t);
         }
+    }
+
+    fn waypoints() -> (Vec<Vector3<f64>>, Vec<f64>, Vec<f64>) {
+        (
+            vec![
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(1.0, 0.5, 0.3),
+                Vector3::new(1.5, -0.5, 0.4),
+                Vector3::new(0.0, -1.0, 0.3),
+            ],
+            vec![0.0, 0.5, 1.0, 0.2],
+            vec![0.0, 2.0, 3.5, 6.0],
+        )
+    }
+
+    #[test]
+    fn a_min_snap_path_passes_its_waypoints_smoothly_and_starts_and_ends_at_rest() {
+        let (points, yaws, times) = waypoints();
+        let path = MinSnapPath::through(&points, &yaws, &times).unwrap();
+        for (p, (&t, &yaw)) in points.iter().zip(times.iter().zip(&yaws)) {
+            let s = path.sample(t);
+            assert!(
+                (s.position - p).norm() < 1e-9 && (s.yaw - yaw).abs() < 1e-9,
+                "at {t}"
+            );
+        }
+        for end in [path.sample(0.0), path.sample(6.0)] {
+            assert!(
+                end.velocity.norm() < 1e-9
+                    && end.acceleration.norm() < 1e-9
+                    && end.jerk.norm() < 1e-9
+            );
+        }
+        // Continuous to the snap across the interior knots.
+        for &t in &times[1..3] {
+            let (a, b) = (path.sample(t - 1e-9), path.sample(t + 1e-9));
+            for (x, y) in [
+                (a.velocity, b.velocity),
+                (a.acceleration, b.acceleration),
+                (a.jerk, b.jerk),
+                (a.snap, b.snap),
+            ] {
+                assert!((x - y).norm() < 1e-5, "at {t}: {x} vs {y}");
+            }
+        }
+        for t in [0.7, 2.9, 4.4] {
+            check_derivatives(&path, t);
+        }
+    }
+
+    #[test]
+    fn the_path_has_less_snap_than_segments_that_stop_at_each_waypoint() {
+        // Any other curve through the same waypoints costs at least as much ∫ snap²; segments
+        // that come to rest at every waypoint are one such curve.
+        let (points, yaws, times) = waypoints();
+        let path = MinSnapPath::through(&points, &yaws, &times).unwrap();
+        let cost = |r: &dyn Reference, from: f64, to: f64| {
+            let n = 4000;
+            let h = (to - from) / n as f64;
+            (0..n)
+                .map(|i| r.sample(from + (i as f64 + 0.5) * h).snap.norm_squared() * h)
+                .sum::<f64>()
+        };
+        let stops: f64 = (0..3)
+            .map(|s| {
+                let seg = MinSnapSegment::new(
+                    &FlatOutput::rest(points[s], 0.0),
+                    &FlatOutput::rest(points[s + 1], 0.0),
+                    times[s + 1] - times[s],
+                );
+                cost(&seg, 0.0, times[s + 1] - times[s])
+            })
+            .sum();
+        let optimal = cost(&path, 0.0, 6.0);
+        assert!(optimal < stops, "{optimal} vs {stops}");
+    }
+
+    #[test]
+    fn bad_waypoints_are_refused() {
+        let p = [Vector3::zeros(), Vector3::x()];
+        assert!(MinSnapPath::through(&p[..1], &[0.0], &[0.0]).is_none());
+        assert!(MinSnapPath::through(&p, &[0.0, 0.0], &[1.0, 1.0]).is_none());
+        assert!(MinSnapPath::through(&p, &[0.0], &[0.0, 1.0]).is_none());
     }
 
     #[test]
