@@ -68,3 +68,28 @@ fn feeding_the_cable_rates_forward_is_what_makes_the_tracking() {
     );
     assert!(planar(&with.rmse) < 0.5 * planar(&without.rmse));
 }
+
+#[test]
+fn the_null_space_option_flies_in_closed_loop() {
+    // hexagon6 on the circle with the cables asked to stay within 0.07 rad of vertical. On
+    // the circle every cable leans alike (the centripetal force is shared evenly), so the
+    // minimum-norm forces already give the smallest largest angle and the option must leave
+    // the flight as good; where the demand is uneven it pulls the cables in (unit test of
+    // `distribute_within_angle`).
+    let base = cablelift_core::model::ScenarioDocument::builtin("hexagon6").unwrap();
+    let free = base.scenario().unwrap();
+    let limited = base
+        .with_override_str("gains.allocation.max_cable_angle", "0.07")
+        .unwrap()
+        .scenario()
+        .unwrap();
+    let a = World::new(&free).unwrap().run().unwrap().summary();
+    let b = World::new(&limited).unwrap().run().unwrap().summary();
+    eprintln!(
+        "hexagon6: largest cable angle {:.4} rad (minimum norm) vs {:.4} rad (within 0.07)",
+        a.max_cable_angle, b.max_cable_angle
+    );
+    assert_eq!(b.last_phase, Phase::Done);
+    assert!(b.rmse[..3].iter().all(|e| *e <= 0.02));
+    assert!(b.max_cable_angle <= a.max_cable_angle + 1e-3);
+}

@@ -54,6 +54,107 @@ impl Allocation {
     }
 }
 
+impl Allocation {
+    /// (9) with the cables kept within `max_angle` (rad) of vertical: of the cable forces that
+    /// apply the wrench, the one nearest the minimum-norm forces with every force inside the
+    /// cone of half-angle `max_angle` about +z (I). P's null space — internal forces between
+    /// the cables — is what moves: the wrench stays exact. Found by Dykstra's alternating
+    /// projections between the wrench's affine set (through `P†`) and the cones (closed form);
+    /// returns the largest angle left (rad), above `max_angle` only when no such forces exist.
+    /// `work` needs `3 n` entries; with fewer, the minimum-norm forces are returned.
+    #[allow(clippy::too_many_arguments)]
+    pub fn distribute_within_angle(
+        &self,
+        rho: &[Vector3<f64>],
+        r_l: &Rotation3<f64>,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+        max_angle: f64,
+        mu: &mut [Vector3<f64>],
+        work: &mut [Vector3<f64>],
+    ) -> f64 {
+        self.distribute(rho, r_l, force, moment, mu);
+        let angle = |v: &Vector3<f64>| v.xy().norm().atan2(v.z);
+        if mu.iter().all(|m| angle(m) <= max_angle) {
+            return mu.iter().map(angle).fold(0.0, f64::max);
+        }
+        let n = rho.len();
+        if work.len() < 3 * n {
+            return mu.iter().map(angle).fold(0.0, f64::max);
+        }
+        let t = max_angle.tan();
+        // Dykstra: x ← P_affine(y + p); p ← y + p − x; y ← P_cone(x + q); q ← x + q − y.
+        let (corrections, rest) = work.split_at_mut(n);
+        let (x, cone_corr) = rest.split_at_mut(n);
+        corrections.fill(Vector3::zeros());
+        cone_corr.fill(Vector3::zeros());
+        for _ in 0..200 {
+            // Cone step on mu (+ its correction) into x.
+            for k in 0..n {
+                let v = mu[k] + cone_corr[k];
+                x[k] = project_cone(&v, t);
+                cone_corr[k] = v - x[k];
+            }
+            // Affine step: the forces nearest x (+ correction) that apply the wrench.
+            for k in 0..n {
+                mu[k] = x[k] + corrections[k];
+            }
+            self.project_affine(rho, r_l, force, moment, mu);
+            for k in 0..n {
+                corrections[k] = x[k] + corrections[k] - mu[k];
+            }
+            if mu.iter().all(|m| angle(m) <= max_angle + 1e-9) {
+                break;
+            }
+        }
+        mu.iter().map(angle).fold(0.0, f64::max)
+    }
+
+    /// `μ ← μ − P†(P μ − w)` in L: the nearest forces that apply the wrench (force in I,
+    /// moment in L).
+    fn project_affine(
+        &self,
+        rho: &[Vector3<f64>],
+        r_l: &Rotation3<f64>,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+        mu: &mut [Vector3<f64>],
+    ) {
+        // Residual wrench in L.
+        let mut f = -(r_l.inverse() * force);
+        let mut m = -moment;
+        for (v, r) in mu.iter().zip(rho) {
+            let v_l = r_l.inverse() * v;
+            f += v_l;
+            m += r.cross(&v_l);
+        }
+        let y = self.gram.solve(&Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z));
+        let y1 = Vector3::new(y[0], y[1], y[2]);
+        let y2 = Vector3::new(y[3], y[4], y[5]);
+        for (v, r) in mu.iter_mut().zip(rho) {
+            *v -= r_l * (y1 + y2.cross(r));
+        }
+    }
+}
+
+/// Projection onto the cone `‖v_xy‖ ≤ t v_z` (half-angle atan t about +z).
+fn project_cone(v: &Vector3<f64>, t: f64) -> Vector3<f64> {
+    let r = v.xy().norm();
+    if r <= t * v.z {
+        return *v;
+    }
+    if t * r <= -v.z {
+        return Vector3::zeros();
+    }
+    let alpha = (t * r + v.z) / (1.0 + t * t);
+    let radial = if r > 0.0 {
+        v.xy() / r
+    } else {
+        nalgebra::Vector2::zeros()
+    };
+    Vector3::new(alpha * t * radial.x, alpha * t * radial.y, alpha)
+}
+
 /// (9)–(10) in one call (factors `P Pᵀ` each time; use [`Allocation`] in a loop).
 pub fn distribute_wrench(
     rho: &[Vector3<f64>],
@@ -110,6 +211,60 @@ mod tests {
             let moved: Vec<Vector3<f64>> = mu.iter().zip(&null).map(|(m, z)| m + z * 0.1).collect();
             prop_assert!(norm(&moved) >= norm(&mu) - 1e-12);
         }
+    }
+
+    #[test]
+    fn cables_are_kept_within_the_angle_with_the_same_wrench() {
+        // Six cables and a large yaw moment: the minimum-norm forces lean far from vertical.
+        let rho: Vec<Vector3<f64>> = (0..6)
+            .map(|k| {
+                let a = std::f64::consts::PI * k as f64 / 3.0;
+                Vector3::new(0.45 * a.cos(), 0.45 * a.sin(), 0.011)
+            })
+            .collect();
+        let allocation = Allocation::new(&rho).unwrap();
+        let r_l = Rotation3::from_euler_angles(0.02, -0.01, 0.3);
+        let force = Vector3::new(0.8, -0.3, 4.9);
+        let moment = Vector3::new(0.05, -0.02, 0.4);
+        let mut free = vec![Vector3::zeros(); 6];
+        allocation.distribute(&rho, &r_l, &force, &moment, &mut free);
+        let angle = |v: &Vector3<f64>| v.xy().norm().atan2(v.z);
+        let free_max = free.iter().map(angle).fold(0.0, f64::max);
+        let limit = 0.3;
+        assert!(
+            free_max > limit,
+            "the test needs a case the minimum norm leaves outside: {free_max}"
+        );
+        let mut mu = vec![Vector3::zeros(); 6];
+        let mut work = vec![Vector3::zeros(); 18];
+        let worst = allocation
+            .distribute_within_angle(&rho, &r_l, &force, &moment, limit, &mut mu, &mut work);
+        assert!(worst <= limit + 1e-6, "largest angle {worst}");
+        // Same wrench, to rounding.
+        let total: Vector3<f64> = mu.iter().sum();
+        let torque: Vector3<f64> = rho
+            .iter()
+            .zip(&mu)
+            .map(|(r, m)| r.cross(&(r_l.inverse() * m)))
+            .sum();
+        assert_relative_eq!(total, force, epsilon = 1e-9);
+        assert_relative_eq!(torque, moment, epsilon = 1e-9);
+        // The minimum norm is the least total force; the constrained one pays for its angles.
+        let norm = |v: &[Vector3<f64>]| v.iter().map(|x| x.norm_squared()).sum::<f64>();
+        assert!(norm(&mu) > norm(&free));
+        // Within the angle already: the minimum-norm forces are returned unchanged.
+        let worst = allocation.distribute_within_angle(
+            &rho,
+            &r_l,
+            &force,
+            &Vector3::zeros(),
+            1.2,
+            &mut mu,
+            &mut work,
+        );
+        allocation.distribute(&rho, &r_l, &force, &Vector3::zeros(), &mut free);
+        assert_eq!(mu, free);
+        assert!(worst <= 1.2);
     }
 
     #[test]

@@ -426,6 +426,14 @@ impl Checker<'_> {
         self.all_at_least("gains.robot.komega", &gains.robot.komega, 0.0)?;
         self.all_at_least("gains.cable.kxi", &gains.cable.kxi, 0.0)?;
         self.all_at_least("gains.cable.komega", &gains.cable.komega, 0.0)?;
+        if let Some(angle) = gains.allocation.max_cable_angle {
+            if !(angle > 0.0 && angle < std::f64::consts::FRAC_PI_2) {
+                return Err(self.model(
+                    "gains.allocation.max_cable_angle",
+                    format!("must lie in (0, π/2) rad, got {angle}"),
+                ));
+            }
+        }
         Ok(())
     }
 

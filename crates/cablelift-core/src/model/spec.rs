@@ -318,6 +318,18 @@ pub struct Gains {
     pub payload: PayloadGains,
     pub robot: RobotGains,
     pub cable: CableGains,
+    #[serde(default)]
+    pub allocation: AllocationOptions,
+}
+
+/// How the payload's wrench is shared among the cables, (9).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AllocationOptions {
+    /// Keep every cable within this angle of vertical (rad, in (0, π/2)) by internal forces
+    /// from P's null space; absent: the minimum-norm forces P†.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_cable_angle: Option<f64>,
 }
 
 /// Payload controller (6)–(7).

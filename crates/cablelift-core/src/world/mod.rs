@@ -110,6 +110,8 @@ pub struct FlightLog {
     pub min_robot_distance: Vec<f64>,
     /// Lowest height of a robot's landing gear above the ground, m.
     pub min_gear_clearance: Vec<f64>,
+    /// Largest angle of a cable from vertical, rad.
+    pub max_cable_angle: Vec<f64>,
 }
 
 /// Tracking over the `Fly` phase.
@@ -124,6 +126,8 @@ pub struct FlightSummary {
     /// Over the whole flight: closest approach of two robots (m), lowest gear clearance (m).
     pub min_robot_distance: f64,
     pub min_gear_clearance: f64,
+    /// Largest cable angle from vertical in the window, rad.
+    pub max_cable_angle: f64,
     /// (start, end) of the window, s.
     pub window: (f64, f64),
     /// The last phase reached.
@@ -160,6 +164,10 @@ impl FlightLog {
                 .iter()
                 .copied()
                 .fold(f64::INFINITY, f64::min),
+            max_cable_angle: fly
+                .iter()
+                .map(|&i| self.max_cable_angle[i])
+                .fold(0.0, f64::max),
             window: (
                 fly.first().map_or(0.0, |&i| self.time[i]),
                 fly.last().map_or(0.0, |&i| self.time[i]),
@@ -193,6 +201,7 @@ pub struct World {
     mu: Vec<Vector3<f64>>,
     mu_dot: Vec<Vector3<f64>>,
     mu_ddot: Vec<Vector3<f64>>,
+    work: Vec<Vector3<f64>>,
     /// Reference of the payload at the last control step.
     reference: FlatOutput,
     /// Whether ξ̇_des and ω̇_des are fed forward from the trajectory (else zero).
@@ -242,6 +251,7 @@ impl World {
             mu: vec![Vector3::zeros(); n],
             mu_dot: vec![Vector3::zeros(); n],
             mu_ddot: vec![Vector3::zeros(); n],
+            work: vec![Vector3::zeros(); 3 * n],
             reference: FlatOutput::rest(Vector3::zeros(), 0.0),
             cable_feedforward: true,
             rho,
@@ -314,6 +324,17 @@ impl World {
             }
         }
         log.min_robot_distance.push(closest);
+        let r_l = st.payload.orientation;
+        log.max_cable_angle.push(
+            st.robots
+                .iter()
+                .zip(&team.robots)
+                .map(|(s, r)| {
+                    let up = s.body.position - (st.payload.position + r_l * r.attach_point);
+                    up.xy().norm().atan2(up.z)
+                })
+                .fold(0.0, f64::max),
+        );
         let ground = team.ground_height();
         log.min_gear_clearance.push(
             st.robots
@@ -468,8 +489,23 @@ impl World {
         };
         let cmd = self.payload_controller.update(&pose, &target, dt);
         let m_l = team.payload.mass;
-        self.allocation
-            .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu);
+        match self.scenario.gains.allocation.max_cable_angle {
+            Some(angle) => {
+                self.allocation.distribute_within_angle(
+                    &self.rho,
+                    &r_l,
+                    &cmd.force,
+                    &cmd.moment,
+                    angle,
+                    &mut self.mu,
+                    &mut self.work,
+                );
+            }
+            None => {
+                self.allocation
+                    .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu)
+            }
+        }
         // Rates of μ_des from the trajectory: the allocation is linear in the force.
         let (jerk, snap) = if self.cable_feedforward {
             (reference.jerk * m_l, reference.snap * m_l)
