@@ -20,11 +20,13 @@ from cablelift._native import (
 )
 from cablelift import control, dynamics
 from cablelift.sim import SimState, Simulator
+from cablelift.world import FlightSummary, fly
 
 __all__ = [
     "CableliftError",
     "Config",
     "ConfigError",
+    "FlightSummary",
     "InputError",
     "InternalError",
     "ModelError",
@@ -36,5 +38,6 @@ __all__ = [
     "builtin_scenarios",
     "control",
     "dynamics",
+    "fly",
     "load_config",
 ]

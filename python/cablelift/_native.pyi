@@ -21,6 +21,7 @@ __all__ = [
     "builtin_scenario_text",
     "builtin_scenarios",
     "distribute_wrench",
+    "fly",
     "load_config",
     "taut_accelerations",
 ]
@@ -128,3 +129,5 @@ def taut_accelerations(
 def distribute_wrench(
     rho: npt.ArrayLike, R_L: npt.ArrayLike, F: npt.ArrayLike, M: npt.ArrayLike
 ) -> npt.NDArray[np.float64]: ...
+
+def fly(config: Config) -> dict[str, Any]: ...

@@ -7,6 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from cablelift._native import CableliftError, Config, builtin_scenarios, load_config
+from cablelift.world import AXES, fly
 
 DESCRIPTION = """\
 cablelift flies a team of quadrotors that carry one rigid payload on cables, as in Li, Ge and
@@ -19,6 +20,8 @@ scenario file, which may start with `extends = "circle"` and set only the keys i
 
 EPILOG = """\
 examples:
+  cablelift run circle                      fly the paper's circle, print the tracking errors
+  cablelift run lissajous --set trajectory.periods=2
   cablelift scenarios                       list the built-in scenarios
   cablelift show circle                     print the circle scenario, every key resolved
   cablelift show my.toml --set payload.mass=0.3 --set team.robots[*].cable_length=1.0
@@ -35,6 +38,26 @@ def _parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    run = sub.add_parser(
+        "run",
+        help="fly a scenario and print its tracking errors",
+        description=(
+            "Fly every phase of a scenario — rest, take-off until the cables are taut,\n"
+            "calibration, lift, transfer, the trajectory, landing — in Rust, and print the\n"
+            "payload's tracking RMSE over the trajectory window with the flight's margins."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    run.add_argument("scenario", metavar="SCENARIO", help="built-in name or path to a .toml file")
+    run.add_argument("--seed", type=int, help="seed of the run (overrides the scenario's)")
+    run.add_argument(
+        "--state",
+        choices=["truth", "estimated"],
+        help="what the controllers read: the true state, or the robots' own estimates",
+    )
+    _add_set(run)
+    run.set_defaults(handler=_run)
 
     scenarios = sub.add_parser(
         "scenarios",
@@ -77,6 +100,32 @@ def _load(args: argparse.Namespace) -> Config:
     if args.set:
         config = config.with_assignments(args.set)
     return config
+
+
+def _run(args: argparse.Namespace) -> int:
+    config = _load(args)
+    overrides: dict[str, object] = {}
+    if args.seed is not None:
+        overrides["seed"] = args.seed
+    if args.state is not None:
+        overrides["state"] = args.state
+    if overrides:
+        config = config.with_overrides(overrides)
+    print(f"{config.name}: {config.robots} robots, {config.get('trajectory.kind')} trajectory, "
+          f"state {config.get('state')}")
+    summary = fly(config)
+    start, end = summary.window
+    print(f"trajectory window {start:.2f}–{end:.2f} s, flight ended in phase '{summary.last_phase}'")
+    print("tracking RMSE:  " + "  ".join(
+        f"{axis} {summary.rmse[axis]:.4f} {'m' if axis in 'xyz' else 'rad'}" for axis in AXES))
+    print(f"cables taut throughout the window: {'yes' if summary.all_taut else 'no'}; "
+          f"largest cable angle {summary.max_cable_angle:.3f} rad")
+    print(f"rotors at their limit: {100 * summary.saturated_fraction:.2f} % of the window")
+    print(f"closest robots: {summary.min_robot_distance:.3f} m; "
+          f"lowest landing gear: {summary.min_gear_clearance:.3f} m above the ground")
+    print(f"simulated {summary.simulated_s:.1f} s in {summary.wall_s:.3f} s "
+          f"({summary.realtime_factor:.0f}× real time)")
+    return 0
 
 
 def _scenarios(args: argparse.Namespace) -> int:

@@ -53,3 +53,18 @@ def test_the_installed_command_runs() -> None:
         [sys.executable, "-m", "cablelift", "--help"], capture_output=True, text=True, check=True
     )
     assert "SCENARIO" in result.stdout and "examples:" in result.stdout
+
+
+def test_run_flies_the_circle_and_prints_its_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "circle"]) == 0
+    out = capsys.readouterr().out
+    assert "tracking RMSE:" in out and "flight ended in phase 'done'" in out
+    rmse = out.split("tracking RMSE:")[1].split()
+    # "x 0.0078 m y ...": every position error is below 2 cm.
+    values = {rmse[i]: float(rmse[i + 1]) for i in range(0, 18, 3)}
+    assert all(values[a] <= 0.02 for a in ("x", "y", "z")), values
+
+
+def test_run_with_estimated_state_is_refused_clearly(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "circle", "--state", "estimated"]) == 2
+    assert "on-board estimators" in capsys.readouterr().err

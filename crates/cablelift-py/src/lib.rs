@@ -10,6 +10,7 @@ mod convert;
 mod dynamics;
 mod errors;
 mod sim;
+mod world;
 
 use pyo3::prelude::*;
 
@@ -27,6 +28,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Simulator>()?;
     m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
+    m.add_function(wrap_pyfunction!(world::fly, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenario_text, m)?)?;

@@ -210,6 +210,13 @@ pub struct World {
 
 impl World {
     pub fn new(scenario: &Scenario) -> Result<Self> {
+        if scenario.state == crate::model::StateSource::Estimated {
+            return Err(Error::InvalidInput(
+                "state = \"estimated\" needs the robots' on-board estimators, which this version \
+                 does not have yet: fly with state = \"truth\""
+                    .into(),
+            ));
+        }
         let plant = AnalyticPlant::new(scenario)?;
         let team = &scenario.team;
         let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
