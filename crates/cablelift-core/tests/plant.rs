@@ -119,6 +119,28 @@ fn taut_state(
     }
 }
 
+/// Rotor speeds at which each robot carries its weight and a third of the payload's.
+fn shared_hover_speeds(s: &Scenario) -> Vec<f64> {
+    let g = s.physics.gravity;
+    s.team
+        .robots
+        .iter()
+        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
+        .collect()
+}
+
+/// The circle without drag, ground off, every loop at `1/dt` Hz.
+fn at_step(dt: f64) -> Scenario {
+    let rate = format!("{}", 1.0 / dt);
+    scenario(&[
+        ("physics.ground", "false"),
+        ("rates.physics", &rate),
+        ("rates.control", &rate),
+        ("rates.imu", &rate),
+        ("team.airframe.camera.rate", &rate),
+    ])
+}
+
 fn outward_cables(s: &Scenario, tilt: f64) -> Vec<Vector3<f64>> {
     s.team
         .robots
@@ -209,21 +231,9 @@ fn spinning_team_conserves_momentum(extra: &[(&str, &str)]) {
 /// |E(t) − E(0) − W(t)| with W the rotor work, and the bound `dt Σ_b max|F_b| max|v_b|` (see
 /// the test below).
 fn energy_balance(dt: f64, seconds: f64) -> (f64, f64, usize) {
-    let rate = format!("{}", 1.0 / dt);
-    let s = scenario(&[
-        ("physics.ground", "false"),
-        ("rates.physics", &rate),
-        ("rates.control", &rate),
-        ("rates.imu", &rate),
-        ("team.airframe.camera.rate", &rate),
-    ]);
+    let s = at_step(dt);
     let g = s.physics.gravity;
-    let hover: Vec<f64> = s
-        .team
-        .robots
-        .iter()
-        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
-        .collect();
+    let hover = shared_hover_speeds(&s);
     let speeds: Vec<[f64; 4]> = hover.iter().map(|&w| [w; 4]).collect();
     let xi = outward_cables(&s, 0.0);
     let swing = [
@@ -342,12 +352,7 @@ fn energy_changes_by_the_rotor_work_to_first_order_in_the_step() {
 fn a_robot_on_a_slack_cable_flies_freely_and_the_payload_does_not_feel_it() {
     let s = scenario(&[("physics.ground", "false")]);
     let g = s.physics.gravity;
-    let hover: Vec<f64> = s
-        .team
-        .robots
-        .iter()
-        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
-        .collect();
+    let hover = shared_hover_speeds(&s);
     let speeds: Vec<[f64; 4]> = hover.iter().map(|&w| [w; 4]).collect();
     let swing = [Vector3::zeros(); 3];
     let mut state = taut_state(
@@ -499,13 +504,7 @@ fn a_dropped_payload_is_caught_with_an_impulse_and_no_energy_is_created() {
 #[test]
 fn taut_cable_lengths_stay_within_a_micrometre_over_a_minute() {
     let s = common::circle(&[("physics.ground", "false")]);
-    let g = s.physics.gravity;
-    let hover: Vec<f64> = s
-        .team
-        .robots
-        .iter()
-        .map(|r| speed_for_thrust(&r.rotor, (r.mass + s.team.payload.mass / 3.0) * g))
-        .collect();
+    let hover = shared_hover_speeds(&s);
     let speeds: Vec<[f64; 4]> = hover.iter().map(|&w| [w; 4]).collect();
     let swing = [
         Vector3::new(0.3, 0.0, 0.0),
@@ -666,14 +665,7 @@ fn one_plant_step_follows_the_taut_model_to_first_order() {
     // approach the accelerations of (2)–(5), and its impulses over the step the tensions, as
     // O(dt).
     let run = |dt: f64, case: usize| -> (f64, f64) {
-        let rate = format!("{}", 1.0 / dt);
-        let s = scenario(&[
-            ("physics.ground", "false"),
-            ("rates.physics", &rate),
-            ("rates.control", &rate),
-            ("rates.imu", &rate),
-            ("team.airframe.camera.rate", &rate),
-        ]);
+        let s = at_step(dt);
         let c = case as f64;
         let r_l = Rotation3::from_euler_angles(0.1 * c, -0.2 + 0.05 * c, 0.3);
         let omega_l = Vector3::new(0.3 - 0.1 * c, 0.2, -0.4 + 0.2 * c);

@@ -5,7 +5,7 @@
 //! calibration), then the payload controller (6)–(8), the allocation (9)–(10), the cable
 //! controller (11)–(16), the attitude controller (13) and the rotor mixer.
 
-use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Rotation3, Vector3};
 
 use crate::control::mixer::Mixer;
 use crate::control::robot::{
@@ -578,11 +578,4 @@ impl World {
         );
         self.mixers[k].speeds(thrust, &moment)
     }
-}
-
-/// Roll, pitch, yaw of a quaternion (for logs).
-#[must_use]
-pub fn rpy(q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let (r, p, y) = q.euler_angles();
-    Vector3::new(r, p, y)
 }
