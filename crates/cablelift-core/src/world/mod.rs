@@ -90,6 +90,30 @@ impl Reference for Flight {
     }
 }
 
+/// How long the climb of the take-off takes to reach its speed, s.
+const CLIMB_RAMP: f64 = 1.0;
+
+/// Height gained, and its first three derivatives, `t` seconds into a climb that reaches
+/// `speed` after [`CLIMB_RAMP`] seconds: the speed follows the smoothstep
+/// S(x) = 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷, whose first three derivatives vanish at both ends, so the
+/// commanded position is continuous to the snap at the start and at the end of the ramp.
+fn climb_profile(speed: f64, t: f64) -> (f64, f64, f64, f64) {
+    let x = (t / CLIMB_RAMP).clamp(0.0, 1.0);
+    let s = x.powi(4) * (35.0 - 84.0 * x + 70.0 * x * x - 20.0 * x.powi(3));
+    let ds = x.powi(3) * (140.0 - 420.0 * x + 420.0 * x * x - 140.0 * x.powi(3)) / CLIMB_RAMP;
+    let dds = x * x * (420.0 - 1680.0 * x + 2100.0 * x * x - 840.0 * x.powi(3))
+        / (CLIMB_RAMP * CLIMB_RAMP);
+    // ∫₀ˣ S = 7x⁵ − 14x⁶ + 10x⁷ − 2.5x⁸, which is ½ at x = 1.
+    let integral = x.powi(5) * (7.0 - 14.0 * x + 10.0 * x * x - 2.5 * x.powi(3));
+    let beyond = (t - CLIMB_RAMP).max(0.0);
+    (
+        speed * (CLIMB_RAMP * integral + beyond),
+        speed * s,
+        speed * ds,
+        speed * dds,
+    )
+}
+
 /// One row per control step.
 #[derive(Debug, Clone, Default)]
 pub struct FlightLog {
@@ -459,8 +483,11 @@ impl World {
             let spec = &self.scenario.team.robots[k];
             let body = &st.robots[k].body;
             let mut target = FlatOutput::rest(self.hold[k], 0.0);
-            target.position.z += climb * since;
-            target.velocity.z = climb;
+            let (dz, vz, az, jz) = climb_profile(climb, since);
+            target.position.z += dz;
+            target.velocity.z = vz;
+            target.acceleration.z = az;
+            target.jerk.z = jz;
             let u = position_thrust(
                 &gains.cable,
                 spec.mass,
@@ -577,5 +604,30 @@ impl World {
             &target,
         );
         self.mixers[k].speeds(thrust, &moment)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::climb_profile;
+
+    #[test]
+    fn the_climb_is_smooth_and_reaches_its_speed() {
+        let v = 0.3;
+        // Derivatives agree with finite differences; everything starts at zero.
+        assert_eq!(climb_profile(v, 0.0), (0.0, 0.0, 0.0, 0.0));
+        let h = 1e-6;
+        for t in [0.2, 0.5, 0.9, 1.5] {
+            let (z0, v0, a0, _) = climb_profile(v, t - h);
+            let (z1, v1, a1, _) = climb_profile(v, t + h);
+            let (_, vm, am, jm) = climb_profile(v, t);
+            assert!(((z1 - z0) / (2.0 * h) - vm).abs() < 1e-8);
+            assert!(((v1 - v0) / (2.0 * h) - am).abs() < 1e-7);
+            assert!(((a1 - a0) / (2.0 * h) - jm).abs() < 1e-5);
+        }
+        // At full speed after the ramp, having climbed v·T/2 during it.
+        let (z, speed, a, j) = climb_profile(v, 2.0);
+        assert!((speed - v).abs() < 1e-12 && a.abs() < 1e-12 && j.abs() < 1e-12);
+        assert!((z - (v * 0.5 + v * 1.0)).abs() < 1e-12);
     }
 }
