@@ -93,7 +93,15 @@ fn robot(c: &mut Criterion) {
                 &a_kc,
             );
             let desired = attitude_for_thrust(&u, 0.0);
-            let moment = attitude_moment(&s.gains.robot, &spec.inertia, &attitude, &rate, &desired);
+            let moment = attitude_moment(
+                &s.gains.robot,
+                &spec.inertia,
+                &attitude,
+                &rate,
+                &desired,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+            );
             black_box((u, moment))
         });
     });

@@ -113,6 +113,8 @@ fn controller_calls_do_not_allocate() {
             &Rotation3::identity(),
             &Vector3::zeros(),
             &r,
+            &Vector3::zeros(),
+            &Vector3::zeros(),
         );
         std::hint::black_box(mixer.speeds(u.norm(), &m));
     }

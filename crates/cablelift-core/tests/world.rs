@@ -93,3 +93,26 @@ fn the_null_space_option_flies_in_closed_loop() {
     assert!(b.rmse[..3].iter().all(|e| *e <= 0.02));
     assert!(b.max_cable_angle <= a.max_cable_angle + 1e-3);
 }
+
+#[test]
+fn the_attitude_rate_feed_forward_is_measured() {
+    // Ω_k,des, Ω̇_k,des in (13): zero (the default) or differentiated from R_k,des between
+    // control steps. The attitude loop is fast enough that either tracks within the bounds;
+    // the test reports what the feed-forward changes.
+    let s = cablelift_core::model::load_scenario("lissajous").unwrap();
+    let zero = World::new(&s).unwrap().run().unwrap().summary();
+    let fed = World::new(&s)
+        .unwrap()
+        .with_attitude_rate_feedforward()
+        .run()
+        .unwrap()
+        .summary();
+    eprintln!(
+        "lissajous RMSE x/y/z: {:.4}/{:.4}/{:.4} m with Ω_des = 0, {:.4}/{:.4}/{:.4} m with it differentiated",
+        zero.rmse[0], zero.rmse[1], zero.rmse[2], fed.rmse[0], fed.rmse[1], fed.rmse[2]
+    );
+    for summary in [zero, fed] {
+        assert_eq!(summary.last_phase, Phase::Done);
+        assert!(summary.rmse[..3].iter().all(|e| *e <= 0.02));
+    }
+}

@@ -7,8 +7,10 @@
 //!   allocation of `m_L x⃛_des` and `m_L x⃜_des` (with the payload attitude held), and the rates
 //!   of `ξ_des = −μ/‖μ‖` follow in closed form.
 //! - `Ω̇_L` in (16) is the desired payload angular acceleration (zero for a level payload).
-//! - `R_k,des` has `b3 = u_k/‖u_k‖` and its heading from the desired yaw; `Ω_k,des` and
-//!   `Ω̇_k,des` are zero (the attitude loop is an order of magnitude faster than the cable loop).
+//! - `R_k,des` has `b3 = u_k/‖u_k‖` and its heading from the desired yaw. `Ω_k,des` and
+//!   `Ω̇_k,des` are zero by default (the attitude loop is an order of magnitude faster than the
+//!   cable loop); the world loop can differentiate `R_k,des` numerically instead
+//!   (`World::with_attitude_rate_feedforward`), and a test measures the difference.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -142,7 +144,9 @@ pub fn attitude_for_thrust(u: &Vector3<f64>, yaw: f64) -> Rotation3<f64> {
     Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[b1, b2, b3]))
 }
 
-/// (13) with Ω_des = Ω̇_des = 0 (see the module documentation): body moment, N m.
+/// (13): body moment (N m) that tracks `target` with its body rate `target_rate` and rate
+/// derivative `target_rate_dot` (rad/s, rad/s², in the target's frame):
+/// `K_R e_R + K_Ω e_Ω + Ω × JΩ − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d)`.
 #[must_use]
 pub fn attitude_moment(
     gains: &RobotGains,
@@ -150,12 +154,16 @@ pub fn attitude_moment(
     attitude: &Rotation3<f64>,
     rate: &Vector3<f64>,
     target: &Rotation3<f64>,
+    target_rate: &Vector3<f64>,
+    target_rate_dot: &Vector3<f64>,
 ) -> Vector3<f64> {
     let e_r = attitude_error(attitude, target);
-    let e_omega = angular_velocity_error(attitude, target, rate, &Vector3::zeros());
+    let e_omega = angular_velocity_error(attitude, target, rate, target_rate);
+    let rel = attitude.inverse() * target;
     Vector3::from(gains.kr).component_mul(&e_r)
         + Vector3::from(gains.komega).component_mul(&e_omega)
         + rate.cross(&(inertia * rate))
+        - inertia * (rate.cross(&(rel * target_rate)) - rel * target_rate_dot)
 }
 
 #[cfg(test)]

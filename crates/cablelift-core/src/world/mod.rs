@@ -206,6 +206,9 @@ impl FlightLog {
     }
 }
 
+/// A robot's desired attitude at the last control step (none yet) and its rate, rad/s.
+type DesiredAttitude = (Option<Rotation3<f64>>, Vector3<f64>);
+
 /// Plant, controllers and the phase machine of one flight.
 pub struct World {
     scenario: Scenario,
@@ -226,10 +229,14 @@ pub struct World {
     mu_dot: Vec<Vector3<f64>>,
     mu_ddot: Vec<Vector3<f64>>,
     work: Vec<Vector3<f64>>,
+    /// Each robot's thrust vector for this control step, N in I.
+    thrusts: Vec<Vector3<f64>>,
     /// Reference of the payload at the last control step.
     reference: FlatOutput,
     /// Whether ξ̇_des and ω̇_des are fed forward from the trajectory (else zero).
     cable_feedforward: bool,
+    /// With attitude-rate feed-forward: each robot's last desired attitude and rate.
+    attitude_history: Option<Vec<DesiredAttitude>>,
 }
 
 impl World {
@@ -283,8 +290,10 @@ impl World {
             mu_dot: vec![Vector3::zeros(); n],
             mu_ddot: vec![Vector3::zeros(); n],
             work: vec![Vector3::zeros(); 3 * n],
+            thrusts: vec![Vector3::zeros(); n],
             reference: FlatOutput::rest(Vector3::zeros(), 0.0),
             cable_feedforward: true,
+            attitude_history: None,
             rho,
             scenario: scenario.clone(),
             plant,
@@ -297,6 +306,14 @@ impl World {
     #[must_use]
     pub fn without_cable_feedforward(mut self) -> Self {
         self.cable_feedforward = false;
+        self
+    }
+
+    /// The same flight with each robot's desired body rate and its derivative in (13) taken
+    /// from the change of its desired attitude between control steps, instead of zero.
+    #[must_use]
+    pub fn with_attitude_rate_feedforward(mut self) -> Self {
+        self.attitude_history = Some(vec![(None, Vector3::zeros()); self.scenario.team.len()]);
         self
     }
 
@@ -488,7 +505,7 @@ impl World {
             target.velocity.z = vz;
             target.acceleration.z = az;
             target.jerk.z = jz;
-            let u = position_thrust(
+            self.thrusts[k] = position_thrust(
                 &gains.cable,
                 spec.mass,
                 g,
@@ -496,6 +513,14 @@ impl World {
                 &body.velocity,
                 &target,
             );
+        }
+        self.command_robots();
+    }
+
+    /// Every robot's rotor speeds from its thrust vector in `thrusts`.
+    fn command_robots(&mut self) {
+        for k in 0..self.thrusts.len() {
+            let u = self.thrusts[k];
             self.commands[k] = self.robot_commands(k, &u);
         }
     }
@@ -585,23 +610,40 @@ impl World {
                 }
                 None => Vector3::z() * spec.mass * self.scenario.physics.gravity,
             };
-            self.commands[k] = self.robot_commands(k, &u);
+            self.thrusts[k] = u;
         }
+        self.command_robots();
     }
 
     /// Thrust vector → desired attitude → moment → rotor speeds.
-    fn robot_commands(&self, k: usize, u: &Vector3<f64>) -> [f64; 4] {
+    fn robot_commands(&mut self, k: usize, u: &Vector3<f64>) -> [f64; 4] {
         let body = &self.plant.state().robots[k].body;
         let spec = &self.scenario.team.robots[k];
         let attitude = body.orientation.to_rotation_matrix();
         let target = attitude_for_thrust(u, 0.0);
         let thrust = u.dot(&(attitude * Vector3::z()));
+        let (rate, rate_dot) = match (&mut self.attitude_history, self.steps_per_control) {
+            (Some(history), steps) => {
+                // Ω_des = log(R_prevᵀ R_des)^∨ / dt and its difference, both in R_des's frame.
+                let dt = steps as f64 * self.scenario.physics_step();
+                let (previous, previous_rate) = history[k];
+                let rate = previous.map_or(Vector3::zeros(), |p: Rotation3<f64>| {
+                    (p.inverse() * target).scaled_axis() / dt
+                });
+                let rate_dot = previous.map_or(Vector3::zeros(), |_| (rate - previous_rate) / dt);
+                history[k] = (Some(target), rate);
+                (rate, rate_dot)
+            }
+            (None, _) => (Vector3::zeros(), Vector3::zeros()),
+        };
         let moment = attitude_moment(
             &self.scenario.gains.robot,
             &spec.inertia,
             &attitude,
             &body.angular_velocity,
             &target,
+            &rate,
+            &rate_dot,
         );
         self.mixers[k].speeds(thrust, &moment)
     }
