@@ -116,3 +116,27 @@ fn the_attitude_rate_feed_forward_is_measured() {
         assert!(summary.rmse[..3].iter().all(|e| *e <= 0.02));
     }
 }
+
+#[test]
+fn the_payload_angular_acceleration_choice_is_measured() {
+    // Ω̇_L in (16): the desired one (the default, zero for a level payload) or the one the
+    // payload controller's moment implies. Both fly within the bounds; the test reports both.
+    let s = cablelift_core::model::load_scenario("circle").unwrap();
+    let desired = World::new(&s).unwrap().run().unwrap().summary();
+    let implied = World::new(&s)
+        .unwrap()
+        .with_implied_payload_angular_acceleration()
+        .run()
+        .unwrap()
+        .summary();
+    eprintln!(
+        "circle RMSE x/y/z, roll/pitch: {:.4}/{:.4}/{:.4} m, {:.5}/{:.5} rad with the desired Ω̇_L; \
+         {:.4}/{:.4}/{:.4} m, {:.5}/{:.5} rad with the implied one",
+        desired.rmse[0], desired.rmse[1], desired.rmse[2], desired.rmse[3], desired.rmse[4],
+        implied.rmse[0], implied.rmse[1], implied.rmse[2], implied.rmse[3], implied.rmse[4]
+    );
+    for summary in [desired, implied] {
+        assert_eq!(summary.last_phase, Phase::Done);
+        assert!(summary.rmse.iter().all(|e| *e <= 0.02));
+    }
+}

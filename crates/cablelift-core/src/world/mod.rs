@@ -235,6 +235,8 @@ pub struct World {
     reference: FlatOutput,
     /// Whether ξ̇_des and ω̇_des are fed forward from the trajectory (else zero).
     cable_feedforward: bool,
+    /// Whether Ω̇_L in (16) is the one the payload controller asks for (else the desired).
+    implied_payload_alpha: bool,
     /// With attitude-rate feed-forward: each robot's last desired attitude and rate.
     attitude_history: Option<Vec<DesiredAttitude>>,
 }
@@ -294,6 +296,7 @@ impl World {
             reference: FlatOutput::rest(Vector3::zeros(), 0.0),
             cable_feedforward: true,
             attitude_history: None,
+            implied_payload_alpha: false,
             rho,
             scenario: scenario.clone(),
             plant,
@@ -314,6 +317,14 @@ impl World {
     #[must_use]
     pub fn with_attitude_rate_feedforward(mut self) -> Self {
         self.attitude_history = Some(vec![(None, Vector3::zeros()); self.scenario.team.len()]);
+        self
+    }
+
+    /// The same flight with Ω̇_L in (16) taken from the payload controller's moment,
+    /// `J_L⁻¹ (M_des − Ω × J_L Ω)`, instead of the desired angular acceleration.
+    #[must_use]
+    pub fn with_implied_payload_angular_acceleration(mut self) -> Self {
+        self.implied_payload_alpha = true;
         self
     }
 
@@ -576,6 +587,19 @@ impl World {
             .distribute(&self.rho, &r_l, &jerk, &none, &mut self.mu_dot);
         self.allocation
             .distribute(&self.rho, &r_l, &snap, &none, &mut self.mu_ddot);
+        // Ω̇_L in (16): the desired one (zero for a level payload), or the one the payload
+        // controller's moment asks for, J_L⁻¹ (M_des − Ω × J_L Ω).
+        let alpha = if self.implied_payload_alpha {
+            let w = &st.payload.angular_velocity;
+            team.payload
+                .inertia
+                .try_inverse()
+                .map_or(Vector3::zeros(), |inv| {
+                    inv * (cmd.moment - w.cross(&(team.payload.inertia * w)))
+                })
+        } else {
+            Vector3::zeros()
+        };
         for k in 0..team.len() {
             let spec = &team.robots[k];
             let body = &st.robots[k].body;
@@ -596,7 +620,7 @@ impl World {
                         &cmd.acceleration,
                         &r_l,
                         &st.payload.angular_velocity,
-                        &Vector3::zeros(),
+                        &alpha,
                         &spec.attach_point,
                     );
                     cable_thrust(
