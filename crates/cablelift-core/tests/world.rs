@@ -140,3 +140,20 @@ fn the_payload_angular_acceleration_choice_is_measured() {
         assert!(summary.rmse.iter().all(|e| *e <= 0.02));
     }
 }
+
+#[test]
+fn a_tilted_and_turned_payload_is_flown_on_the_circle() {
+    // Payload attitude references: roll 0.1, pitch −0.05, yaw 0.3 rad held along the circle,
+    // reached during the transfer and left during the landing, every derivative continuous.
+    let s = cablelift_core::model::ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("trajectory.attitude", "[0.1, -0.05, 0.3]")
+        .unwrap()
+        .scenario()
+        .unwrap();
+    let summary = World::new(&s).unwrap().run().unwrap().summary();
+    eprintln!("tilted circle: {summary:?}");
+    assert_eq!(summary.last_phase, Phase::Done);
+    assert!(summary.rmse.iter().all(|e| *e <= 0.02), "{:?}", summary.rmse);
+    assert!(summary.all_taut);
+}

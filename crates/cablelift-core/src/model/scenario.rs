@@ -438,6 +438,18 @@ impl Checker<'_> {
     }
 
     fn trajectory(&self, trajectory: &Trajectory) -> Result<()> {
+        let [roll, pitch, _] = trajectory.attitude();
+        for (i, angle) in [roll, pitch].into_iter().enumerate() {
+            if angle.abs() > std::f64::consts::FRAC_PI_4 {
+                return Err(self.model(
+                    &format!("trajectory.attitude[{i}]"),
+                    format!(
+                        "a payload tilted by {angle} rad (more than π/4) would hang from its \
+                         cables at angles the team cannot hold"
+                    ),
+                ));
+            }
+        }
         match trajectory {
             Trajectory::Hover(t) => {
                 self.at_least("trajectory.position[2]", t.position[2], 0.0)?;

@@ -387,6 +387,10 @@ pub struct HoverTrajectory {
     pub position: [f64; 3],
     /// s.
     pub duration: f64,
+    /// Payload attitude held along the trajectory, roll–pitch–yaw (rad, yaw applied last);
+    /// level when absent. It is reached during the transfer and left during the landing.
+    #[serde(default, skip_serializing_if = "is_level")]
+    pub attitude: [f64; 3],
 }
 
 /// (31) `[r cos(2πt/T), r sin(2πt/T), h]`.
@@ -401,6 +405,10 @@ pub struct CircleTrajectory {
     pub height: f64,
     /// Number of periods flown.
     pub periods: f64,
+    /// Payload attitude held along the trajectory, roll–pitch–yaw (rad, yaw applied last);
+    /// level when absent. It is reached during the transfer and left during the landing.
+    #[serde(default, skip_serializing_if = "is_level")]
+    pub attitude: [f64; 3],
 }
 
 /// (32) `[A_x (1 − cos(2πt/T)), A_y sin(4πt/T), h]`.
@@ -417,9 +425,27 @@ pub struct LissajousTrajectory {
     pub height: f64,
     /// Number of periods flown.
     pub periods: f64,
+    /// Payload attitude held along the trajectory, roll–pitch–yaw (rad, yaw applied last);
+    /// level when absent. It is reached during the transfer and left during the landing.
+    #[serde(default, skip_serializing_if = "is_level")]
+    pub attitude: [f64; 3],
+}
+
+fn is_level(attitude: &[f64; 3]) -> bool {
+    *attitude == [0.0; 3]
 }
 
 impl Trajectory {
+    /// The payload attitude held along the trajectory, roll–pitch–yaw (rad).
+    #[must_use]
+    pub fn attitude(&self) -> [f64; 3] {
+        match self {
+            Trajectory::Hover(t) => t.attitude,
+            Trajectory::Circle(t) => t.attitude,
+            Trajectory::Lissajous(t) => t.attitude,
+        }
+    }
+
     /// The `kind` written in the scenario file.
     #[must_use]
     pub fn kind(&self) -> &'static str {

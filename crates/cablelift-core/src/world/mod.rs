@@ -99,10 +99,8 @@ const CLIMB_RAMP: f64 = 1.0;
 /// commanded position is continuous to the snap at the start and at the end of the ramp.
 fn climb_profile(speed: f64, t: f64) -> (f64, f64, f64, f64) {
     let x = (t / CLIMB_RAMP).clamp(0.0, 1.0);
-    let s = x.powi(4) * (35.0 - 84.0 * x + 70.0 * x * x - 20.0 * x.powi(3));
-    let ds = x.powi(3) * (140.0 - 420.0 * x + 420.0 * x * x - 140.0 * x.powi(3)) / CLIMB_RAMP;
-    let dds = x * x * (420.0 - 1680.0 * x + 2100.0 * x * x - 840.0 * x.powi(3))
-        / (CLIMB_RAMP * CLIMB_RAMP);
+    let (s, ds, dds) = smoothstep(x);
+    let (ds, dds) = (ds / CLIMB_RAMP, dds / (CLIMB_RAMP * CLIMB_RAMP));
     // ∫₀ˣ S = 7x⁵ − 14x⁶ + 10x⁷ − 2.5x⁸, which is ½ at x = 1.
     let integral = x.powi(5) * (7.0 - 14.0 * x + 10.0 * x * x - 2.5 * x.powi(3));
     let beyond = (t - CLIMB_RAMP).max(0.0);
@@ -111,6 +109,35 @@ fn climb_profile(speed: f64, t: f64) -> (f64, f64, f64, f64) {
         speed * s,
         speed * ds,
         speed * dds,
+    )
+}
+
+/// S(x) = 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷ on [0, 1] and its first two derivatives: from 0 to 1 with
+/// its first three derivatives zero at both ends.
+fn smoothstep(x: f64) -> (f64, f64, f64) {
+    let x = x.clamp(0.0, 1.0);
+    (
+        x.powi(4) * (35.0 - 84.0 * x + 70.0 * x * x - 20.0 * x.powi(3)),
+        x.powi(3) * (140.0 - 420.0 * x + 420.0 * x * x - 140.0 * x.powi(3)),
+        x * x * (420.0 - 1680.0 * x + 2100.0 * x * x - 840.0 * x.powi(3)),
+    )
+}
+
+/// From `from` to `to` over `duration` s about one body axis, smoothstep in time: the
+/// attitude `t` s in, with its body rate and rate derivative.
+fn attitude_blend(
+    from: &Rotation3<f64>,
+    to: &Rotation3<f64>,
+    t: f64,
+    duration: f64,
+) -> (Rotation3<f64>, Vector3<f64>, Vector3<f64>) {
+    let axis = (from.inverse() * to).scaled_axis();
+    let (s, ds, dds) = smoothstep(t / duration.max(1e-9));
+    let d = duration.max(1e-9);
+    (
+        from * Rotation3::new(axis * s),
+        axis * (ds / d),
+        axis * (dds / (d * d)),
     )
 }
 
@@ -123,8 +150,9 @@ pub struct FlightLog {
     /// m, in I
     pub payload_position: Vec<Vector3<f64>>,
     pub payload_position_des: Vec<Vector3<f64>>,
-    /// roll, pitch, yaw (rad)
+    /// roll, pitch, yaw (rad), and the reference's
     pub payload_rpy: Vec<Vector3<f64>>,
+    pub payload_rpy_des: Vec<Vector3<f64>>,
     /// N, one per robot
     pub cable_tension: Vec<Vec<f64>>,
     pub cable_taut: Vec<Vec<bool>>,
@@ -171,7 +199,11 @@ impl FlightLog {
             let e = self.payload_position_des[i] - self.payload_position[i];
             for a in 0..3 {
                 sq[a] += e[a] * e[a];
-                sq[3 + a] += self.payload_rpy[i][a] * self.payload_rpy[i][a];
+                // Angle differences wrapped to (−π, π].
+                let d = self.payload_rpy[i][a] - self.payload_rpy_des[i][a];
+                let d = (d + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                    - std::f64::consts::PI;
+                sq[3 + a] += d * d;
             }
         }
         FlightSummary {
@@ -235,6 +267,9 @@ pub struct World {
     reference: FlatOutput,
     /// Whether ξ̇_des and ω̇_des are fed forward from the trajectory (else zero).
     cable_feedforward: bool,
+    /// The payload's attitude along the trajectory, and its reference at the last step.
+    flight_attitude: Rotation3<f64>,
+    attitude_reference: Rotation3<f64>,
     /// Whether Ω̇_L in (16) is the one the payload controller asks for (else the desired).
     implied_payload_alpha: bool,
     /// With attitude-rate feed-forward: each robot's last desired attitude and rate.
@@ -297,6 +332,11 @@ impl World {
             cable_feedforward: true,
             attitude_history: None,
             implied_payload_alpha: false,
+            flight_attitude: {
+                let [r, p, y] = scenario.trajectory.attitude();
+                Rotation3::from_euler_angles(r, p, y)
+            },
+            attitude_reference: Rotation3::identity(),
             rho,
             scenario: scenario.clone(),
             plant,
@@ -367,6 +407,8 @@ impl World {
         log.payload_position_des.push(self.reference.position);
         let (r, p, y) = st.payload.orientation.euler_angles();
         log.payload_rpy.push(Vector3::new(r, p, y));
+        let (r, p, y) = self.attitude_reference.euler_angles();
+        log.payload_rpy_des.push(Vector3::new(r, p, y));
         log.cable_tension.push(self.plant.cable_tensions().to_vec());
         log.cable_taut.push(self.plant.cable_taut().to_vec());
         log.rotor_at_limit
@@ -492,11 +534,22 @@ impl World {
                     .segment
                     .expect("set on entering the phase")
                     .sample(since);
-                self.fly_payload(&reference);
+                let level = Rotation3::identity();
+                let attitude = match self.phase {
+                    Phase::Transfer => {
+                        attitude_blend(&level, &self.flight_attitude, since, phases.transfer)
+                    }
+                    Phase::Land => {
+                        attitude_blend(&self.flight_attitude, &level, since, phases.landing)
+                    }
+                    _ => (level, Vector3::zeros(), Vector3::zeros()),
+                };
+                self.fly_payload(&reference, attitude);
             }
             Phase::Fly => {
                 let reference = self.flight.sample(since);
-                self.fly_payload(&reference);
+                let attitude = (self.flight_attitude, Vector3::zeros(), Vector3::zeros());
+                self.fly_payload(&reference, attitude);
             }
         }
         Ok(())
@@ -537,8 +590,13 @@ impl World {
     }
 
     /// The payload controller, allocation and each robot's cable controller.
-    fn fly_payload(&mut self, reference: &FlatOutput) {
+    fn fly_payload(
+        &mut self,
+        reference: &FlatOutput,
+        attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
+    ) {
         self.reference = *reference;
+        self.attitude_reference = attitude.0;
         let dt = 1.0 / self.scenario.rates.control;
         let st = self.plant.state().clone();
         let team = &self.scenario.team;
@@ -553,9 +611,9 @@ impl World {
             position: reference.position,
             velocity: reference.velocity,
             acceleration: reference.acceleration,
-            attitude: Rotation3::identity(),
-            angular_velocity: Vector3::zeros(),
-            angular_acceleration: Vector3::zeros(),
+            attitude: attitude.0,
+            angular_velocity: attitude.1,
+            angular_acceleration: attitude.2,
         };
         let cmd = self.payload_controller.update(&pose, &target, dt);
         let m_l = team.payload.mass;
@@ -598,7 +656,8 @@ impl World {
                     inv * (cmd.moment - w.cross(&(team.payload.inertia * w)))
                 })
         } else {
-            Vector3::zeros()
+            // The desired angular acceleration, in L.
+            r_l.inverse() * (attitude.0 * attitude.2)
         };
         for k in 0..team.len() {
             let spec = &team.robots[k];
