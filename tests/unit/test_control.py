@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -39,7 +39,12 @@ def test_the_forces_apply_the_wrench_and_agree_with_numpy_pinv(
 ) -> None:
     # An independent formulation: the pseudoinverse of the 6 × 3n matrix P from numpy.
     P = np.vstack([np.hstack([np.eye(3)] * 5), np.hstack([hat(r) for r in rho])])
-    if np.linalg.matrix_rank(P, tol=1e-6) < 6:
+    # cablelift refuses P when λ_min/λ_max of P Pᵀ is at most 1e-9; away from that border
+    # (by a factor of 100 either way, for rounding) the outcome is certain.
+    sv = np.linalg.svd(P, compute_uv=False)
+    ratio = (sv[-1] / sv[0]) ** 2
+    assume(not 1e-11 <= ratio <= 1e-7)
+    if ratio < 1e-11:
         with pytest.raises(cablelift.InputError):
             distribute_wrench(rho, np.eye(3), force, moment)
         return
