@@ -154,6 +154,10 @@ fn a_tilted_and_turned_payload_is_flown_on_the_circle() {
     let summary = World::new(&s).unwrap().run().unwrap().summary();
     eprintln!("tilted circle: {summary:?}");
     assert_eq!(summary.last_phase, Phase::Done);
-    assert!(summary.rmse.iter().all(|e| *e <= 0.02), "{:?}", summary.rmse);
+    assert!(
+        summary.rmse.iter().all(|e| *e <= 0.02),
+        "{:?}",
+        summary.rmse
+    );
     assert!(summary.all_taut);
 }
