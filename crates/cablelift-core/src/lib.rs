@@ -8,6 +8,7 @@
 pub mod control;
 pub mod dynamics;
 pub mod error;
+pub mod estimation;
 pub mod math;
 pub mod model;
 pub mod sim;

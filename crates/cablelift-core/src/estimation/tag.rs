@@ -1,0 +1,143 @@
+//! The attach point seen in a robot's camera: (25)–(26).
+
+use nalgebra::Vector3;
+
+use crate::model::{Camera, Lens};
+
+/// The unit bearing, in the camera frame, of pixel `(u, v)`: `K⁻¹ [u v 1]ᵀ` normalised for a
+/// pinhole; for the equidistant fisheye, the angle θ from the optical axis solves
+/// `θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸) = r` (Newton's method, OpenCV's model) for the
+/// normalised radius `r`. `None` when the pixel is not finite or its angle reaches 90°.
+#[must_use]
+pub fn bearing(camera: &Camera, pixel: [f64; 2]) -> Option<Vector3<f64>> {
+    let x = (pixel[0] - camera.cx) / camera.fx;
+    let y = (pixel[1] - camera.cy) / camera.fy;
+    if !(x.is_finite() && y.is_finite()) {
+        return None;
+    }
+    match camera.lens {
+        Lens::Pinhole => Vector3::new(x, y, 1.0).try_normalize(0.0),
+        Lens::Fisheye => {
+            let r = (x * x + y * y).sqrt();
+            if r < 1e-12 {
+                return Some(Vector3::z());
+            }
+            let [k1, k2, k3, k4] = camera.distortion;
+            let mut theta = r;
+            for _ in 0..20 {
+                let t2 = theta * theta;
+                let f = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))) - r;
+                let df = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
+                let step = f / df;
+                theta -= step;
+                if step.abs() < 1e-15 {
+                    break;
+                }
+            }
+            if !(theta.is_finite() && theta > 0.0 && theta < std::f64::consts::FRAC_PI_2) {
+                return None;
+            }
+            let s = theta.sin() / r;
+            Some(Vector3::new(x * s, y * s, theta.cos()))
+        }
+    }
+}
+
+/// (25)–(26): the attach point in the robot's body frame from the tag's pixel, for a cable of
+/// length `cable_length` (m). With `c = x_C^B` and `r = R_C^B n^C`, `‖c + d r‖ = l` is a
+/// quadratic in the depth d; the root that puts the point below the robot is taken. `None`
+/// when the bearing has no real root (the ray misses the sphere of the cable) or only roots
+/// behind the camera: that detection is not valid.
+#[must_use]
+pub fn attach_point_from_pixel(
+    camera: &Camera,
+    pixel: [f64; 2],
+    cable_length: f64,
+) -> Option<Vector3<f64>> {
+    let n = bearing(camera, pixel)?;
+    let c = camera.position_body_camera;
+    let r = camera.rotation_body_camera * n;
+    let b = c.dot(&r);
+    let disc = b * b - c.norm_squared() + cable_length * cable_length;
+    if disc < 0.0 {
+        return None;
+    }
+    let root = disc.sqrt();
+    // Of the two depths, the one in front of the camera whose point is lower in the body.
+    [-b + root, -b - root]
+        .into_iter()
+        .filter(|d| *d > 0.0)
+        .map(|d| c + r * d)
+        .min_by(|p, q| p.z.total_cmp(&q.z))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ScenarioDocument;
+    use proptest::prelude::*;
+
+    fn camera(lens: &str) -> Camera {
+        ScenarioDocument::builtin("circle")
+            .unwrap()
+            .with_override_str("team.airframe.camera.lens", lens)
+            .unwrap()
+            .with_override_str(
+                "team.airframe.camera.distortion",
+                "[0.02, -0.01, 0.003, -0.0005]",
+            )
+            .unwrap()
+            .scenario()
+            .unwrap()
+            .team
+            .robots[0]
+            .camera
+            .clone()
+    }
+
+    /// Projection of a camera-frame point, the model `bearing` inverts.
+    fn project(camera: &Camera, p: &Vector3<f64>) -> [f64; 2] {
+        let (x, y) = match camera.lens {
+            Lens::Pinhole => (p.x / p.z, p.y / p.z),
+            Lens::Fisheye => {
+                let r = (p.x * p.x + p.y * p.y).sqrt();
+                let theta = r.atan2(p.z);
+                let [k1, k2, k3, k4] = camera.distortion;
+                let t2 = theta * theta;
+                let rd = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))));
+                (p.x / r * rd, p.y / r * rd)
+            }
+        };
+        [camera.fx * x + camera.cx, camera.fy * y + camera.cy]
+    }
+
+    proptest! {
+        #[test]
+        fn bearings_invert_the_projection(x in -1.0f64..1.0, y in -1.0f64..1.0, lens in 0usize..2) {
+            let cam = camera(["pinhole", "fisheye"][lens]);
+            let p = Vector3::new(x, y, 0.8).normalize();
+            let b = bearing(&cam, project(&cam, &p)).unwrap();
+            prop_assert!((b - p).norm() < 1e-9, "{b} vs {p}");
+        }
+
+        #[test]
+        fn the_attach_point_is_on_the_cable_sphere_below_the_robot(
+            x in -0.3f64..0.3, y in -0.3f64..0.3, lens in 0usize..2,
+        ) {
+            // A point 0.5 m from the robot, below it, seen by its camera.
+            let cam = camera(["pinhole", "fisheye"][lens]);
+            let p_body = Vector3::new(x, y, -(0.25f64 - x * x - y * y).sqrt());
+            let in_camera = cam.rotation_body_camera.inverse() * (p_body - cam.position_body_camera);
+            let found = attach_point_from_pixel(&cam, project(&cam, &in_camera), 0.5).unwrap();
+            prop_assert!((found - p_body).norm() < 1e-9, "{found} vs {p_body}");
+        }
+    }
+
+    #[test]
+    fn a_ray_that_misses_the_cable_sphere_is_not_a_detection() {
+        let cam = camera("pinhole");
+        // The far corner of the image with a 5 cm cable: the ray never comes that close.
+        assert!(attach_point_from_pixel(&cam, [0.0, 0.0], 0.05).is_none());
+        assert!(attach_point_from_pixel(&cam, [f64::NAN, 0.0], 0.5).is_none());
+    }
+}
