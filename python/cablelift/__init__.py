@@ -7,6 +7,7 @@ Sensing" (RA-L 2021), with a Rust core. Start with :func:`load_config`.
 
 from cablelift._native import (
     CableliftError,
+    Camera,
     Config,
     ConfigError,
     InputError,
@@ -18,12 +19,13 @@ from cablelift._native import (
     builtin_scenarios,
     load_config,
 )
-from cablelift import control, dynamics
+from cablelift import control, dynamics, estimation
 from cablelift.sim import SimState, Simulator
 from cablelift.world import FlightSummary, fly
 
 __all__ = [
     "CableliftError",
+    "Camera",
     "Config",
     "ConfigError",
     "FlightSummary",
@@ -38,6 +40,7 @@ __all__ = [
     "builtin_scenarios",
     "control",
     "dynamics",
+    "estimation",
     "fly",
     "load_config",
 ]

@@ -9,6 +9,7 @@ import numpy.typing as npt
 
 __all__ = [
     "CableliftError",
+    "Camera",
     "Config",
     "ConfigError",
     "InputError",
@@ -18,11 +19,13 @@ __all__ = [
     "Simulator",
     "__version__",
     "_panic_barrier_selftest",
+    "attach_point_from_pixel",
     "builtin_scenario_text",
     "builtin_scenarios",
     "distribute_wrench",
     "fly",
     "load_config",
+    "payload_pose",
     "taut_accelerations",
 ]
 
@@ -94,6 +97,7 @@ class Config:
     def robot_masses(self) -> npt.NDArray[np.float64]: ...
     def camera_rotation(self, k: int) -> npt.NDArray[np.float64]: ...
     def camera_position(self, k: int) -> npt.NDArray[np.float64]: ...
+    def camera(self, k: int) -> Camera: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __hash__(self) -> int: ...
 
@@ -131,3 +135,34 @@ def distribute_wrench(
 ) -> npt.NDArray[np.float64]: ...
 
 def fly(config: Config) -> dict[str, Any]: ...
+
+@final
+class Camera:
+    """A robot's tag camera: intrinsics (px), lens, pose in the body frame."""
+
+    def __new__(
+        cls,
+        fx: float,
+        fy: float,
+        cx: float,
+        cy: float,
+        *,
+        lens: str = "pinhole",
+        distortion: tuple[float, float, float, float] | None = None,
+        R_body_camera: npt.ArrayLike | None = None,
+        p_body_camera: npt.ArrayLike | None = None,
+    ) -> Camera: ...
+    def bearing(self, pixel: tuple[float, float]) -> npt.NDArray[np.float64] | None: ...
+    @property
+    def lens(self) -> str: ...
+    @property
+    def R_body_camera(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def p_body_camera(self) -> npt.NDArray[np.float64]: ...
+
+def payload_pose(
+    points: npt.ArrayLike, rho: npt.ArrayLike, method: str = "svd"
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+def attach_point_from_pixel(
+    pixel: tuple[float, float], camera: Camera, cable_length: float
+) -> npt.NDArray[np.float64] | None: ...

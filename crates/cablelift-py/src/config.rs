@@ -228,6 +228,15 @@ impl Config {
         })
     }
 
+    /// Robot k's tag camera, as the scenario gives it.
+    fn camera(&self, py: Python<'_>, k: isize) -> PyResult<crate::estimation::Camera> {
+        guard(py, || {
+            let k = self.robot_index(py, k)?;
+            crate::estimation::camera_of(self, k)
+                .ok_or_else(|| input_error(py, format!("no robot {k}")))
+        })
+    }
+
     fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
         guard(py, || {
             Ok(other

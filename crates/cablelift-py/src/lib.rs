@@ -9,6 +9,7 @@ mod control;
 mod convert;
 mod dynamics;
 mod errors;
+mod estimation;
 mod sim;
 mod world;
 
@@ -29,6 +30,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(world::fly, m)?)?;
+    m.add_class::<estimation::Camera>()?;
+    m.add_function(wrap_pyfunction!(estimation::payload_pose, m)?)?;
+    m.add_function(wrap_pyfunction!(estimation::attach_point_from_pixel, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenario_text, m)?)?;

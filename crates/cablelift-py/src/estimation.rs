@@ -1,0 +1,231 @@
+//! `cablelift.estimation` and `cablelift.Camera`: the pose (18)–(20) and the tag geometry
+//! (25)–(26).
+
+use cablelift_core::estimation::{self, PoseMethod};
+use cablelift_core::model::{Camera as CoreCamera, Lens};
+use nalgebra::{Matrix3, Vector3};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
+use pyo3::prelude::*;
+
+use crate::config::Config;
+use crate::convert::matrix3;
+use crate::errors::{guard, input_error, IntoPyResult};
+
+fn rows(
+    py: Python<'_>,
+    name: &str,
+    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
+) -> PyResult<Vec<Vector3<f64>>> {
+    let v = a.as_array();
+    if v.ndim() != 2 || v.shape()[1] != 3 {
+        return Err(input_error(
+            py,
+            format!("{name} has shape {:?}, expected (m, 3)", v.shape()),
+        ));
+    }
+    Ok((0..v.shape()[0])
+        .map(|k| Vector3::new(v[[k, 0]], v[[k, 1]], v[[k, 2]]))
+        .collect())
+}
+
+/// x_L (3,) and R_L (3, 3).
+type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// (18)–(20) (`method="svd"`) or the Procrustes fit (`"kabsch"`): `(x_L (3,), R_L (3, 3))`.
+#[pyfunction]
+#[pyo3(signature = (points, rho, method = "svd"))]
+pub fn payload_pose<'py>(
+    py: Python<'py>,
+    points: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    rho: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    method: &str,
+) -> PyResult<Pose<'py>> {
+    guard(py, || {
+        let method = match method {
+            "svd" => PoseMethod::Svd,
+            "kabsch" => PoseMethod::Kabsch,
+            other => {
+                return Err(input_error(
+                    py,
+                    format!("method must be \"svd\" or \"kabsch\", got {other:?}"),
+                ))
+            }
+        };
+        let (x, r) = estimation::payload_pose(
+            &rows(py, "points", &points)?,
+            &rows(py, "rho", &rho)?,
+            method,
+        )
+        .py_err(py)?;
+        Ok((
+            PyArray1::from_slice(py, x.as_slice()),
+            matrix3(py, r.matrix())?,
+        ))
+    })
+}
+
+/// A robot's tag camera: intrinsics (px), lens, and pose in the body frame.
+#[pyclass(module = "cablelift", name = "Camera", frozen)]
+pub struct Camera {
+    pub camera: CoreCamera,
+}
+
+#[pymethods]
+impl Camera {
+    #[new]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    #[pyo3(signature = (fx, fy, cx, cy, *, lens = "pinhole", distortion = None, R_body_camera = None, p_body_camera = None))]
+    fn new(
+        py: Python<'_>,
+        fx: f64,
+        fy: f64,
+        cx: f64,
+        cy: f64,
+        lens: &str,
+        distortion: Option<(f64, f64, f64, f64)>,
+        R_body_camera: Option<PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
+        p_body_camera: Option<PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
+    ) -> PyResult<Self> {
+        guard(py, || {
+            let lens = match lens {
+                "pinhole" => Lens::Pinhole,
+                "fisheye" => Lens::Fisheye,
+                other => {
+                    return Err(input_error(
+                        py,
+                        format!("lens must be \"pinhole\" or \"fisheye\", got {other:?}"),
+                    ))
+                }
+            };
+            if ![fx, fy].iter().all(|f| f.is_finite() && *f > 0.0)
+                || ![cx, cy].iter().all(|c| c.is_finite())
+            {
+                return Err(input_error(
+                    py,
+                    "fx, fy must be positive and cx, cy finite (px)".into(),
+                ));
+            }
+            let rotation = match R_body_camera {
+                None => Matrix3::identity(),
+                Some(r) => {
+                    let v = r.as_array();
+                    if v.shape() != [3, 3] {
+                        return Err(input_error(
+                            py,
+                            format!("R_body_camera has shape {:?}, expected (3, 3)", v.shape()),
+                        ));
+                    }
+                    Matrix3::from_fn(|i, j| v[[i, j]])
+                }
+            };
+            let rotation = cablelift_core::math::rotation_from_matrix(&rotation).py_err(py)?;
+            let position = match p_body_camera {
+                None => Vector3::zeros(),
+                Some(p) => {
+                    let v: Vec<f64> = p.as_array().iter().copied().collect();
+                    if v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
+                        return Err(input_error(
+                            py,
+                            "p_body_camera must be 3 finite numbers (m)".into(),
+                        ));
+                    }
+                    Vector3::new(v[0], v[1], v[2])
+                }
+            };
+            let (k1, k2, k3, k4) = distortion.unwrap_or((0.0, 0.0, 0.0, 0.0));
+            Ok(Self {
+                camera: CoreCamera {
+                    lens,
+                    width: 0,
+                    height: 0,
+                    fx,
+                    fy,
+                    cx,
+                    cy,
+                    distortion: [k1, k2, k3, k4],
+                    rotation_body_camera: rotation,
+                    position_body_camera: position,
+                    rate: 0.0,
+                    latency: 0.0,
+                    max_view_angle: std::f64::consts::FRAC_PI_2,
+                },
+            })
+        })
+    }
+
+    /// Unit bearing in the camera frame of a pixel, (3,), or None beyond the lens's field.
+    fn bearing<'py>(
+        &self,
+        py: Python<'py>,
+        pixel: (f64, f64),
+    ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        guard(py, || {
+            Ok(estimation::tag::bearing(&self.camera, [pixel.0, pixel.1])
+                .map(|b| PyArray1::from_slice(py, b.as_slice())))
+        })
+    }
+
+    #[getter]
+    fn lens(&self) -> &'static str {
+        match self.camera.lens {
+            Lens::Pinhole => "pinhole",
+            Lens::Fisheye => "fisheye",
+        }
+    }
+
+    #[getter]
+    #[allow(non_snake_case)]
+    fn R_body_camera<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        guard(py, || {
+            matrix3(py, self.camera.rotation_body_camera.matrix())
+        })
+    }
+
+    #[getter]
+    fn p_body_camera<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.camera.position_body_camera.as_slice())
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.camera;
+        format!(
+            "Camera(fx={}, fy={}, cx={}, cy={}, lens={:?})",
+            c.fx,
+            c.fy,
+            c.cx,
+            c.cy,
+            self.lens()
+        )
+    }
+}
+
+/// Robot k's camera, as the scenario gives it.
+pub fn camera_of(config: &Config, k: usize) -> Option<Camera> {
+    config.scenario.team.robots.get(k).map(|r| Camera {
+        camera: r.camera.clone(),
+    })
+}
+
+/// (25)–(26): the attach point in the body frame (3,), or None for an invalid detection.
+#[pyfunction]
+pub fn attach_point_from_pixel<'py>(
+    py: Python<'py>,
+    pixel: (f64, f64),
+    camera: &Bound<'py, Camera>,
+    cable_length: f64,
+) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+    guard(py, || {
+        if !(cable_length.is_finite() && cable_length > 0.0) {
+            return Err(input_error(
+                py,
+                format!("cable_length must be positive, got {cable_length}"),
+            ));
+        }
+        Ok(estimation::attach_point_from_pixel(
+            &camera.get().camera,
+            [pixel.0, pixel.1],
+            cable_length,
+        )
+        .map(|p| PyArray1::from_slice(py, p.as_slice())))
+    })
+}
