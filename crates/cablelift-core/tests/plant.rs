@@ -395,7 +395,7 @@ fn a_robot_on_a_slack_cable_flies_freely_and_the_payload_does_not_feel_it() {
 }
 
 #[test]
-fn tensions_are_never_negative_and_only_taut_cables_pull() {
+fn cables_go_slack_and_taut_again_and_never_push() {
     let s = common::circle(&[]);
     let mut plant = AnalyticPlant::new(&s).unwrap();
     let w_max = s.team.robots[0].rotor.speed_max;

@@ -43,18 +43,22 @@ impl Allocation {
         moment: &Vector3<f64>,
         mu: &mut [Vector3<f64>],
     ) {
-        let f_l = r_l.inverse() * force;
-        let w = Vector6::new(f_l.x, f_l.y, f_l.z, moment.x, moment.y, moment.z);
-        let y = self.gram.solve(&w);
-        let y1 = Vector3::new(y[0], y[1], y[2]);
-        let y2 = Vector3::new(y[3], y[4], y[5]);
+        let (y1, y2) = self.solve_gram(&(r_l.inverse() * force), moment);
         for (m, r) in mu.iter_mut().zip(rho) {
             *m = r_l * (y1 + y2.cross(r));
         }
     }
-}
 
-impl Allocation {
+    /// `y = (P Pᵀ)⁻¹ [f; m]` split in its force and moment halves; the k-th block of `Pᵀ y`
+    /// is then `y₁ + y₂ × ρ_k`.
+    fn solve_gram(&self, f: &Vector3<f64>, m: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let y = self.gram.solve(&Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z));
+        (
+            Vector3::new(y[0], y[1], y[2]),
+            Vector3::new(y[3], y[4], y[5]),
+        )
+    }
+
     /// (9) with the cables kept within `max_angle` (rad) of vertical: of the cable forces that
     /// apply the wrench, the one nearest the minimum-norm forces with every force inside the
     /// cone of half-angle `max_angle` about +z (I). P's null space — internal forces between
@@ -128,9 +132,7 @@ impl Allocation {
             f += v_l;
             m += r.cross(&v_l);
         }
-        let y = self.gram.solve(&Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z));
-        let y1 = Vector3::new(y[0], y[1], y[2]);
-        let y2 = Vector3::new(y[3], y[4], y[5]);
+        let (y1, y2) = self.solve_gram(&f, &m);
         for (v, r) in mu.iter_mut().zip(rho) {
             *v -= r_l * (y1 + y2.cross(r));
         }

@@ -90,6 +90,9 @@ impl Reference for Flight {
     }
 }
 
+/// Time the payload is held on the ground after the landing segment before the flight ends, s.
+const SETTLE: f64 = 1.0;
+
 /// How long the climb of the take-off takes to reach its speed, s.
 const CLIMB_RAMP: f64 = 1.0;
 
@@ -515,7 +518,7 @@ impl World {
                     self.enter(Phase::Done)
                 }
             }
-            Phase::Land if since >= phases.landing + 1.0 => self.enter(Phase::Done),
+            Phase::Land if since >= phases.landing + SETTLE => self.enter(Phase::Done),
             _ => {}
         }
         let since = self.plant.state().time - self.phase_start;
