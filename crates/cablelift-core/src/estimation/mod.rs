@@ -1,8 +1,15 @@
-//! Estimation: the payload's pose from the attach points the robots share (17)–(20), and the
-//! attach point a robot sees in its camera (25)–(26).
+//! Estimation on board: the attach point a robot sees in its camera (25)–(26), its cable's
+//! EKF (27)–(30), the payload's pose from the attach points the robots share (17)–(20), the
+//! payload's ESKF (21)–(24), and the take-off calibration of the VIO offsets d_k0.
 
+pub mod cable;
+pub mod kalman;
+pub mod payload;
 pub mod pose;
 pub mod tag;
 
-pub use pose::{payload_pose, PoseMethod};
-pub use tag::attach_point_from_pixel;
+pub use cable::{AttachMeasurement, CableEkf, CableInput};
+pub use kalman::{chi_square_quantile, Update};
+pub use payload::{PayloadEskf, PayloadState};
+pub use pose::{payload_pose, pose_covariance, PoseMethod};
+pub use tag::{attach_point_from_pixel, bearing, project};

@@ -1,6 +1,8 @@
 //! The payload's pose from its attach points seen in I: (18)–(20), or the Procrustes fit.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3};
+
+use crate::math::hat;
 
 use crate::error::{Error, Result};
 
@@ -53,6 +55,43 @@ pub fn payload_pose(
         .sum::<Vector3<f64>>()
         / m as f64;
     Ok((x, r))
+}
+
+/// The covariance of the pose error `[δx (in I), δΘ (in L)]` (m, rad) that independent errors
+/// of covariance `covariances[k]` (m²) on the points give, to first order: the least-squares
+/// fit of `δp_k = δx − (R_L ρ_k)^ δθ` (δθ in I, δΘ = R_Lᵀ δθ). It is the Procrustes fit's
+/// exactly and a close description of (18)–(20), which use the same points. `None` when the
+/// points do not fix the pose (fewer than three, or collinear).
+#[must_use]
+pub fn pose_covariance(
+    rho: &[Vector3<f64>],
+    attitude: &Rotation3<f64>,
+    covariances: &[Matrix3<f64>],
+) -> Option<Matrix6<f64>> {
+    let m = rho.len() as f64;
+    let centre = rho.iter().sum::<Vector3<f64>>() / m;
+    // About the centroid the normal matrix is block diagonal: N = diag(m I, Σ −r̂²).
+    let mut spread = Matrix3::zeros();
+    for r in rho {
+        let a = hat(&(attitude * (r - centre)));
+        spread -= a * a;
+    }
+    let spread_inv = spread.try_inverse()?;
+    // With a_k = R_L (ρ_k − ρ̄) and c = R_L ρ̄: the centroid moves by δy = mean δp_k,
+    // δθ = (Σ −â_k²)⁻¹ Σ â_k δp_k, and δx = δy + ĉ δθ.
+    let mut cov = Matrix6::zeros();
+    let rc = hat(&(attitude * centre));
+    for (r, c) in rho.iter().zip(covariances) {
+        let a = hat(&(attitude * (r - centre)));
+        let g_theta = spread_inv * a;
+        let g_x = Matrix3::identity() / m + rc * g_theta;
+        let mut g = nalgebra::Matrix6x3::zeros();
+        g.fixed_rows_mut::<3>(0).copy_from(&g_x);
+        g.fixed_rows_mut::<3>(3)
+            .copy_from(&(attitude.inverse().into_inner() * g_theta));
+        cov += g * c * g.transpose();
+    }
+    Some((cov + cov.transpose()) * 0.5)
 }
 
 /// (18)–(19).
@@ -115,7 +154,7 @@ fn kabsch_attitude(points: &[Vector3<f64>], rho: &[Vector3<f64>]) -> Result<Rota
             "the SVD of the point covariance failed".into(),
         ));
     };
-    let mut sorted = svd.singular_values.as_slice().to_vec();
+    let mut sorted: [f64; 3] = svd.singular_values.into();
     sorted.sort_by(f64::total_cmp);
     if sorted[1] <= 1e-12 * sorted[2].max(1e-300) {
         return Err(Error::InvalidInput(

@@ -43,6 +43,41 @@ pub fn bearing(camera: &Camera, pixel: [f64; 2]) -> Option<Vector3<f64>> {
     }
 }
 
+/// The pixel at which a point at `p` (camera frame, m) appears: the inverse of [`bearing`]
+/// (the pinhole `K [x/z, y/z, 1]`, or OpenCV's equidistant fisheye). `None` for a point
+/// behind the camera (pinhole) or at 90° or more from the optical axis (fisheye), or outside
+/// the image.
+#[must_use]
+pub fn project(camera: &Camera, p: &Vector3<f64>) -> Option<[f64; 2]> {
+    let (x, y) = match camera.lens {
+        Lens::Pinhole => {
+            if p.z <= 0.0 {
+                return None;
+            }
+            (p.x / p.z, p.y / p.z)
+        }
+        Lens::Fisheye => {
+            let r = p.xy().norm();
+            let theta = r.atan2(p.z);
+            if theta >= std::f64::consts::FRAC_PI_2 {
+                return None;
+            }
+            if r < 1e-15 {
+                (0.0, 0.0)
+            } else {
+                let [k1, k2, k3, k4] = camera.distortion;
+                let t2 = theta * theta;
+                let d = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))));
+                (p.x * d / r, p.y * d / r)
+            }
+        }
+    };
+    let pixel = [camera.fx * x + camera.cx, camera.fy * y + camera.cy];
+    let inside = (0.0..f64::from(camera.width)).contains(&pixel[0])
+        && (0.0..f64::from(camera.height)).contains(&pixel[1]);
+    inside.then_some(pixel)
+}
+
 /// (25)–(26): the attach point in the robot's body frame from the tag's pixel, for a cable of
 /// length `cable_length` (m). With `c = x_C^B` and `r = R_C^B n^C`, `‖c + d r‖ = l` is a
 /// quadratic in the depth d; the root that puts the point below the robot is taken. `None`
@@ -95,28 +130,14 @@ mod tests {
             .clone()
     }
 
-    /// Projection of a camera-frame point, the model `bearing` inverts.
-    fn project(camera: &Camera, p: &Vector3<f64>) -> [f64; 2] {
-        let (x, y) = match camera.lens {
-            Lens::Pinhole => (p.x / p.z, p.y / p.z),
-            Lens::Fisheye => {
-                let r = (p.x * p.x + p.y * p.y).sqrt();
-                let theta = r.atan2(p.z);
-                let [k1, k2, k3, k4] = camera.distortion;
-                let t2 = theta * theta;
-                let rd = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))));
-                (p.x / r * rd, p.y / r * rd)
-            }
-        };
-        [camera.fx * x + camera.cx, camera.fy * y + camera.cy]
-    }
-
     proptest! {
         #[test]
         fn bearings_invert_the_projection(x in -1.0f64..1.0, y in -1.0f64..1.0, lens in 0usize..2) {
             let cam = camera(["pinhole", "fisheye"][lens]);
             let p = Vector3::new(x, y, 0.8).normalize();
-            let b = bearing(&cam, project(&cam, &p)).unwrap();
+            let pixel = project(&cam, &p);
+            prop_assume!(pixel.is_some());
+            let b = bearing(&cam, pixel.unwrap()).unwrap();
             prop_assert!((b - p).norm() < 1e-9, "{b} vs {p}");
         }
 
@@ -128,7 +149,9 @@ mod tests {
             let cam = camera(["pinhole", "fisheye"][lens]);
             let p_body = Vector3::new(x, y, -(0.25f64 - x * x - y * y).sqrt());
             let in_camera = cam.rotation_body_camera.inverse() * (p_body - cam.position_body_camera);
-            let found = attach_point_from_pixel(&cam, project(&cam, &in_camera), 0.5).unwrap();
+            let pixel = project(&cam, &in_camera);
+            prop_assume!(pixel.is_some());
+            let found = attach_point_from_pixel(&cam, pixel.unwrap(), 0.5).unwrap();
             prop_assert!((found - p_body).norm() < 1e-9, "{found} vs {p_body}");
         }
     }

@@ -3,8 +3,8 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use super::spec::{
-    Airframe, CameraSpec, Gains, Inertia, Measurement, Network, Noise, Phases, PhysicsSpec, Rates,
-    RobotSpec, ScenarioSpec, StateSource, Trajectory, Wind,
+    Airframe, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise, Phases,
+    PhysicsSpec, Rates, RobotSpec, ScenarioSpec, StateSource, Trajectory, Wind,
 };
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
@@ -30,6 +30,7 @@ pub struct Scenario {
     pub network: Network,
     pub wind: Wind,
     pub gains: Gains,
+    pub estimation: Estimation,
     pub trajectory: Trajectory,
     pub phases: Phases,
 }
@@ -67,6 +68,7 @@ impl Scenario {
             inertia: check.inertia("payload.inertia", &spec.payload.inertia)?,
             drag: spec.payload.drag,
             contact_points,
+            tag_diameter: check.positive("payload.tag_diameter", spec.payload.tag_diameter)?,
         };
         check.at_least("payload.drag.linear", payload.drag.linear, 0.0)?;
         check.at_least("payload.drag.quadratic", payload.drag.quadratic, 0.0)?;
@@ -105,6 +107,7 @@ impl Scenario {
         check.at_least("wind.gust_std", spec.wind.gust_std, 0.0)?;
         check.positive("wind.gust_time_constant", spec.wind.gust_time_constant)?;
         check.gains(&spec.gains)?;
+        check.estimation(&spec.estimation, &spec.team.airframe.camera)?;
         check.trajectory(&spec.trajectory)?;
         check.phases(&spec.phases, &team)?;
         Ok(Self {
@@ -120,6 +123,7 @@ impl Scenario {
             network: spec.network.clone(),
             wind: spec.wind.clone(),
             gains: spec.gains.clone(),
+            estimation: spec.estimation.clone(),
             trajectory: spec.trajectory.clone(),
             phases: spec.phases.clone(),
         })
@@ -411,6 +415,45 @@ impl Checker<'_> {
         ] {
             self.at_least(&format!("noise.{name}"), v, 0.0)?;
         }
+        self.positive("noise.vio_drift_scale", noise.vio_drift_scale)?;
+        Ok(())
+    }
+
+    fn estimation(&self, estimation: &Estimation, camera: &CameraSpec) -> Result<()> {
+        let c = &estimation.cable;
+        self.positive("estimation.cable.process_noise", c.process_noise)?;
+        self.positive("estimation.cable.initial_direction", c.initial_direction)?;
+        self.positive("estimation.cable.initial_rate", c.initial_rate)?;
+        self.positive("estimation.cable.position_floor", c.position_floor)?;
+        self.positive("estimation.cable.range_gate", c.range_gate)?;
+        if !(c.gate > 0.0 && c.gate < 1.0) {
+            return Err(self.model(
+                "estimation.cable.gate",
+                format!("a gate probability must lie in (0, 1), got {}", c.gate),
+            ));
+        }
+        if c.history <= camera.latency + 1.0 / camera.rate {
+            return Err(self.model(
+                "estimation.cable.history",
+                format!(
+                    "the state history ({} s) must outlast the camera's latency and one frame \
+                     ({} s), or latent detections cannot be applied where they belong",
+                    c.history,
+                    camera.latency + 1.0 / camera.rate
+                ),
+            ));
+        }
+        let p = &estimation.payload;
+        self.positive(
+            "estimation.payload.process_acceleration",
+            p.process_acceleration,
+        )?;
+        self.positive(
+            "estimation.payload.process_angular_acceleration",
+            p.process_angular_acceleration,
+        )?;
+        self.at_least("estimation.payload.correlation", p.correlation, 1.0)?;
+        self.positive("estimation.payload.message_timeout", p.message_timeout)?;
         Ok(())
     }
 

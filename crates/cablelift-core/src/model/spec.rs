@@ -34,6 +34,8 @@ pub struct ScenarioSpec {
     #[serde(default)]
     pub wind: Wind,
     pub gains: Gains,
+    #[serde(default)]
+    pub estimation: Estimation,
     pub trajectory: Trajectory,
     pub phases: Phases,
 }
@@ -140,6 +142,14 @@ pub struct PayloadSpec {
     /// the attach points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_points: Option<Vec<[f64; 3]>>,
+    /// Outer diameter of the roundel tags at the attach points, m (the detector's range check
+    /// reads the range from the tag's apparent size).
+    #[serde(default = "default_tag_diameter")]
+    pub tag_diameter: f64,
+}
+
+fn default_tag_diameter() -> f64 {
+    0.068
 }
 
 /// The robots: one airframe shared by all, and each robot's cable, attach point and overrides.
@@ -263,8 +273,14 @@ pub struct CameraSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Noise {
-    /// VIO position drift, as a fraction of the distance travelled (random walk per robot).
+    /// VIO position drift, as a fraction of the distance travelled: each axis of each robot's
+    /// drift is a random walk in the distance D it has travelled, with 1σ
+    /// `vio_drift_per_distance × √(D × vio_drift_scale)`, i.e. this fraction of D at
+    /// D = `vio_drift_scale`.
     pub vio_drift_per_distance: f64,
+    /// Distance at which the drift's 1σ per axis is `vio_drift_per_distance` of it, m.
+    #[serde(default = "default_drift_scale")]
+    pub vio_drift_scale: f64,
     /// VIO yaw drift, random-walk density, rad/√s.
     pub vio_yaw_drift: f64,
     /// VIO position white noise, m.
@@ -279,6 +295,10 @@ pub struct Noise {
     pub pixel: f64,
     /// Largest clock offset between robots, s (each robot's offset is drawn uniformly within ±).
     pub clock_offset: f64,
+}
+
+fn default_drift_scale() -> f64 {
+    10.0
 }
 
 /// The links between robots, for the attach-point messages they exchange.
@@ -309,6 +329,97 @@ pub struct Wind {
     /// Correlation time of the gusts, s.
     #[serde(default = "default_gust_time")]
     pub gust_time_constant: f64,
+}
+
+/// What the robots' on-board filters assume: their tuning, not the truth.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Estimation {
+    /// How each agent computes the payload's pose from the shared attach points.
+    #[serde(default)]
+    pub pose: PoseMethodSpec,
+    #[serde(default)]
+    pub cable: CableFilter,
+    #[serde(default)]
+    pub payload: PayloadFilter,
+}
+
+/// The payload pose from attach points: (18)–(20) or the Procrustes fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PoseMethodSpec {
+    /// (18)–(20) as in the paper: L's axes defined by attach points 1, 2, 3.
+    #[default]
+    Svd,
+    /// Orthogonal Procrustes (Kabsch) fit of every attach point, for any geometry.
+    Kabsch,
+}
+
+/// The cable EKF (27)–(30) of every robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CableFilter {
+    /// White noise on ξ̈ (errors of the thrust and of the attach point's acceleration), 1/s² per
+    /// √Hz.
+    pub process_noise: f64,
+    /// 1σ of the cable direction before the first detection, rad.
+    pub initial_direction: f64,
+    /// 1σ of the cable rate ξ̇ before the first detection, 1/s.
+    pub initial_rate: f64,
+    /// 1σ added to each axis of a detected attach point (tag centre versus attach point, cable
+    /// sag, camera calibration), m.
+    pub position_floor: f64,
+    /// Whether the rate measurement ṗ^B of (30), the difference of successive detections, is
+    /// fused with the position.
+    pub rate_measurement: bool,
+    /// Probability mass inside the Mahalanobis gate (χ² of the measurement's dimension).
+    pub gate: f64,
+    /// Detections whose range from the tag's apparent size misses l_k by this much are rejected,
+    /// m (the real robots' check).
+    pub range_gate: f64,
+    /// State history kept for latent detections, s (must exceed the camera latency).
+    pub history: f64,
+}
+
+impl Default for CableFilter {
+    fn default() -> Self {
+        Self {
+            process_noise: 4.0,
+            initial_direction: 0.1,
+            initial_rate: 0.2,
+            position_floor: 0.002,
+            rate_measurement: true,
+            gate: 0.999,
+            range_gate: 0.2,
+            history: 0.2,
+        }
+    }
+}
+
+/// The payload ESKF (21)–(24) of every robot.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PayloadFilter {
+    /// White noise on ẍ_L of the constant-velocity model, m/s² per √Hz.
+    pub process_acceleration: f64,
+    /// White noise on Ω̇_L, rad/s² per √Hz.
+    pub process_angular_acceleration: f64,
+    /// Factor on the pose measurement's covariance: the shared attach points come out of
+    /// filters, so successive measurements are correlated over about this many updates.
+    pub correlation: f64,
+    /// Attach points older than this are not used, s.
+    pub message_timeout: f64,
+}
+
+impl Default for PayloadFilter {
+    fn default() -> Self {
+        Self {
+            process_acceleration: 3.0,
+            process_angular_acceleration: 10.0,
+            correlation: 10.0,
+            message_timeout: 0.1,
+        }
+    }
 }
 
 /// Controller gains. Diagonal gains are written as their three diagonal entries.

@@ -16,6 +16,8 @@ pub struct Payload {
     pub drag: Drag,
     /// Points that touch the ground, in L, m.
     pub contact_points: Vec<Vector3<f64>>,
+    /// Outer diameter of the tags at the attach points, m.
+    pub tag_diameter: f64,
 }
 
 /// A robot's tag camera, resolved.

@@ -1,7 +1,10 @@
-//! The plant: the team's physics stepped in time, and what disturbs it (wind).
+//! The plant: the team's physics stepped in time, what disturbs it (wind), and what the robots'
+//! sensors make of it.
 
 mod plant;
+mod sensors;
 mod wind;
 
 pub use plant::{AnalyticPlant, Plant, StepReport};
+pub use sensors::{Detection, ImuReading, Sensors};
 pub use wind::WindField;

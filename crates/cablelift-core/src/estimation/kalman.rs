@@ -1,0 +1,107 @@
+//! The measurement update shared by the cable EKF and the payload ESKF: innovation covariance,
+//! Mahalanobis gate, gain and Joseph-form covariance, on fixed-size nalgebra matrices (no heap).
+
+use nalgebra::{SMatrix, SVector};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
+
+/// The outcome of one measurement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Update {
+    /// Fused; the normalised innovation squared νᵀS⁻¹ν.
+    Applied { nis: f64 },
+    /// Outside the gate (an outlier): the state is unchanged.
+    Rejected { nis: f64 },
+    /// Older than the filter's history: the state is unchanged.
+    TooOld,
+    /// The innovation covariance was not positive definite: the state is unchanged.
+    Singular,
+}
+
+impl Update {
+    /// Whether the measurement was fused.
+    #[must_use]
+    pub fn applied(&self) -> bool {
+        matches!(self, Update::Applied { .. })
+    }
+}
+
+/// The value below which a χ² variable with `dof` degrees of freedom falls with probability
+/// `p` (statrs' inverse CDF).
+#[must_use]
+pub fn chi_square_quantile(dof: usize, p: f64) -> f64 {
+    ChiSquared::new(dof as f64).map_or(f64::INFINITY, |d| d.inverse_cdf(p))
+}
+
+/// The correction `δ = K ν` of the state for innovation `nu = z − h(x)` with Jacobian `h` and
+/// noise `r`, and the Joseph-form update of `p`:
+/// `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, which stays symmetric positive semi-definite under
+/// rounding. Nothing changes when `νᵀS⁻¹ν` exceeds `gate` or S is not positive definite.
+pub fn kalman_update<const N: usize, const M: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    nu: &SVector<f64, M>,
+    h: &SMatrix<f64, M, N>,
+    r: &SMatrix<f64, M, M>,
+    gate: f64,
+) -> (Update, SVector<f64, N>) {
+    let ph = *p * h.transpose();
+    let s = h * ph + r;
+    let Some(chol) = s.cholesky() else {
+        return (Update::Singular, SVector::zeros());
+    };
+    let nis = nu.dot(&chol.solve(nu));
+    if !nis.is_finite() {
+        return (Update::Singular, SVector::zeros());
+    }
+    if nis > gate {
+        return (Update::Rejected { nis }, SVector::zeros());
+    }
+    // K = P Hᵀ S⁻¹, from S Kᵀ = H P.
+    let k = chol.solve(&ph.transpose()).transpose();
+    let a = SMatrix::<f64, N, N>::identity() - k * h;
+    let joseph = a * *p * a.transpose() + k * r * k.transpose();
+    *p = (joseph + joseph.transpose()) * 0.5;
+    (Update::Applied { nis }, k * nu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
+
+    #[test]
+    fn quantiles_match_the_tables() {
+        // χ² tables: 95 % of 1 dof is 3.841, 99.9 % of 3 dof is 16.27, 2.5 % of 6 dof is 1.237.
+        assert!((chi_square_quantile(1, 0.95) - 3.8415).abs() < 1e-3);
+        assert!((chi_square_quantile(3, 0.999) - 16.266).abs() < 1e-2);
+        assert!((chi_square_quantile(6, 0.025) - 1.2373).abs() < 1e-3);
+    }
+
+    #[test]
+    fn the_update_is_the_information_form() {
+        // Two formulations must agree: P⁺⁻¹ = P⁻¹ + Hᵀ R⁻¹ H and δ = P⁺ Hᵀ R⁻¹ ν.
+        let p0 = Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.0, -0.2, 0.1, -0.2, 0.5);
+        let h = Matrix2x3::new(1.0, 0.5, 0.0, 0.0, -1.0, 2.0);
+        let r = Matrix2::new(0.4, 0.1, 0.1, 0.3);
+        let nu = Vector2::new(0.2, -0.7);
+        let mut p = p0;
+        let (outcome, delta) = kalman_update(&mut p, &nu, &h, &r, f64::INFINITY);
+        assert!(outcome.applied());
+        let info = p0.try_inverse().unwrap() + h.transpose() * r.try_inverse().unwrap() * h;
+        let p_info = info.try_inverse().unwrap();
+        assert!((p - p_info).norm() < 1e-12);
+        let delta_info = p_info * h.transpose() * r.try_inverse().unwrap() * nu;
+        assert!((delta - delta_info).norm() < 1e-12);
+    }
+
+    #[test]
+    fn an_outlier_changes_nothing() {
+        let mut p = Matrix3::identity() * 0.01;
+        let h = Matrix2x3::new(1.0, 0.0, 0.0, 0.0, 1.0, 0.0);
+        let r = Matrix2::identity() * 0.01;
+        let nu = Vector2::new(3.0, 0.0); // 21σ
+        let (outcome, delta) = kalman_update(&mut p, &nu, &h, &r, chi_square_quantile(2, 0.999));
+        assert!(matches!(outcome, Update::Rejected { nis } if (nis - 450.0).abs() < 1e-9));
+        assert_eq!(delta, nalgebra::Vector3::zeros());
+        assert_eq!(p, Matrix3::identity() * 0.01);
+    }
+}

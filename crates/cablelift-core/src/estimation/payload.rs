@@ -1,0 +1,233 @@
+//! The payload's error-state Kalman filter, (21)–(24).
+//!
+//! Nominal state `X = [x_L, q_L, ẋ_L, Ω_L]` with the constant-velocity model (22); error state
+//! `[δx, δΘ, δv, δΩ]` with `q = q̂ ⊗ exp(δΘ)` (local, body-frame attitude error, as in Solà's
+//! "Quaternion kinematics for the error-state Kalman filter"). The measurement (24) is the pose
+//! computed from the attach points the robots share, (18)–(20) or the Procrustes fit.
+//!
+//! Beyond the paper, the error state carries six more entries: the bias `[β_x, β_Θ]` that the
+//! robots' VIO drift puts into that pose measurement. Each robot's VIO drifts slowly, so the
+//! pose computed from their attach points is off by an error that lasts for minutes; treated as
+//! white noise it would make the filter ever more confident of a pose that is off by the drift.
+//! With the bias as a random walk whose growth the caller gives (from the robots' drift
+//! specification and how fast they travel), the covariance of `x_L` and `q_L` keeps the drift's
+//! uncertainty. The bias is not observable on its own: the filter tracks `pose + bias` and
+//! knows how little it knows of each part.
+//!
+//! The covariance propagation uses the sparsity of the transition (identity plus a few 3 × 3
+//! blocks) and the update that of the measurement matrix (selections of the state), so one
+//! predict and one update together cost a few thousand multiply-adds on fixed-size matrices.
+
+use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
+
+use super::kalman::{chi_square_quantile, Update};
+use crate::math::hat;
+use crate::model::PayloadFilter;
+
+/// Size of the error state.
+pub const ERROR_DIM: usize = 18;
+const X: usize = 0;
+const TH: usize = 3;
+const V: usize = 6;
+const W: usize = 9;
+const BX: usize = 12;
+const BT: usize = 15;
+
+type Cov = SMatrix<f64, ERROR_DIM, ERROR_DIM>;
+
+/// The payload's pose, velocity and angular velocity as the filter holds them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadState {
+    /// x_L, m in I.
+    pub position: Vector3<f64>,
+    /// q_L, L to I.
+    pub attitude: UnitQuaternion<f64>,
+    /// ẋ_L, m/s in I.
+    pub velocity: Vector3<f64>,
+    /// Ω_L, rad/s in L.
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// The payload ESKF of the module documentation.
+#[derive(Debug, Clone)]
+pub struct PayloadEskf {
+    time: f64,
+    state: PayloadState,
+    bias_position: Vector3<f64>,
+    bias_attitude: Vector3<f64>,
+    p: Cov,
+    sigma_a: f64,
+    sigma_alpha: f64,
+    gate: f64,
+}
+
+/// Applies the error transition `Φ` (identity but for `δx += dt δv` and
+/// `δΘ ← E δΘ + dt δΩ`) to the rows of `m`.
+fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64) {
+    let v_rows = m.fixed_rows::<3>(V).into_owned();
+    let w_rows = m.fixed_rows::<3>(W).into_owned();
+    let x_rows = m.fixed_rows::<3>(X) + v_rows * dt;
+    let th_rows = e * m.fixed_rows::<3>(TH) + w_rows * dt;
+    m.fixed_rows_mut::<3>(X).copy_from(&x_rows);
+    m.fixed_rows_mut::<3>(TH).copy_from(&th_rows);
+}
+
+impl PayloadEskf {
+    /// The filter at time `t` at `state`, with 1σ `sigmas` on each axis of
+    /// `[δx, δΘ, δv, δΩ]` (m, rad, m/s, rad/s) and no bias yet.
+    #[must_use]
+    pub fn new(t: f64, state: &PayloadState, sigmas: [f64; 4], filter: &PayloadFilter) -> Self {
+        let mut p = Cov::zeros();
+        for (block, sigma) in sigmas.iter().enumerate() {
+            for i in 0..3 {
+                p[(3 * block + i, 3 * block + i)] = sigma * sigma;
+            }
+        }
+        Self {
+            time: t,
+            state: *state,
+            bias_position: Vector3::zeros(),
+            bias_attitude: Vector3::zeros(),
+            p,
+            sigma_a: filter.process_acceleration,
+            sigma_alpha: filter.process_angular_acceleration,
+            gate: chi_square_quantile(6, 0.9999),
+        }
+    }
+
+    /// The filter's time, s.
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// The payload's estimated state.
+    #[must_use]
+    pub fn state(&self) -> &PayloadState {
+        &self.state
+    }
+
+    /// The estimated bias of the pose measurement, `[β_x (m), β_Θ (rad)]`.
+    #[must_use]
+    pub fn measurement_bias(&self) -> Vector6<f64> {
+        let mut b = Vector6::zeros();
+        b.fixed_rows_mut::<3>(0).copy_from(&self.bias_position);
+        b.fixed_rows_mut::<3>(3).copy_from(&self.bias_attitude);
+        b
+    }
+
+    /// The error state's covariance, `[δx, δΘ, δv, δΩ, β_x, β_Θ]`.
+    #[must_use]
+    pub fn covariance(&self) -> &Cov {
+        &self.p
+    }
+
+    /// The normalised estimation error squared of `[x, Θ, v, Ω]` (12 degrees of freedom)
+    /// against a true state. For analysis; the filter never sees the truth.
+    #[must_use]
+    pub fn nees(&self, truth: &PayloadState) -> f64 {
+        let s = &self.state;
+        let mut e = SMatrix::<f64, 12, 1>::zeros();
+        e.fixed_rows_mut::<3>(X)
+            .copy_from(&(truth.position - s.position));
+        e.fixed_rows_mut::<3>(TH)
+            .copy_from(&(s.attitude.inverse() * truth.attitude).scaled_axis());
+        e.fixed_rows_mut::<3>(V)
+            .copy_from(&(truth.velocity - s.velocity));
+        e.fixed_rows_mut::<3>(W)
+            .copy_from(&(truth.angular_velocity - s.angular_velocity));
+        let p = self.p.fixed_view::<12, 12>(0, 0).into_owned();
+        Cholesky::new(p).map_or(f64::NAN, |c| e.dot(&c.solve(&e)))
+    }
+
+    /// The process update (22)–(23) to time `t`. `bias_growth` is the covariance the
+    /// measurement's bias `[β_x, β_Θ]` gains per second (from the robots' VIO drift).
+    pub fn predict(&mut self, t: f64, bias_growth: &Matrix6<f64>) {
+        let dt = t - self.time;
+        if dt <= 0.0 {
+            return;
+        }
+        let s = &mut self.state;
+        let w = s.angular_velocity;
+        s.position += s.velocity * dt;
+        s.attitude *= UnitQuaternion::from_scaled_axis(w * dt);
+        // Φ P Φᵀ: the transition on the rows, then on the columns (P is symmetric).
+        let e = UnitQuaternion::from_scaled_axis(-w * dt)
+            .to_rotation_matrix()
+            .into_inner();
+        transition_rows(&mut self.p, &e, dt);
+        self.p.transpose_mut();
+        transition_rows(&mut self.p, &e, dt);
+        // White acceleration (and angular acceleration) integrated over the step.
+        for (pos, vel, sigma) in [(X, V, self.sigma_a), (TH, W, self.sigma_alpha)] {
+            let q = sigma * sigma;
+            for i in 0..3 {
+                self.p[(pos + i, pos + i)] += q * dt.powi(3) / 3.0;
+                self.p[(pos + i, vel + i)] += q * dt * dt / 2.0;
+                self.p[(vel + i, pos + i)] += q * dt * dt / 2.0;
+                self.p[(vel + i, vel + i)] += q * dt;
+            }
+        }
+        let mut bias = self.p.fixed_view_mut::<6, 6>(BX, BX);
+        bias += bias_growth * dt;
+        self.time = t;
+    }
+
+    /// The measurement update (24) with a pose `(position, attitude)` computed from the
+    /// attach points, whose error `[δx (I), δΘ (in L)]` has covariance `covariance`.
+    pub fn update(
+        &mut self,
+        position: &Vector3<f64>,
+        attitude: &UnitQuaternion<f64>,
+        covariance: &Matrix6<f64>,
+    ) -> Update {
+        let s = &self.state;
+        let mut nu = Vector6::zeros();
+        nu.fixed_rows_mut::<3>(0)
+            .copy_from(&(position - s.position - self.bias_position));
+        let predicted = s.attitude * UnitQuaternion::from_scaled_axis(self.bias_attitude);
+        nu.fixed_rows_mut::<3>(3)
+            .copy_from(&(predicted.inverse() * attitude).scaled_axis());
+        // H selects [δx + β_x; δΘ + β_Θ] (first order in the bias), so P Hᵀ is a sum of
+        // columns and H P Hᵀ a sum of blocks.
+        let mut ph = SMatrix::<f64, ERROR_DIM, 6>::zeros();
+        for (col, (a, b)) in [(0, (X, BX)), (3, (TH, BT))] {
+            let sum = self.p.fixed_columns::<3>(a) + self.p.fixed_columns::<3>(b);
+            ph.fixed_columns_mut::<3>(col).copy_from(&sum);
+        }
+        let mut hph = Matrix6::zeros();
+        for (row, (a, b)) in [(0, (X, BX)), (3, (TH, BT))] {
+            let sum = ph.fixed_rows::<3>(a) + ph.fixed_rows::<3>(b);
+            hph.fixed_rows_mut::<3>(row).copy_from(&sum);
+        }
+        let Some(chol) = (hph + covariance).cholesky() else {
+            return Update::Singular;
+        };
+        let nis = nu.dot(&chol.solve(&nu));
+        if !nis.is_finite() {
+            return Update::Singular;
+        }
+        if nis > self.gate {
+            return Update::Rejected { nis };
+        }
+        let k = chol.solve(&ph.transpose()).transpose();
+        let delta = k * nu;
+        self.p -= k * ph.transpose();
+        self.p = (self.p + self.p.transpose()) * 0.5;
+        // Inject the error into the nominal state, and reset it (Solà, §7.2).
+        let s = &mut self.state;
+        let d_theta = delta.fixed_rows::<3>(TH).into_owned();
+        s.position += delta.fixed_rows::<3>(X);
+        s.attitude *= UnitQuaternion::from_scaled_axis(d_theta);
+        s.velocity += delta.fixed_rows::<3>(V);
+        s.angular_velocity += delta.fixed_rows::<3>(W);
+        self.bias_position += delta.fixed_rows::<3>(BX);
+        self.bias_attitude += delta.fixed_rows::<3>(BT);
+        let g = Matrix3::identity() - hat(&d_theta) * 0.5;
+        let rows = g * self.p.fixed_rows::<3>(TH);
+        self.p.fixed_rows_mut::<3>(TH).copy_from(&rows);
+        let cols = self.p.fixed_columns::<3>(TH) * g.transpose();
+        self.p.fixed_columns_mut::<3>(TH).copy_from(&cols);
+        Update::Applied { nis }
+    }
+}

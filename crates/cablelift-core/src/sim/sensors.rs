@@ -1,0 +1,204 @@
+//! What each robot's own sensors report, made from the plant's true state: visual-inertial
+//! odometry in the robot's own frame, the gyro, the rotor speeds its speed controllers measure,
+//! and its downward tag camera in `pixels` mode.
+//!
+//! - **VIO** runs in frame I_k, parallel to I at the start, with its origin at the robot's start
+//!   position. It integrates the robot's displacement rotated by a yaw error ψ_k that is a
+//!   random walk in time, plus a position drift that is a random walk in the distance travelled
+//!   (each axis gains variance `σ_d² ℓ` per metre, so its 1σ is the fraction σ_d of the
+//!   distance at ℓ metres), plus white noise on the reported position and velocity.
+//! - **Gyro**: the body rate plus white noise. **Rotor speeds**: each speed times `1 + ε`.
+//! - **Camera**: the tag's centre (the attach point) projected through the robot's camera model
+//!   plus pixel noise; the range to the tag from its apparent size, whose noise follows from the
+//!   pixel noise on its diameter. No detection when the tag is behind the camera, outside the
+//!   image or seen more obliquely than `max_view_angle`.
+//!
+//! Every robot's clock is offset from true time by a constant drawn within ±`clock_offset`;
+//! readings carry the robot's own time stamps. All noise comes from one stream of the run's
+//! seeded generator, so a seed gives the same readings bit for bit.
+
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::dynamics::TeamState;
+use crate::estimation::project;
+use crate::model::{Camera, Noise, Scenario};
+
+/// One IMU-rate reading of a robot's own sensors.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuReading {
+    /// The robot's own clock, s.
+    pub stamp: f64,
+    /// VIO position and velocity in the robot's VIO frame I_k, m and m/s.
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    /// VIO attitude, body to I_k.
+    pub attitude: UnitQuaternion<f64>,
+    /// Body rate, rad/s in the body frame.
+    pub gyro: Vector3<f64>,
+    /// Rotor speeds as measured by the speed controllers, rad/s.
+    pub rotor_speeds: [f64; 4],
+}
+
+/// A tag detection in one camera image.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Detection {
+    /// Exposure time on the robot's own clock, s.
+    pub stamp: f64,
+    /// The tag centre's pixel.
+    pub pixel: [f64; 2],
+    /// Distance from the camera to the tag, from its apparent size, m.
+    pub range: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Vio {
+    /// True position at the last reading.
+    last: Vector3<f64>,
+    /// What the VIO has integrated (before white noise), in I_k.
+    estimate: Vector3<f64>,
+    yaw: f64,
+}
+
+/// The sensors of every robot.
+#[derive(Debug, Clone)]
+pub struct Sensors {
+    noise: Noise,
+    cameras: Vec<Camera>,
+    attach_points: Vec<Vector3<f64>>,
+    tag_diameter: f64,
+    imu_dt: f64,
+    vio: Vec<Vio>,
+    clock: Vec<f64>,
+    rng: Xoshiro256PlusPlus,
+}
+
+impl Sensors {
+    /// The sensors of `scenario`'s robots, switched on in `state` (their VIO origins).
+    #[must_use]
+    pub fn new(scenario: &Scenario, state: &TeamState) -> Self {
+        // The run's generator, two jumps (2¹²⁸ draws each) past the plant's wind stream.
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(scenario.seed);
+        rng.jump();
+        rng.jump();
+        let offset = scenario.noise.clock_offset;
+        let clock = state
+            .robots
+            .iter()
+            .map(|_| offset * (2.0 * rng.random::<f64>() - 1.0))
+            .collect();
+        Self {
+            noise: scenario.noise.clone(),
+            cameras: scenario
+                .team
+                .robots
+                .iter()
+                .map(|r| r.camera.clone())
+                .collect(),
+            attach_points: scenario
+                .team
+                .robots
+                .iter()
+                .map(|r| r.attach_point)
+                .collect(),
+            tag_diameter: scenario.team.payload.tag_diameter,
+            imu_dt: 1.0 / scenario.rates.imu,
+            vio: state
+                .robots
+                .iter()
+                .map(|r| Vio {
+                    last: r.body.position,
+                    estimate: Vector3::zeros(),
+                    yaw: 0.0,
+                })
+                .collect(),
+            clock,
+            rng,
+        }
+    }
+
+    /// Robot `k`'s clock at true time `t`, s.
+    #[must_use]
+    pub fn local_time(&self, k: usize, t: f64) -> f64 {
+        t + self.clock[k]
+    }
+
+    fn normal(&mut self) -> f64 {
+        self.rng.sample(StandardNormal)
+    }
+
+    fn normal3(&mut self, sigma: f64) -> Vector3<f64> {
+        Vector3::new(self.normal(), self.normal(), self.normal()) * sigma
+    }
+
+    /// Robot `k`'s IMU-rate reading in `state`. Called once per IMU period: the VIO's drift
+    /// and yaw error advance by one period.
+    pub fn imu(&mut self, state: &TeamState, k: usize) -> ImuReading {
+        let robot = &state.robots[k];
+        let body = &robot.body;
+        let n = self.noise.clone();
+        let yaw_step = n.vio_yaw_drift * self.imu_dt.sqrt() * self.normal();
+        let moved = body.position - self.vio[k].last;
+        let drift_sigma = n.vio_drift_per_distance * (moved.norm() * n.vio_drift_scale).sqrt();
+        let drift = self.normal3(drift_sigma);
+        let vio = &mut self.vio[k];
+        vio.yaw += yaw_step;
+        let frame = Rotation3::from_axis_angle(&Vector3::z_axis(), vio.yaw);
+        vio.estimate += frame * moved + drift;
+        vio.last = body.position;
+        let estimate = vio.estimate;
+        let position = estimate + self.normal3(n.vio_position);
+        let velocity = frame * body.velocity + self.normal3(n.vio_velocity);
+        let gyro = body.angular_velocity + self.normal3(n.gyro);
+        let mut rotor_speeds = robot.rotor_speeds;
+        for w in &mut rotor_speeds {
+            *w *= 1.0 + n.rotor_speed * self.normal();
+        }
+        ImuReading {
+            stamp: self.local_time(k, state.time),
+            position,
+            velocity,
+            attitude: UnitQuaternion::from_rotation_matrix(&frame) * body.orientation,
+            gyro,
+            rotor_speeds,
+        }
+    }
+
+    /// Robot `k`'s camera image taken in `state`, reduced to its tag detection: `None` when
+    /// the tag is behind the camera, outside the image or seen at a grazing angle.
+    pub fn camera(&mut self, state: &TeamState, k: usize) -> Option<Detection> {
+        let camera = &self.cameras[k];
+        let body = &state.robots[k].body;
+        let payload = &state.payload;
+        let tag = payload.position + payload.orientation * self.attach_points[k];
+        let camera_position = body.position + body.orientation * camera.position_body_camera;
+        let to_camera = camera_position - tag;
+        let normal = payload.orientation * Vector3::z();
+        if normal.angle(&to_camera) > camera.max_view_angle {
+            return None;
+        }
+        let in_camera =
+            camera.rotation_body_camera.inverse() * (body.orientation.inverse() * -to_camera);
+        let exact = project(camera, &in_camera)?;
+        let range = in_camera.norm();
+        // The diameter of the tag's image, whose two edges each carry the pixel noise.
+        let diameter = camera.fx * self.tag_diameter / range;
+        let range_sigma = range * std::f64::consts::SQRT_2 * self.noise.pixel / diameter;
+        let sigma = self.noise.pixel;
+        let pixel = [
+            exact[0] + sigma * self.normal(),
+            exact[1] + sigma * self.normal(),
+        ];
+        let range = range + range_sigma * self.normal();
+        let camera = &self.cameras[k];
+        let inside = (0.0..f64::from(camera.width)).contains(&pixel[0])
+            && (0.0..f64::from(camera.height)).contains(&pixel[1]);
+        inside.then_some(Detection {
+            stamp: self.local_time(k, state.time),
+            pixel,
+            range,
+        })
+    }
+}
