@@ -5,6 +5,7 @@
 //! Conventions: inertial frame I with z up and gravity `−g e3`; `R_A` maps frame-A coordinates
 //! to I; angular velocities are in the body frame; SI units throughout (m, kg, s, rad, N).
 
+pub mod agent;
 pub mod control;
 pub mod dynamics;
 pub mod error;

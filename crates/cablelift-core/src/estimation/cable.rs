@@ -5,7 +5,8 @@
 //!   `u` the thrust vector from the measured rotor speeds (28). White noise of density `q`
 //!   drives ξ̈ in the tangent plane.
 //! - **Measurement** (30): the attach point in the body frame `l Rᵀ ξ` and, optionally, its rate
-//!   `l (Rᵀ ξ̇ − Ω × Rᵀ ξ)`; both are linear in X given the robot's attitude R and rate Ω.
+//!   `l (Rᵀ ξ̇ − Ω × Rᵀ ξ)`; both are linear in X given the robot's attitude R and rate Ω. The
+//!   position innovation is taken along the sphere ‖p‖ = l (the geodesic, not the chord).
 //! - **S²**: after every step the state is put back on the manifold `{‖ξ‖ = 1, ξ·ξ̇ = 0}`
 //!   (normalise ξ, project ξ̇) and the covariance is mapped by the Jacobian of that map, a
 //!   projector onto the manifold's tangent space. The covariance therefore has rank 4, the
@@ -213,6 +214,20 @@ impl CableEkf {
         }
     }
 
+    /// The input that held at time `t` (s), from the history: the robot's attitude and rate
+    /// when an image was exposed, for example. `None` before the history.
+    #[must_use]
+    pub fn input_at(&self, t: f64) -> Option<CableInput> {
+        if t >= self.time {
+            return self.last_input;
+        }
+        self.history
+            .iter()
+            .rev()
+            .find(|s| s.start <= t)
+            .map(|s| s.input)
+    }
+
     /// The state's derivative (29) without noise.
     fn derivative(&self, x: &Vector6<f64>, input: &CableInput) -> Vector6<f64> {
         let xi = x.fixed_rows::<3>(0);
@@ -353,17 +368,25 @@ impl CableEkf {
         let xi = x.fixed_rows::<3>(0).into_owned();
         let v = x.fixed_rows::<3>(3).into_owned();
         let hp = rt * xi * l;
+        // The position innovation along the sphere |p| = l on which both the detection (26)
+        // and the prediction lie: the geodesic from the prediction to the detection, as a
+        // tangent vector at the prediction. The chord would have a radial part, of second
+        // order in the error, that no state could explain.
+        let nu_p = {
+            let from = hp / l;
+            let to = m.position.normalize();
+            let axis = from.cross(&to);
+            let angle = axis.norm().atan2(from.dot(&to));
+            match axis.try_normalize(1e-15) {
+                Some(axis) => axis.cross(&from) * (angle * l),
+                None => Vector3::zeros(),
+            }
+        };
         let (outcome, delta) = match m.rate {
             None => {
                 let mut h = SMatrix::<f64, 3, 6>::zeros();
                 h.fixed_view_mut::<3, 3>(0, 0).copy_from(&(rt * l));
-                kalman_update(
-                    p,
-                    &(m.position - hp),
-                    &h,
-                    &m.position_covariance,
-                    self.gate3,
-                )
+                kalman_update(p, &nu_p, &h, &m.position_covariance, self.gate3)
             }
             Some((rate, rate_cov, cross)) => {
                 let omega = hat(&input.rate);
@@ -374,7 +397,7 @@ impl CableEkf {
                     .copy_from(&(-(omega * rt) * l));
                 h.fixed_view_mut::<3, 3>(3, 3).copy_from(&(rt * l));
                 let mut nu = SVector::<f64, 6>::zeros();
-                nu.fixed_rows_mut::<3>(0).copy_from(&(m.position - hp));
+                nu.fixed_rows_mut::<3>(0).copy_from(&nu_p);
                 nu.fixed_rows_mut::<3>(3).copy_from(&(rate - hv));
                 let mut r = SMatrix::<f64, 6, 6>::zeros();
                 r.fixed_view_mut::<3, 3>(0, 0)

@@ -91,7 +91,7 @@ impl PayloadEskf {
             p,
             sigma_a: filter.process_acceleration,
             sigma_alpha: filter.process_angular_acceleration,
-            gate: chi_square_quantile(6, 0.9999),
+            gate: chi_square_quantile(6, filter.gate),
         }
     }
 
@@ -140,17 +140,27 @@ impl PayloadEskf {
         Cholesky::new(p).map_or(f64::NAN, |c| e.dot(&c.solve(&e)))
     }
 
-    /// The process update (22)–(23) to time `t`. `bias_growth` is the covariance the
-    /// measurement's bias `[β_x, β_Θ]` gains per second (from the robots' VIO drift).
-    pub fn predict(&mut self, t: f64, bias_growth: &Matrix6<f64>) {
+    /// The process update (22)–(23) to time `t`. `acceleration` is the payload's expected
+    /// linear (m/s², I) and angular (rad/s², L) acceleration over the step, zero for the
+    /// paper's constant-velocity model. `bias_growth` is the covariance the measurement's
+    /// bias `[β_x, β_Θ]` gains per second (from the robots' VIO drift).
+    pub fn predict(
+        &mut self,
+        t: f64,
+        acceleration: &(Vector3<f64>, Vector3<f64>),
+        bias_growth: &Matrix6<f64>,
+    ) {
         let dt = t - self.time;
         if dt <= 0.0 {
             return;
         }
         let s = &mut self.state;
-        let w = s.angular_velocity;
-        s.position += s.velocity * dt;
+        let (a, alpha) = acceleration;
+        s.position += s.velocity * dt + a * (0.5 * dt * dt);
+        s.velocity += a * dt;
+        let w = s.angular_velocity + alpha * (0.5 * dt);
         s.attitude *= UnitQuaternion::from_scaled_axis(w * dt);
+        s.angular_velocity += alpha * dt;
         // Φ P Φᵀ: the transition on the rows, then on the columns (P is symmetric).
         let e = UnitQuaternion::from_scaled_axis(-w * dt)
             .to_rotation_matrix()

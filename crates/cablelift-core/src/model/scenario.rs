@@ -444,6 +444,12 @@ impl Checker<'_> {
             ));
         }
         let p = &estimation.payload;
+        if !(p.gate > 0.0 && p.gate < 1.0) {
+            return Err(self.model(
+                "estimation.payload.gate",
+                format!("a gate probability must lie in (0, 1), got {}", p.gate),
+            ));
+        }
         self.positive(
             "estimation.payload.process_acceleration",
             p.process_acceleration,

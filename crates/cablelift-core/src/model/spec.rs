@@ -273,12 +273,12 @@ pub struct CameraSpec {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Noise {
-    /// VIO position drift, as a fraction of the distance travelled: each axis of each robot's
-    /// drift is a random walk in the distance D it has travelled, with 1σ
+    /// VIO position drift, as a fraction of the distance travelled: each robot's drift is a
+    /// random walk in the distance D it has travelled whose RMS length is
     /// `vio_drift_per_distance × √(D × vio_drift_scale)`, i.e. this fraction of D at
     /// D = `vio_drift_scale`.
     pub vio_drift_per_distance: f64,
-    /// Distance at which the drift's 1σ per axis is `vio_drift_per_distance` of it, m.
+    /// Distance at which the drift's RMS length is `vio_drift_per_distance` of it, m.
     #[serde(default = "default_drift_scale")]
     pub vio_drift_scale: f64,
     /// VIO yaw drift, random-walk density, rad/√s.
@@ -396,10 +396,24 @@ impl Default for CableFilter {
     }
 }
 
+/// How the payload ESKF predicts the payload's motion between measurements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PayloadModel {
+    /// (22) as in the paper: constant linear and angular velocity.
+    ConstantVelocity,
+    /// The acceleration the robot's own payload controller commands, `F/m_L − g e3` and
+    /// `J_L⁻¹ (M − Ω × J_L Ω)`: every robot knows the wrench the team is asked for.
+    #[default]
+    Commanded,
+}
+
 /// The payload ESKF (21)–(24) of every robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PayloadFilter {
+    /// The process model between measurements.
+    pub model: PayloadModel,
     /// White noise on ẍ_L of the constant-velocity model, m/s² per √Hz.
     pub process_acceleration: f64,
     /// White noise on Ω̇_L, rad/s² per √Hz.
@@ -409,15 +423,19 @@ pub struct PayloadFilter {
     pub correlation: f64,
     /// Attach points older than this are not used, s.
     pub message_timeout: f64,
+    /// Probability mass inside the Mahalanobis gate on the pose measurement (χ², 6 dof).
+    pub gate: f64,
 }
 
 impl Default for PayloadFilter {
     fn default() -> Self {
         Self {
-            process_acceleration: 3.0,
-            process_angular_acceleration: 10.0,
+            model: PayloadModel::Commanded,
+            process_acceleration: 0.5,
+            process_angular_acceleration: 1.0,
             correlation: 10.0,
             message_timeout: 0.1,
+            gate: 0.9999,
         }
     }
 }

@@ -5,8 +5,9 @@
 //! - **VIO** runs in frame I_k, parallel to I at the start, with its origin at the robot's start
 //!   position. It integrates the robot's displacement rotated by a yaw error ψ_k that is a
 //!   random walk in time, plus a position drift that is a random walk in the distance travelled
-//!   (each axis gains variance `σ_d² ℓ` per metre, so its 1σ is the fraction σ_d of the
-//!   distance at ℓ metres), plus white noise on the reported position and velocity.
+//!   (each axis gains variance `σ_d² ℓ / 3` per metre, so the drift's RMS length is the
+//!   fraction σ_d of the distance at ℓ metres), plus white noise on the reported position and
+//!   velocity.
 //! - **Gyro**: the body rate plus white noise. **Rotor speeds**: each speed times `1 + ε`.
 //! - **Camera**: the tag's centre (the attach point) projected through the robot's camera model
 //!   plus pixel noise; the range to the tag from its apparent size, whose noise follows from the
@@ -141,7 +142,8 @@ impl Sensors {
         let n = self.noise.clone();
         let yaw_step = n.vio_yaw_drift * self.imu_dt.sqrt() * self.normal();
         let moved = body.position - self.vio[k].last;
-        let drift_sigma = n.vio_drift_per_distance * (moved.norm() * n.vio_drift_scale).sqrt();
+        let drift_sigma =
+            n.vio_drift_per_distance * (moved.norm() * n.vio_drift_scale / 3.0).sqrt();
         let drift = self.normal3(drift_sigma);
         let vio = &mut self.vio[k];
         vio.yaw += yaw_step;

@@ -1,0 +1,344 @@
+//! A robot's mission: the phases of a flight and the reference of each, on the robot's own
+//! clock. Every agent runs its own copy; they agree because they share the plan (the scenario)
+//! and the one event that is not on a timetable, every cable being taut, travels in their
+//! messages.
+
+use nalgebra::{Rotation3, Vector3};
+
+use crate::control::{Circle, FlatOutput, Lissajous, MinSnapSegment, Reference};
+use crate::model::{Phases, Trajectory};
+
+/// The phases of a flight, in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Phase {
+    /// Robots hold their start positions, cables slack.
+    Rest,
+    /// Robots climb until every cable is taut.
+    Takeoff,
+    /// Cables taut, payload still on the ground (VIO offsets are measured here on board).
+    Calibration,
+    /// The payload rises to the trajectory's height.
+    Lift,
+    /// The payload moves to the trajectory's start, arriving with its velocity.
+    Transfer,
+    /// The trajectory (the metrics window).
+    Fly,
+    /// Down to the ground.
+    Land,
+    /// Landed.
+    Done,
+}
+
+/// The scenario's trajectory as a reference.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Flight {
+    Hold(FlatOutput, f64),
+    Circle(Circle),
+    Lissajous(Lissajous),
+}
+
+impl Flight {
+    pub(crate) fn new(trajectory: &Trajectory) -> Self {
+        match trajectory {
+            Trajectory::Hover(h) => {
+                Flight::Hold(FlatOutput::rest(Vector3::from(h.position), 0.0), h.duration)
+            }
+            Trajectory::Circle(c) => Flight::Circle(Circle {
+                radius: c.radius,
+                period: c.period,
+                height: c.height,
+                periods: c.periods,
+            }),
+            Trajectory::Lissajous(l) => Flight::Lissajous(Lissajous {
+                ax: l.ax,
+                ay: l.ay,
+                period: l.period,
+                height: l.height,
+                periods: l.periods,
+            }),
+        }
+    }
+}
+
+impl Reference for Flight {
+    fn sample(&self, t: f64) -> FlatOutput {
+        match self {
+            Flight::Hold(p, _) => *p,
+            Flight::Circle(c) => c.sample(t),
+            Flight::Lissajous(l) => l.sample(t),
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        match self {
+            Flight::Hold(_, d) => *d,
+            Flight::Circle(c) => c.duration(),
+            Flight::Lissajous(l) => l.duration(),
+        }
+    }
+}
+
+/// Time the payload is held on the ground after the landing segment before the flight ends, s.
+pub const SETTLE: f64 = 1.0;
+
+/// How long the climb of the take-off takes to reach its speed, s.
+const CLIMB_RAMP: f64 = 1.0;
+
+/// Height gained, and its first three derivatives, `t` seconds into a climb that reaches
+/// `speed` after [`CLIMB_RAMP`] seconds: the speed follows the smoothstep
+/// S(x) = 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷, whose first three derivatives vanish at both ends, so the
+/// commanded position is continuous to the snap at the start and at the end of the ramp.
+pub fn climb_profile(speed: f64, t: f64) -> (f64, f64, f64, f64) {
+    let x = (t / CLIMB_RAMP).clamp(0.0, 1.0);
+    let (s, ds, dds) = smoothstep(x);
+    let (ds, dds) = (ds / CLIMB_RAMP, dds / (CLIMB_RAMP * CLIMB_RAMP));
+    // ∫₀ˣ S = 7x⁵ − 14x⁶ + 10x⁷ − 2.5x⁸, which is ½ at x = 1.
+    let integral = x.powi(5) * (7.0 - 14.0 * x + 10.0 * x * x - 2.5 * x.powi(3));
+    let beyond = (t - CLIMB_RAMP).max(0.0);
+    (
+        speed * (CLIMB_RAMP * integral + beyond),
+        speed * s,
+        speed * ds,
+        speed * dds,
+    )
+}
+
+/// S(x) = 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷ on [0, 1] and its first two derivatives: from 0 to 1 with
+/// its first three derivatives zero at both ends.
+fn smoothstep(x: f64) -> (f64, f64, f64) {
+    let x = x.clamp(0.0, 1.0);
+    (
+        x.powi(4) * (35.0 - 84.0 * x + 70.0 * x * x - 20.0 * x.powi(3)),
+        x.powi(3) * (140.0 - 420.0 * x + 420.0 * x * x - 140.0 * x.powi(3)),
+        x * x * (420.0 - 1680.0 * x + 2100.0 * x * x - 840.0 * x.powi(3)),
+    )
+}
+
+/// From `from` to `to` over `duration` s about one body axis, smoothstep in time: the
+/// attitude `t` s in, with its body rate and rate derivative.
+pub fn attitude_blend(
+    from: &Rotation3<f64>,
+    to: &Rotation3<f64>,
+    t: f64,
+    duration: f64,
+) -> (Rotation3<f64>, Vector3<f64>, Vector3<f64>) {
+    let axis = (from.inverse() * to).scaled_axis();
+    let (s, ds, dds) = smoothstep(t / duration.max(1e-9));
+    let d = duration.max(1e-9);
+    (
+        from * Rotation3::new(axis * s),
+        axis * (ds / d),
+        axis * (dds / (d * d)),
+    )
+}
+
+/// What the mission asks of the robot now.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Task {
+    /// Fly the robot on its own position loop, holding its position, climbing at this speed
+    /// (m/s) for the `since` s spent in the phase.
+    Hover { climb: f64, since: f64 },
+    /// Fly the payload: its reference and its attitude reference (attitude, rate, rate
+    /// derivative).
+    Payload {
+        reference: FlatOutput,
+        attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
+    },
+}
+
+/// The phase machine of one robot.
+#[derive(Debug, Clone)]
+pub struct Mission {
+    phases: Phases,
+    flight: Flight,
+    flight_attitude: Rotation3<f64>,
+    phase: Phase,
+    phase_start: f64,
+    segment: Option<MinSnapSegment>,
+    /// The payload's reference at the last call.
+    reference: FlatOutput,
+    /// Where the payload rests at the start (the plan's origin), m.
+    start: Vector3<f64>,
+    /// The payload's attitude reference at the last call.
+    attitude: Rotation3<f64>,
+}
+
+impl Mission {
+    /// The plan of `phases` and `trajectory`, starting at rest at time 0.
+    #[must_use]
+    pub fn new(phases: &Phases, trajectory: &Trajectory) -> Self {
+        let [r, p, y] = trajectory.attitude();
+        Self {
+            phases: phases.clone(),
+            flight: Flight::new(trajectory),
+            flight_attitude: Rotation3::from_euler_angles(r, p, y),
+            phase: Phase::Rest,
+            phase_start: 0.0,
+            segment: None,
+            reference: FlatOutput::rest(Vector3::zeros(), 0.0),
+            start: Vector3::zeros(),
+            attitude: Rotation3::identity(),
+        }
+    }
+
+    /// The payload's attitude reference at the last call of [`Mission::task`].
+    #[must_use]
+    pub fn attitude_reference(&self) -> &Rotation3<f64> {
+        &self.attitude
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The payload's reference at the last call of [`Mission::task`] (its start position in
+    /// the phases before the lift).
+    #[must_use]
+    pub fn reference(&self) -> &FlatOutput {
+        &self.reference
+    }
+
+    /// When the current phase began, s on the robot's clock.
+    #[must_use]
+    pub fn phase_start(&self) -> f64 {
+        self.phase_start
+    }
+
+    fn enter(&mut self, phase: Phase, t: f64) {
+        self.phase = phase;
+        self.phase_start = t;
+        let phases = &self.phases;
+        self.segment = match phase {
+            Phase::Lift => {
+                let mut top = self.start;
+                top.z = self.flight.sample(0.0).position.z;
+                Some(MinSnapSegment::new(
+                    &FlatOutput::rest(self.start, 0.0),
+                    &FlatOutput::rest(top, 0.0),
+                    phases.lift,
+                ))
+            }
+            Phase::Transfer => Some(MinSnapSegment::new(
+                &FlatOutput::rest(self.reference.position, 0.0),
+                &self.flight.sample(0.0),
+                phases.transfer.max(1e-3),
+            )),
+            Phase::Land => {
+                // From the last reference, with its velocity: continuous whether the flight
+                // ended or was cut short.
+                let from = self.reference;
+                let mut down = from.position;
+                down.z = self.start.z;
+                Some(MinSnapSegment::new(
+                    &from,
+                    &FlatOutput::rest(down, 0.0),
+                    phases.landing,
+                ))
+            }
+            _ => None,
+        };
+    }
+
+    /// Moves on to the next phase when its time has come: at time `t` (s, the robot's
+    /// clock), with `all_taut` whether every robot reports its cable taut and `abort`
+    /// whether the robot must land now (its cable estimate has lost the tag). Returns whether
+    /// the phase changed.
+    pub fn advance(&mut self, t: f64, all_taut: bool, abort: bool) -> bool {
+        let since = t - self.phase_start;
+        let p = &self.phases;
+        let next = match self.phase {
+            Phase::Rest if since >= p.rest => Some(Phase::Takeoff),
+            Phase::Takeoff if all_taut => Some(Phase::Calibration),
+            Phase::Calibration if since >= p.calibration => Some(Phase::Lift),
+            Phase::Lift | Phase::Transfer | Phase::Fly if abort => Some(Phase::Land),
+            Phase::Lift if since >= p.lift => Some(Phase::Transfer),
+            Phase::Transfer if since >= p.transfer => Some(Phase::Fly),
+            Phase::Fly if since >= self.flight.duration() => {
+                Some(if p.land { Phase::Land } else { Phase::Done })
+            }
+            Phase::Land if since >= p.landing + SETTLE => Some(Phase::Done),
+            _ => None,
+        };
+        if let Some(phase) = next {
+            self.enter(phase, t);
+        }
+        next.is_some()
+    }
+
+    /// The task at time `t` (s, the robot's clock) in the current phase.
+    pub fn task(&mut self, t: f64) -> Task {
+        let since = t - self.phase_start;
+        let level = Rotation3::identity();
+        match self.phase {
+            Phase::Rest | Phase::Takeoff | Phase::Calibration | Phase::Done => {
+                if self.phase != Phase::Done {
+                    self.reference = FlatOutput::rest(self.start, 0.0);
+                    self.attitude = level;
+                }
+                let climb = if self.phase == Phase::Takeoff {
+                    self.phases.takeoff_speed
+                } else {
+                    0.0
+                };
+                Task::Hover { climb, since }
+            }
+            Phase::Lift | Phase::Transfer | Phase::Land => {
+                let reference = self
+                    .segment
+                    .expect("set on entering the phase")
+                    .sample(since);
+                let attitude = match self.phase {
+                    Phase::Transfer => {
+                        attitude_blend(&level, &self.flight_attitude, since, self.phases.transfer)
+                    }
+                    Phase::Land => {
+                        attitude_blend(&self.flight_attitude, &level, since, self.phases.landing)
+                    }
+                    _ => (level, Vector3::zeros(), Vector3::zeros()),
+                };
+                self.reference = reference;
+                self.attitude = attitude.0;
+                Task::Payload {
+                    reference,
+                    attitude,
+                }
+            }
+            Phase::Fly => {
+                let reference = self.flight.sample(since);
+                self.reference = reference;
+                self.attitude = self.flight_attitude;
+                Task::Payload {
+                    reference,
+                    attitude: (self.flight_attitude, Vector3::zeros(), Vector3::zeros()),
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::climb_profile;
+
+    #[test]
+    fn the_climb_is_smooth_and_reaches_its_speed() {
+        let v = 0.3;
+        // Derivatives agree with finite differences; everything starts at zero.
+        assert_eq!(climb_profile(v, 0.0), (0.0, 0.0, 0.0, 0.0));
+        let h = 1e-6;
+        for t in [0.2, 0.5, 0.9, 1.5] {
+            let (z0, v0, a0, _) = climb_profile(v, t - h);
+            let (z1, v1, a1, _) = climb_profile(v, t + h);
+            let (_, vm, am, jm) = climb_profile(v, t);
+            assert!(((z1 - z0) / (2.0 * h) - vm).abs() < 1e-8);
+            assert!(((v1 - v0) / (2.0 * h) - am).abs() < 1e-7);
+            assert!(((a1 - a0) / (2.0 * h) - jm).abs() < 1e-5);
+        }
+        // At full speed after the ramp, having climbed v·T/2 during it.
+        let (z, speed, a, j) = climb_profile(v, 2.0);
+        assert!((speed - v).abs() < 1e-12 && a.abs() < 1e-12 && j.abs() < 1e-12);
+        assert!((z - (v * 0.5 + v * 1.0)).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,893 @@
+//! The on-board stack of one robot, and the messages robots exchange.
+//!
+//! An [`Agent`] is built from the plan (the scenario's parameters: its airframe, the cables,
+//! the attach points, gains, tuning) and afterwards sees only what its robot could see:
+//! [`ImuReading`]s and [`Detection`]s of its own sensors, and the [`Message`]s other robots
+//! send it. Its methods take nothing else, so no agent can read the plant's state. The one
+//! exception is explicit: [`Agent::control`] accepts an [`Oracle`], the true state the
+//! simulator offers when a scenario says `state = "truth"`, for developing controllers apart
+//! from estimation; with `state = "estimated"` the world passes none.
+//!
+//! Each control step the agent
+//! 1. moves its mission on (take-off until its cable is taut, calibration once every robot
+//!    reports a taut cable, lift, transfer, the trajectory, landing);
+//! 2. fuses its own attach point and those received into its payload ESKF (after the
+//!    calibration of its VIO offset d_k0, EQUATIONS (17));
+//! 3. runs the payload controller (6)–(8), the allocation (9)–(10), its cable controller
+//!    (11)–(16), its attitude controller (13) and its rotor mixer;
+//! 4. returns its rotor speeds and the message for the others: its time stamp, whether its
+//!    cable is taut, and its attach point in I with covariance.
+//!
+//! The cable EKF runs its process update on every IMU reading and fuses detections as they
+//! arrive, at their exposure time.
+
+mod mission;
+
+pub(crate) use mission::climb_profile;
+pub use mission::{Mission, Phase, Task};
+
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
+
+use crate::control::mixer::Mixer;
+use crate::control::robot::{
+    attach_acceleration, attitude_for_thrust, attitude_moment, cable_thrust, position_thrust,
+    CableState, CableTarget,
+};
+use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, PayloadTarget};
+use crate::error::{Error, Result};
+use crate::estimation::{
+    attach_point_from_pixel, bearing, payload_pose, pose_covariance, AttachMeasurement, CableEkf,
+    CableInput, PayloadEskf, PayloadState, PoseMethod, Update,
+};
+use crate::math::hat;
+use crate::model::{
+    Camera, Estimation, Gains, Noise, PayloadModel, PoseMethodSpec, Robot, Scenario, StateSource,
+};
+pub use crate::sim::{Detection, ImuReading};
+
+/// What a robot tells the others, every control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Message {
+    /// The sender's index.
+    pub robot: usize,
+    /// The sender's clock when it was sent, s.
+    pub stamp: f64,
+    /// Whether the sender's cable is taut (its take-off is over).
+    pub taut: bool,
+    /// The sender's attach point in I (m) and its covariance (m²), once it has calibrated its
+    /// VIO offset.
+    pub attach: Option<(Vector3<f64>, Matrix3<f64>)>,
+}
+
+/// The true state of one robot's world, offered by the simulator when the scenario's controllers
+/// read the truth (`state = "truth"`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Oracle {
+    /// The robot: position (m, I), velocity (m/s, I), attitude, body rate (rad/s).
+    pub position: Vector3<f64>,
+    pub velocity: Vector3<f64>,
+    pub attitude: Rotation3<f64>,
+    pub rate: Vector3<f64>,
+    /// Its cable.
+    pub cable: CableState,
+    /// The payload.
+    pub payload: PayloadState,
+}
+
+/// Options that change the controllers, for measuring what each choice is worth.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AgentOptions {
+    /// ξ̇_des and ω̇_des fed forward from the trajectory's jerk and snap (else zero).
+    pub cable_feedforward: bool,
+    /// Ω_des and Ω̇_des in (13) from the change of the desired attitude between control steps
+    /// (else zero).
+    pub attitude_rate_feedforward: bool,
+    /// Ω̇_L in (16) from the payload controller's moment (else the desired one).
+    pub implied_payload_alpha: bool,
+}
+
+impl Default for AgentOptions {
+    fn default() -> Self {
+        Self {
+            cable_feedforward: true,
+            attitude_rate_feedforward: false,
+            implied_payload_alpha: false,
+        }
+    }
+}
+
+/// What an agent believes, for logs and analysis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimates {
+    /// Its cable's direction ξ and rate ξ̇ (I).
+    pub cable_direction: Vector3<f64>,
+    pub cable_rate: Vector3<f64>,
+    /// The payload, once its filter runs (after the calibration).
+    pub payload: Option<PayloadState>,
+    /// Its VIO offset d_k0, once calibrated.
+    pub offset: Option<Vector3<f64>>,
+    pub phase: Phase,
+}
+
+/// What became of the detections an agent received.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DetectionCounts {
+    /// Fused by the cable EKF.
+    pub applied: usize,
+    /// Outside the Mahalanobis gate.
+    pub gated: usize,
+    /// Failed the range check, or no attach point solves (26).
+    pub invalid: usize,
+    /// Older than the EKF's history.
+    pub too_old: usize,
+}
+
+/// Tension that ends a robot's take-off, as a share of its part of the payload's weight.
+const TAUT_SHARE: f64 = 0.3;
+/// Control steps in a row above that tension before the cable counts as taut.
+const TAUT_STEPS: usize = 5;
+/// Time constant of the low-pass filter on the tension the rotors reveal, s.
+const TENSION_TIME_CONSTANT: f64 = 0.02;
+/// Without an accepted detection for this long in flight, the robot lands (as the real
+/// robots do), s.
+const TAG_TIMEOUT: f64 = 1.0;
+/// 1σ on the rate of a detected attach point beyond its pixels' share (the difference of two
+/// frames stands for the rate at the later one), m/s.
+const RATE_FLOOR: f64 = 0.02;
+/// 1σ per second of age on the velocity of a shared attach point extrapolated to now, m/s.
+const MESSAGE_AGE_SPEED: f64 = 0.1;
+/// Speed below which the VIO drift of a hovering robot is still counted, m/s.
+const DRIFT_SPEED_FLOOR: f64 = 0.05;
+
+/// The on-board stack of one robot.
+#[derive(Debug, Clone)]
+pub struct Agent {
+    id: usize,
+    robot: Robot,
+    rho: Vec<Vector3<f64>>,
+    gravity: f64,
+    share: f64,
+    payload_mass: f64,
+    payload_inertia: Matrix3<f64>,
+    gains: Gains,
+    estimation: Estimation,
+    noise: Noise,
+    camera_period: f64,
+    oracle_mode: bool,
+    options: AgentOptions,
+    mission: Mission,
+    cable: CableEkf,
+    payload: Option<PayloadEskf>,
+    /// VIO offset d_k0 once calibrated, and the running sum of its samples.
+    offset: Option<Vector3<f64>>,
+    calibration: (Vector3<f64>, usize),
+    imu: Option<ImuReading>,
+    /// The last accepted detection: stamp, p^B, covariance.
+    last_detection: Option<(f64, Vector3<f64>, Matrix3<f64>)>,
+    taut: bool,
+    taut_streak: usize,
+    tension: f64,
+    /// Hold position of the hover phases, in the agent's navigation frame.
+    hold: Option<Vector3<f64>>,
+    /// The attach point's acceleration plus g e3 the controllers last asked for (input of
+    /// the cable EKF).
+    attach_accel: Vector3<f64>,
+    /// The payload's acceleration (I) and angular acceleration (L) the last command asks
+    /// for, the payload filter's input with the `commanded` model.
+    expected_acceleration: (Vector3<f64>, Vector3<f64>),
+    received: Vec<Option<Message>>,
+    counts: DetectionCounts,
+    payload_controller: PayloadController,
+    allocation: Allocation,
+    mixer: Mixer,
+    attitude_history: (Option<Rotation3<f64>>, Vector3<f64>),
+    mu: Vec<Vector3<f64>>,
+    mu_dot: Vec<Vector3<f64>>,
+    mu_ddot: Vec<Vector3<f64>>,
+    work: Vec<Vector3<f64>>,
+    points: Vec<Vector3<f64>>,
+    point_rho: Vec<Vector3<f64>>,
+    point_cov: Vec<Matrix3<f64>>,
+    drift_cov: Vec<Matrix3<f64>>,
+    last_time: f64,
+    control_dt: f64,
+}
+
+/// The navigation state of the robot itself.
+#[derive(Debug, Clone, Copy)]
+struct Own {
+    position: Vector3<f64>,
+    velocity: Vector3<f64>,
+    attitude: Rotation3<f64>,
+    rate: Vector3<f64>,
+}
+
+impl Agent {
+    /// Robot `id`'s stack for `scenario`. It reads the plan only: parameters, gains and filter
+    /// tuning, never a state.
+    pub fn new(scenario: &Scenario, id: usize, options: AgentOptions) -> Result<Self> {
+        let team = &scenario.team;
+        let robot = team
+            .robots
+            .get(id)
+            .ok_or_else(|| {
+                Error::InvalidInput(format!("no robot {id} in a team of {}", team.len()))
+            })?
+            .clone();
+        let n = team.len();
+        let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
+        let imu_dt = 1.0 / scenario.rates.imu;
+        let gravity = scenario.physics.gravity;
+        Ok(Self {
+            id,
+            cable: CableEkf::new(
+                robot.mass,
+                robot.cable_length,
+                &scenario.estimation.cable,
+                imu_dt,
+            ),
+            mixer: Mixer::new(&robot),
+            camera_period: 1.0 / robot.camera.rate,
+            share: team.payload.mass * gravity / n as f64,
+            payload_mass: team.payload.mass,
+            payload_inertia: team.payload.inertia,
+            payload_controller: PayloadController::new(
+                &scenario.gains.payload,
+                team.payload.mass,
+                team.payload.inertia,
+                gravity,
+            ),
+            allocation: Allocation::new(&rho)?,
+            gains: scenario.gains.clone(),
+            estimation: scenario.estimation.clone(),
+            noise: scenario.noise.clone(),
+            oracle_mode: scenario.state == StateSource::Truth,
+            options,
+            mission: Mission::new(&scenario.phases, &scenario.trajectory),
+            payload: None,
+            offset: None,
+            calibration: (Vector3::zeros(), 0),
+            imu: None,
+            last_detection: None,
+            taut: false,
+            taut_streak: 0,
+            tension: 0.0,
+            hold: None,
+            attach_accel: Vector3::z() * gravity,
+            expected_acceleration: (Vector3::zeros(), Vector3::zeros()),
+            received: vec![None; n],
+            counts: DetectionCounts::default(),
+            attitude_history: (None, Vector3::zeros()),
+            mu: vec![Vector3::zeros(); n],
+            mu_dot: vec![Vector3::zeros(); n],
+            mu_ddot: vec![Vector3::zeros(); n],
+            work: vec![Vector3::zeros(); 3 * n],
+            points: Vec::with_capacity(n),
+            point_rho: Vec::with_capacity(n),
+            point_cov: Vec::with_capacity(n),
+            drift_cov: Vec::with_capacity(n),
+            last_time: 0.0,
+            control_dt: 1.0 / scenario.rates.control,
+            gravity,
+            rho,
+            robot,
+        })
+    }
+
+    /// The controllers' options.
+    #[must_use]
+    pub fn options(&self) -> AgentOptions {
+        self.options
+    }
+
+    /// Changes the controllers' options (before the flight).
+    pub fn set_options(&mut self, options: AgentOptions) {
+        self.options = options;
+    }
+
+    /// The robot's index.
+    #[must_use]
+    pub fn id(&self) -> usize {
+        self.id
+    }
+
+    /// The mission's phase.
+    #[must_use]
+    pub fn phase(&self) -> Phase {
+        self.mission.phase()
+    }
+
+    /// The payload's reference the mission last gave.
+    #[must_use]
+    pub fn reference(&self) -> &FlatOutput {
+        self.mission.reference()
+    }
+
+    /// The payload's attitude reference the mission last gave.
+    #[must_use]
+    pub fn attitude_reference(&self) -> Rotation3<f64> {
+        *self.mission.attitude_reference()
+    }
+
+    /// The cable EKF.
+    #[must_use]
+    pub fn cable_filter(&self) -> &CableEkf {
+        &self.cable
+    }
+
+    /// The payload ESKF, once running.
+    #[must_use]
+    pub fn payload_filter(&self) -> Option<&PayloadEskf> {
+        self.payload.as_ref()
+    }
+
+    /// What the agent believes now.
+    #[must_use]
+    pub fn estimates(&self) -> Estimates {
+        Estimates {
+            cable_direction: self.cable.direction(),
+            cable_rate: self.cable.direction_rate(),
+            payload: self.payload.as_ref().map(|p| *p.state()),
+            offset: self.offset,
+            phase: self.mission.phase(),
+        }
+    }
+
+    /// What became of the detections so far.
+    #[must_use]
+    pub fn detection_counts(&self) -> DetectionCounts {
+        self.counts
+    }
+
+    /// The thrust vector (28) from measured rotor speeds, N in I.
+    fn measured_thrust(&self, imu: &ImuReading) -> Vector3<f64> {
+        let kf = self.robot.rotor.thrust_coefficient;
+        let f: f64 = imu.rotor_speeds.iter().map(|w| kf * w * w).sum();
+        imu.attitude * Vector3::z() * f
+    }
+
+    /// A reading of the robot's own IMU, VIO and rotor speeds: the cable EKF's process
+    /// update (29).
+    pub fn on_imu(&mut self, imu: &ImuReading) {
+        let input = CableInput {
+            thrust: self.measured_thrust(imu),
+            acceleration: self.attach_accel,
+            attitude: imu.attitude.to_rotation_matrix(),
+            rate: imu.gyro,
+        };
+        self.cable.predict(imu.stamp, &input);
+        self.imu = Some(*imu);
+    }
+
+    /// A tag detection of the robot's camera, delivered after its processing latency. Returns
+    /// what the cable EKF made of it (`Rejected` also for the range gate and for pixels
+    /// without a valid attach point).
+    pub fn on_detection(&mut self, detection: &Detection) -> Update {
+        let outcome = self.fuse_detection(detection);
+        match outcome {
+            Update::Applied { .. } => self.counts.applied += 1,
+            Update::Rejected { nis } if nis.is_nan() => self.counts.invalid += 1,
+            Update::Rejected { .. } | Update::Singular => self.counts.gated += 1,
+            Update::TooOld => self.counts.too_old += 1,
+        }
+        outcome
+    }
+
+    fn fuse_detection(&mut self, detection: &Detection) -> Update {
+        let camera = &self.robot.camera;
+        let length = self.robot.cable_length;
+        let Some(n) = bearing(camera, detection.pixel) else {
+            return Update::Rejected { nis: f64::NAN };
+        };
+        // The real robots' check: the range read from the tag's size must put the tag on the
+        // cable's sphere.
+        let seen = camera.position_body_camera + camera.rotation_body_camera * n * detection.range;
+        if (seen.norm() - length).abs() >= self.estimation.cable.range_gate {
+            return Update::Rejected { nis: f64::NAN };
+        }
+        let Some(p) = attach_point_from_pixel(camera, detection.pixel, length) else {
+            return Update::Rejected { nis: f64::NAN };
+        };
+        let cov = self.detection_covariance(camera, detection.pixel, &p);
+        // ṗ^B of (30) from this detection and the previous one. Body-frame points are first
+        // turned into I with the attitudes at their exposures, so that the robot's own rotation
+        // between the frames does not pass for cable motion; the rate at this exposure is then
+        // `R_iᵀ (R_i p_i − R_j p_j)/Δt − Ω_i × p_i`, whose rotation term (30) models exactly.
+        let now = self.cable.input_at(detection.stamp);
+        let rate = match (
+            self.last_detection,
+            self.estimation.cable.rate_measurement,
+            now,
+        ) {
+            (Some((stamp, previous, previous_cov)), true, Some(now))
+                if detection.stamp - stamp > 0.0
+                    && detection.stamp - stamp < 1.5 * self.camera_period =>
+            {
+                self.cable.input_at(stamp).map(|then| {
+                    let dt = detection.stamp - stamp;
+                    let turn = (now.attitude.inverse() * then.attitude).into_inner();
+                    let omega = hat(&now.rate);
+                    let value = (p - turn * previous) / dt - omega * p;
+                    let a = Matrix3::identity() / dt - omega;
+                    let b = turn / dt;
+                    let pixel_cov = cov - self.position_floor();
+                    let previous_pixel = previous_cov - self.position_floor();
+                    let floor = Matrix3::identity() * (RATE_FLOOR * RATE_FLOOR);
+                    (
+                        value,
+                        a * pixel_cov * a.transpose() + b * previous_pixel * b.transpose() + floor,
+                        pixel_cov * a.transpose(),
+                    )
+                })
+            }
+            _ => None,
+        };
+        let outcome = self.cable.update(&AttachMeasurement {
+            stamp: detection.stamp,
+            position: p,
+            position_covariance: cov,
+            rate,
+        });
+        if outcome.applied() {
+            self.last_detection = Some((detection.stamp, p, cov));
+        }
+        outcome
+    }
+
+    fn position_floor(&self) -> Matrix3<f64> {
+        let f = self.estimation.cable.position_floor;
+        Matrix3::identity() * (f * f)
+    }
+
+    /// Covariance of p^B from the pixel noise (through the Jacobian of (25)–(26), by central
+    /// differences: the bearing of a fisheye has no closed form) plus the floor.
+    fn detection_covariance(
+        &self,
+        camera: &Camera,
+        pixel: [f64; 2],
+        p: &Vector3<f64>,
+    ) -> Matrix3<f64> {
+        let h = 0.5;
+        let length = self.robot.cable_length;
+        let sigma = self.noise.pixel;
+        let mut cov = self.position_floor();
+        for axis in 0..2 {
+            let (mut plus, mut minus) = (pixel, pixel);
+            plus[axis] += h;
+            minus[axis] -= h;
+            let column = match (
+                attach_point_from_pixel(camera, plus, length),
+                attach_point_from_pixel(camera, minus, length),
+            ) {
+                (Some(a), Some(b)) => (a - b) / (2.0 * h),
+                // At the edge of the cable's sphere: the one-sided difference.
+                (Some(a), None) => (a - p) / h,
+                (None, Some(b)) => (p - b) / h,
+                (None, None) => Vector3::zeros(),
+            };
+            cov += column * column.transpose() * (sigma * sigma);
+        }
+        cov
+    }
+
+    /// A message from another robot, delivered by the network.
+    pub fn on_message(&mut self, message: &Message) {
+        if let Some(slot) = self.received.get_mut(message.robot) {
+            match slot {
+                Some(old) if old.stamp >= message.stamp => {}
+                _ => *slot = Some(*message),
+            }
+        }
+    }
+
+    fn own(&self, oracle: Option<&Oracle>) -> Option<Own> {
+        if let Some(o) = oracle {
+            return Some(Own {
+                position: o.position,
+                velocity: o.velocity,
+                attitude: o.attitude,
+                rate: o.rate,
+            });
+        }
+        let imu = self.imu.as_ref()?;
+        Some(Own {
+            position: imu.position + self.offset.unwrap_or_else(Vector3::zeros),
+            velocity: imu.velocity,
+            attitude: imu.attitude.to_rotation_matrix(),
+            rate: imu.gyro,
+        })
+    }
+
+    /// One control step at `t` (s, the robot's clock): the rotor speeds to command and the
+    /// message to send. `oracle` is the true state when the scenario's controllers read the
+    /// truth (see the module documentation), else `None`.
+    pub fn control(&mut self, t: f64, oracle: Option<&Oracle>) -> Result<([f64; 4], Message)> {
+        if self.oracle_mode && oracle.is_none() {
+            return Err(Error::InvalidInput(
+                "this scenario's controllers read the true state (state = \"truth\"): pass the \
+                 oracle"
+                    .into(),
+            ));
+        }
+        let oracle = if self.oracle_mode { oracle } else { None };
+        let Some(own) = self.own(oracle) else {
+            // No reading yet: hold the rotors at hover.
+            let speeds = self
+                .mixer
+                .speeds(self.robot.mass * self.gravity, &Vector3::zeros());
+            return Ok((speeds, self.message(t, None)));
+        };
+        self.last_time = t;
+        self.watch_tension(&own);
+        let all_taut = self.taut
+            && self
+                .received
+                .iter()
+                .enumerate()
+                .all(|(j, m)| j == self.id || m.is_some_and(|m| m.taut));
+        let lost = self
+            .last_detection
+            .is_none_or(|(stamp, _, _)| t - stamp > TAG_TIMEOUT);
+        let before = self.mission.phase();
+        if self.mission.advance(t, all_taut, lost && oracle.is_none()) {
+            self.on_phase(before, &own);
+        }
+        if self.mission.phase() == Phase::Calibration {
+            self.calibrate(&own);
+        }
+        self.estimate_payload(t, &own)?;
+        let thrust = match self.mission.task(t) {
+            Task::Hover { climb, since } => {
+                self.attach_accel = Vector3::z() * self.gravity;
+                self.hover_thrust(&own, climb, since)
+            }
+            Task::Payload {
+                reference,
+                attitude,
+            } => {
+                let payload = match oracle {
+                    Some(o) => o.payload,
+                    None => *self
+                        .payload
+                        .as_ref()
+                        .expect("the payload filter starts with the lift")
+                        .state(),
+                };
+                let cable = match oracle {
+                    Some(o) => o.cable,
+                    None => CableState {
+                        direction: self.cable.direction(),
+                        rate: self.cable.angular_rate(),
+                    },
+                };
+                self.payload_thrust(&payload, &cable, &reference, attitude)
+            }
+        };
+        let speeds = self.rotor_speeds(&own, &thrust);
+        if !speeds.iter().all(|w| w.is_finite()) {
+            return Err(Error::NonFinite {
+                body: format!("agent of robot {}", self.id + 1),
+                quantity: "rotor command",
+                time: t,
+            });
+        }
+        let attach = self.attach_point(&own);
+        Ok((speeds, self.message(t, attach)))
+    }
+
+    fn message(&self, t: f64, attach: Option<(Vector3<f64>, Matrix3<f64>)>) -> Message {
+        Message {
+            robot: self.id,
+            stamp: t,
+            taut: self.taut,
+            attach,
+        }
+    }
+
+    /// The robot's attach point in I with its covariance, once calibrated: `x_k + l ξ`.
+    fn attach_point(&self, own: &Own) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+        self.offset?;
+        let l = self.robot.cable_length;
+        let p = self.cable.covariance();
+        let cov = p.fixed_view::<3, 3>(0, 0) * (l * l)
+            + Matrix3::identity() * self.noise.vio_position.powi(2);
+        Some((own.position + self.cable.direction() * l, cov))
+    }
+
+    /// The tension the rotors reveal: thrust beyond what the robot's own motion needs.
+    fn watch_tension(&mut self, own: &Own) {
+        let Some(imu) = &self.imu else { return };
+        let thrust = self.measured_thrust(imu);
+        let tension = thrust.z - self.robot.mass * self.gravity;
+        let a = (self.control_dt / TENSION_TIME_CONSTANT).min(1.0);
+        self.tension += a * (tension - self.tension);
+        if !self.taut {
+            self.taut_streak = if self.tension > TAUT_SHARE * self.share {
+                self.taut_streak + 1
+            } else {
+                0
+            };
+            if self.taut_streak >= TAUT_STEPS && self.mission.phase() == Phase::Takeoff {
+                self.taut = true;
+                self.hold = Some(own.position);
+            }
+        }
+    }
+
+    fn on_phase(&mut self, before: Phase, own: &Own) {
+        match self.mission.phase() {
+            Phase::Lift => {
+                self.payload_controller.reset();
+                if self.offset.is_none() {
+                    let (sum, count) = self.calibration;
+                    self.offset = Some(if count > 0 {
+                        sum / count as f64
+                    } else {
+                        Vector3::zeros()
+                    });
+                }
+                // The plan's start: the payload at rest at the origin, L = I.
+                let start = PayloadState {
+                    position: Vector3::zeros(),
+                    attitude: UnitQuaternion::identity(),
+                    velocity: Vector3::zeros(),
+                    angular_velocity: Vector3::zeros(),
+                };
+                self.payload = Some(PayloadEskf::new(
+                    self.last_time,
+                    &start,
+                    [0.005, 0.01, 0.01, 0.02],
+                    &self.estimation.payload,
+                ));
+            }
+            Phase::Done => self.hold = Some(own.position),
+            _ => {}
+        }
+        let _ = before;
+    }
+
+    /// (17): d_k0 = ρ_k − x_k0 − l ξ, averaged over the calibration while the payload rests at
+    /// the plan's start (L = I at the origin, so p_k = ρ_k).
+    fn calibrate(&mut self, own: &Own) {
+        let sample = self.robot.attach_point
+            - own.position
+            - self.cable.direction() * self.robot.cable_length;
+        self.calibration.0 += sample;
+        self.calibration.1 += 1;
+    }
+
+    /// The payload ESKF's step: predict to `t`, then fuse the pose of the attach points known
+    /// now (its own and the fresh ones received).
+    fn estimate_payload(&mut self, t: f64, own: &Own) -> Result<()> {
+        let Some(eskf) = self.payload.as_mut() else {
+            return Ok(());
+        };
+        let state = *eskf.state();
+        let timeout = self.estimation.payload.message_timeout;
+        self.points.clear();
+        self.point_rho.clear();
+        self.point_cov.clear();
+        self.drift_cov.clear();
+        let r_l = state.attitude.to_rotation_matrix();
+        let n = &self.noise;
+        let speed = state.velocity.norm().max(DRIFT_SPEED_FLOOR);
+        for j in 0..self.rho.len() {
+            let entry = if j == self.id {
+                let l = self.robot.cable_length;
+                let p = self.cable.covariance();
+                let cov = p.fixed_view::<3, 3>(0, 0) * (l * l)
+                    + Matrix3::identity() * n.vio_position.powi(2);
+                Some((own.position + self.cable.direction() * l, cov))
+            } else {
+                self.received[j].and_then(|m| {
+                    let age = t - m.stamp;
+                    let (p, cov) = m.attach?;
+                    (age <= timeout).then(|| {
+                        let v = state.velocity + r_l * state.angular_velocity.cross(&self.rho[j]);
+                        let spread = MESSAGE_AGE_SPEED * age.max(0.0);
+                        (p + v * age, cov + Matrix3::identity() * (spread * spread))
+                    })
+                })
+            };
+            if let Some((p, cov)) = entry {
+                self.points.push(p);
+                self.point_rho.push(self.rho[j]);
+                self.point_cov
+                    .push(cov * self.estimation.payload.correlation);
+                // Drift per second of this robot's VIO: its random walk in distance, and its
+                // yaw error turning its frame about its start.
+                let reach = (p - self.rho[j]).xy().norm() + self.rho[j].xy().norm();
+                let rate = n.vio_drift_per_distance.powi(2) * n.vio_drift_scale / 3.0 * speed
+                    + (n.vio_yaw_drift * reach).powi(2);
+                self.drift_cov.push(Matrix3::identity() * rate);
+            }
+        }
+        let growth =
+            pose_covariance(&self.point_rho, &r_l, &self.drift_cov).unwrap_or_else(Matrix6::zeros);
+        eskf.predict(t, &self.expected_acceleration, &growth);
+        let method = match self.estimation.pose {
+            PoseMethodSpec::Svd => PoseMethod::Svd,
+            PoseMethodSpec::Kabsch => PoseMethod::Kabsch,
+        };
+        // (19) names points 1 and 3: with the paper's method they must be among those known.
+        let complete = match method {
+            PoseMethod::Svd => self.points.len() == self.rho.len(),
+            PoseMethod::Kabsch => self.points.len() >= 3,
+        };
+        if complete {
+            if let (Ok((x, r)), Some(cov)) = (
+                payload_pose(&self.points, &self.point_rho, method),
+                pose_covariance(&self.point_rho, &r_l, &self.point_cov),
+            ) {
+                eskf.update(&x, &UnitQuaternion::from_rotation_matrix(&r), &cov);
+            }
+        }
+        let s = eskf.state();
+        let finite = [s.position, s.velocity, s.angular_velocity]
+            .iter()
+            .all(|v| v.iter().all(|x| x.is_finite()))
+            && s.attitude.coords.iter().all(|x| x.is_finite());
+        if !finite {
+            return Err(Error::NonFinite {
+                body: format!("payload estimate of robot {}", self.id + 1),
+                quantity: "state",
+                time: t,
+            });
+        }
+        Ok(())
+    }
+
+    /// The robot's own position loop in the hover phases.
+    fn hover_thrust(&mut self, own: &Own, climb: f64, since: f64) -> Vector3<f64> {
+        let gains = &self.gains.cable;
+        let hold = *self.hold.get_or_insert(own.position);
+        let mut target = FlatOutput::rest(hold, 0.0);
+        if self.mission.phase() == Phase::Takeoff && !self.taut {
+            let (dz, vz, az, jz) = climb_profile(climb, since);
+            target.position.z += dz;
+            target.velocity.z = vz;
+            target.acceleration.z = az;
+            target.jerk.z = jz;
+        } else if self.taut && self.mission.phase() <= Phase::Calibration {
+            // Taut, payload still down: keep pulling with the take-off tension (an upward
+            // acceleration the cable stops) until the lift, so that the cable stays straight.
+            target.acceleration.z = TAUT_SHARE * self.share / self.robot.mass;
+        }
+        position_thrust(
+            gains,
+            self.robot.mass,
+            self.gravity,
+            &own.position,
+            &own.velocity,
+            &target,
+        )
+    }
+
+    /// The payload controller, the allocation and this robot's cable controller.
+    fn payload_thrust(
+        &mut self,
+        payload: &PayloadState,
+        cable: &CableState,
+        reference: &FlatOutput,
+        attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
+    ) -> Vector3<f64> {
+        let r_l = payload.attitude.to_rotation_matrix();
+        let pose = PayloadPose {
+            position: payload.position,
+            velocity: payload.velocity,
+            attitude: r_l,
+            angular_velocity: payload.angular_velocity,
+        };
+        let target = PayloadTarget {
+            position: reference.position,
+            velocity: reference.velocity,
+            acceleration: reference.acceleration,
+            attitude: attitude.0,
+            angular_velocity: attitude.1,
+            angular_acceleration: attitude.2,
+        };
+        let cmd = self
+            .payload_controller
+            .update(&pose, &target, self.control_dt);
+        let m_l = self.payload_mass;
+        match self.gains.allocation.max_cable_angle {
+            Some(angle) => {
+                self.allocation.distribute_within_angle(
+                    &self.rho,
+                    &r_l,
+                    &cmd.force,
+                    &cmd.moment,
+                    angle,
+                    &mut self.mu,
+                    &mut self.work,
+                );
+            }
+            None => {
+                self.allocation
+                    .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu)
+            }
+        }
+        // Rates of μ_des from the trajectory: the allocation is linear in the force.
+        let (jerk, snap) = if self.options.cable_feedforward {
+            (reference.jerk * m_l, reference.snap * m_l)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let none = Vector3::zeros();
+        self.allocation
+            .distribute(&self.rho, &r_l, &jerk, &none, &mut self.mu_dot);
+        self.allocation
+            .distribute(&self.rho, &r_l, &snap, &none, &mut self.mu_ddot);
+        // Ω̇_L in (16): the desired one, or the one the payload controller's moment asks for,
+        // J_L⁻¹ (M_des − Ω × J_L Ω).
+        let alpha = if self.options.implied_payload_alpha {
+            let w = &payload.angular_velocity;
+            self.payload_inertia
+                .try_inverse()
+                .map_or(Vector3::zeros(), |inv| {
+                    inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
+                })
+        } else {
+            r_l.inverse() * (attitude.0 * attitude.2)
+        };
+        let k = self.id;
+        let a_kc = attach_acceleration(
+            &cmd.acceleration,
+            &r_l,
+            &payload.angular_velocity,
+            &alpha,
+            &self.robot.attach_point,
+        );
+        self.attach_accel = a_kc;
+        if self.estimation.payload.model == PayloadModel::Commanded {
+            let w = &payload.angular_velocity;
+            let angular = self
+                .payload_inertia
+                .try_inverse()
+                .map_or(Vector3::zeros(), |inv| {
+                    inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
+                });
+            self.expected_acceleration = (cmd.acceleration - Vector3::z() * self.gravity, angular);
+        }
+        match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
+            Some(target) => cable_thrust(
+                &self.gains.cable,
+                self.robot.mass,
+                self.robot.cable_length,
+                cable,
+                &target,
+                &a_kc,
+            ),
+            None => Vector3::z() * self.robot.mass * self.gravity,
+        }
+    }
+
+    /// Thrust vector → desired attitude → moment (13) → rotor speeds.
+    fn rotor_speeds(&mut self, own: &Own, u: &Vector3<f64>) -> [f64; 4] {
+        let target = attitude_for_thrust(u, 0.0);
+        let thrust = u.dot(&(own.attitude * Vector3::z()));
+        let (rate, rate_dot) = if self.options.attitude_rate_feedforward {
+            // Ω_des = log(R_prevᵀ R_des)^∨ / dt and its difference, both in R_des's frame.
+            let dt = self.control_dt;
+            let (previous, previous_rate) = self.attitude_history;
+            let rate = previous.map_or(Vector3::zeros(), |p: Rotation3<f64>| {
+                (p.inverse() * target).scaled_axis() / dt
+            });
+            let rate_dot = previous.map_or(Vector3::zeros(), |_| (rate - previous_rate) / dt);
+            self.attitude_history = (Some(target), rate);
+            (rate, rate_dot)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let moment = attitude_moment(
+            &self.gains.robot,
+            &self.robot.inertia,
+            &own.attitude,
+            &own.rate,
+            &target,
+            &rate,
+            &rate_dot,
+        );
+        self.mixer.speeds(thrust, &moment)
+    }
+}

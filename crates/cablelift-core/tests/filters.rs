@@ -1,0 +1,352 @@
+//! The cable EKF and the payload ESKF on their own models: consistency over Monte-Carlo runs
+//! (NEES in the χ² band), latency handled by the state history exactly as if on time, the
+//! S² constraint kept, outliers gated.
+#![allow(clippy::needless_range_loop)]
+
+use cablelift_core::estimation::{
+    chi_square_quantile, AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, Update,
+};
+use cablelift_core::model::{CableFilter, PayloadFilter};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+const MASS: f64 = 0.25;
+const LENGTH: f64 = 0.5;
+const IMU_DT: f64 = 0.004;
+const FRAME_STEPS: usize = 10; // 25 Hz
+const LATENCY_STEPS: usize = 8; // 32 ms
+const PIXEL_SIGMA: f64 = 0.001; // m on each axis of p^B
+
+fn normal3(rng: &mut Xoshiro256PlusPlus, sigma: f64) -> Vector3<f64> {
+    Vector3::from_fn(|_, _| sigma * rng.sample::<f64, _>(StandardNormal))
+}
+
+/// The input at step `i`: a swinging thrust and a slowly turning attitude.
+fn input(i: usize) -> CableInput {
+    let t = i as f64 * IMU_DT;
+    CableInput {
+        thrust: Vector3::new(0.4 * (1.3 * t).sin(), 0.3 * (0.7 * t).cos(), 3.27),
+        acceleration: Vector3::new(0.0, 0.0, 9.81),
+        attitude: Rotation3::from_euler_angles(0.1 * (0.5 * t).sin(), -0.05, 0.3 * t),
+        rate: Vector3::new(0.05 * (0.5 * t).cos(), 0.0, 0.3),
+    }
+}
+
+/// The true cable, integrated in fine substeps with white ξ̈ noise of density `q`.
+struct Truth {
+    xi: Vector3<f64>,
+    v: Vector3<f64>,
+}
+
+impl Truth {
+    fn advance(&mut self, u: &CableInput, q: f64, rng: &mut Xoshiro256PlusPlus) {
+        let substeps = 40;
+        let h = IMU_DT / substeps as f64;
+        for _ in 0..substeps {
+            let f = (u.thrust - u.acceleration * MASS) / (MASS * LENGTH);
+            let pi = Matrix3::identity() - self.xi * self.xi.transpose();
+            let noise = pi * normal3(rng, q / h.sqrt());
+            let accel = self.xi.cross(&self.xi.cross(&f)) - self.xi * self.v.norm_squared() + noise;
+            self.v += accel * h;
+            self.xi = (self.xi + self.v * h).normalize();
+            self.v -= self.xi * self.xi.dot(&self.v);
+        }
+    }
+}
+
+fn measurement(
+    truth: &Truth,
+    u: &CableInput,
+    stamp: f64,
+    rng: &mut Xoshiro256PlusPlus,
+) -> AttachMeasurement {
+    AttachMeasurement {
+        stamp,
+        position: u.attitude.inverse() * truth.xi * LENGTH + normal3(rng, PIXEL_SIGMA),
+        position_covariance: Matrix3::identity() * PIXEL_SIGMA.powi(2),
+        rate: None,
+    }
+}
+
+/// The filter told the truth's noise, with its gate opened (a 0.999 gate would rightly
+/// refuse a few of the thousands of detections of a Monte-Carlo study).
+fn filter_tuning(q: f64) -> CableFilter {
+    CableFilter {
+        process_noise: q,
+        gate: 1.0 - 1e-12,
+        ..CableFilter::default()
+    }
+}
+
+#[test]
+fn the_cable_ekf_is_consistent_on_its_own_model() {
+    // 20 runs of 8 s: the truth follows (29) with the noise the filter assumes, detections
+    // arrive 32 ms late. At every step the NEES averaged over the runs must lie in the
+    // two-sided 95 % band of χ²(4·20)/20 about as often as that band promises.
+    let runs = 20;
+    let steps = 2000;
+    let q = 1.0;
+    let mut total = vec![0.0; steps];
+    for seed in 0..runs {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        let mut truth = Truth {
+            xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
+            v: Vector3::zeros(),
+        };
+        let mut ekf = CableEkf::new(MASS, LENGTH, &filter_tuning(q), IMU_DT);
+        // Start from the truth perturbed by the initial uncertainty it is told.
+        let tuning = filter_tuning(q);
+        let start = Rotation3::new(
+            (Matrix3::identity() - truth.xi * truth.xi.transpose())
+                * normal3(&mut rng, tuning.initial_direction),
+        ) * truth.xi;
+        ekf.reset(
+            0.0,
+            &start,
+            &Vector3::zeros(),
+            tuning.initial_direction,
+            tuning.initial_rate,
+        );
+        let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
+        for i in 0..steps {
+            let u = input(i);
+            truth.advance(&u, q, &mut rng);
+            let t = (i + 1) as f64 * IMU_DT;
+            ekf.predict(t, &input(i + 1));
+            if (i + 1) % FRAME_STEPS == 0 {
+                pending.push((
+                    i + 1 + LATENCY_STEPS,
+                    measurement(&truth, &input(i + 1), t, &mut rng),
+                ));
+            }
+            pending.retain(|(due, m)| {
+                if *due == i + 1 {
+                    let o = ekf.update(m);
+                    assert!(
+                        o.applied(),
+                        "{o:?} at step {i} seed {seed}: truth {} est {} P {}",
+                        truth.xi,
+                        ekf.direction(),
+                        ekf.covariance()
+                    );
+                    false
+                } else {
+                    true
+                }
+            });
+            total[i] += ekf.nees(&truth.xi, &truth.v);
+        }
+    }
+    let low = chi_square_quantile(4 * runs as usize, 0.025) / runs as f64;
+    let high = chi_square_quantile(4 * runs as usize, 0.975) / runs as f64;
+    let settled = &total[250..];
+    let inside = settled
+        .iter()
+        .filter(|&&s| (low..=high).contains(&(s / runs as f64)))
+        .count() as f64
+        / settled.len() as f64;
+    let mean = settled.iter().sum::<f64>() / (settled.len() * runs as usize) as f64;
+    eprintln!(
+        "cable EKF: mean NEES {mean:.3} (4 dof), {:.1} % of steps in [{low:.2}, {high:.2}]",
+        100.0 * inside
+    );
+    assert!((3.6..=4.4).contains(&mean), "mean NEES {mean}");
+    assert!(inside >= 0.85, "{inside}");
+}
+
+#[test]
+fn a_late_detection_lands_where_it_belongs() {
+    // Two filters see the same inputs and detections; one gets each detection on time, the
+    // other 32 ms later. Replaying the history must make them agree to rounding.
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let mut truth = Truth {
+        xi: Vector3::new(0.1, 0.05, -1.0).normalize(),
+        v: Vector3::new(0.02, -0.01, 0.0),
+    };
+    let tuning = filter_tuning(1.0);
+    let mut on_time = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT);
+    let mut late = on_time.clone();
+    let mut pending = Vec::new();
+    // Frames for 2 s, then 0.1 s more so that the last one is delivered too.
+    for i in 0..525 {
+        truth.advance(&input(i), 1.0, &mut rng);
+        let t = (i + 1) as f64 * IMU_DT;
+        on_time.predict(t, &input(i + 1));
+        late.predict(t, &input(i + 1));
+        if (i + 1) % FRAME_STEPS == 0 && i < 500 {
+            let m = measurement(&truth, &input(i + 1), t, &mut rng);
+            assert!(on_time.update(&m).applied());
+            pending.push((i + 1 + LATENCY_STEPS, m));
+        }
+        pending.retain(|(due, m)| {
+            if *due == i + 1 {
+                assert!(late.update(m).applied());
+                false
+            } else {
+                true
+            }
+        });
+    }
+    assert!(pending.is_empty());
+    let diff_state = (on_time.state() - late.state()).norm();
+    let diff_cov = (on_time.covariance() - late.covariance()).norm();
+    assert!(
+        diff_state < 1e-10 && diff_cov < 1e-12,
+        "{diff_state} {diff_cov}"
+    );
+    // The state stays on the manifold.
+    let xi = late.direction();
+    assert!((xi.norm() - 1.0).abs() < 1e-12);
+    assert!(xi.dot(&late.direction_rate()).abs() < 1e-12);
+}
+
+#[test]
+fn a_detection_older_than_the_history_is_refused_and_an_outlier_gated() {
+    let tuning = CableFilter {
+        process_noise: 1.0,
+        ..CableFilter::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let mut truth = Truth {
+        xi: Vector3::new(0.05, 0.0, -1.0).normalize(),
+        v: Vector3::zeros(),
+    };
+    let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT);
+    for i in 0..250 {
+        truth.advance(&input(i), 1.0, &mut rng);
+        let t = (i + 1) as f64 * IMU_DT;
+        ekf.predict(t, &input(i + 1));
+        if (i + 1) % FRAME_STEPS == 0 {
+            assert!(ekf
+                .update(&measurement(&truth, &input(i + 1), t, &mut rng))
+                .applied());
+        }
+    }
+    let before = (ekf.state(), ekf.covariance());
+    let old = AttachMeasurement {
+        stamp: ekf.time() - 0.5,
+        ..measurement(&truth, &input(250), ekf.time(), &mut rng)
+    };
+    assert_eq!(ekf.update(&old), Update::TooOld);
+    // A detection 0.2 rad off the cable (a reflection, another robot's tag).
+    let u = input(250);
+    let off = Rotation3::new(Vector3::new(0.2, 0.0, 0.0)) * truth.xi;
+    let wrong = AttachMeasurement {
+        stamp: ekf.time(),
+        position: u.attitude.inverse() * off * LENGTH,
+        position_covariance: Matrix3::identity() * PIXEL_SIGMA.powi(2),
+        rate: None,
+    };
+    let outcome = ekf.update(&wrong);
+    assert!(
+        matches!(outcome, Update::Rejected { nis } if nis > chi_square_quantile(3, 0.999)),
+        "{outcome:?}"
+    );
+    assert_eq!((ekf.state(), ekf.covariance()), before);
+}
+
+#[test]
+fn the_payload_eskf_is_consistent_on_its_own_model() {
+    // A payload whose acceleration and angular acceleration are white noise of the densities
+    // the filter assumes, pose measurements at 250 Hz with the covariance it is told.
+    let runs = 20;
+    let steps = 1500;
+    let dt = 0.004;
+    let filter = PayloadFilter {
+        gate: 1.0 - 1e-12,
+        ..PayloadFilter::default()
+    };
+    let (qa, qw) = (
+        filter.process_acceleration,
+        filter.process_angular_acceleration,
+    );
+    let sigma = [0.004, 0.01];
+    let mut cov = Matrix6::zeros();
+    for i in 0..3 {
+        cov[(i, i)] = sigma[0] * sigma[0];
+        cov[(3 + i, 3 + i)] = sigma[1] * sigma[1];
+    }
+    let mut total = vec![0.0; steps];
+    for seed in 0..runs {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(100 + seed);
+        let mut truth = PayloadState {
+            position: Vector3::new(0.0, 0.0, 0.3),
+            attitude: UnitQuaternion::identity(),
+            velocity: Vector3::new(0.3, 0.0, 0.0),
+            angular_velocity: Vector3::new(0.0, 0.0, 0.2),
+        };
+        let start = PayloadState {
+            position: truth.position + normal3(&mut rng, 0.005),
+            attitude: truth.attitude * UnitQuaternion::from_scaled_axis(normal3(&mut rng, 0.01)),
+            velocity: truth.velocity + normal3(&mut rng, 0.01),
+            angular_velocity: truth.angular_velocity + normal3(&mut rng, 0.02),
+        };
+        let mut eskf = PayloadEskf::new(0.0, &start, [0.005, 0.01, 0.01, 0.02], &filter);
+        let none = (Vector3::zeros(), Vector3::zeros());
+        for i in 0..steps {
+            // Truth: fine substeps of white (angular) acceleration.
+            let substeps = 20;
+            let h = dt / substeps as f64;
+            for _ in 0..substeps {
+                let a = normal3(&mut rng, qa / h.sqrt());
+                let alpha = normal3(&mut rng, qw / h.sqrt());
+                truth.position += truth.velocity * h + a * (0.5 * h * h);
+                truth.velocity += a * h;
+                truth.attitude *= UnitQuaternion::from_scaled_axis(truth.angular_velocity * h);
+                truth.angular_velocity += alpha * h;
+            }
+            let t = (i + 1) as f64 * dt;
+            eskf.predict(t, &none, &Matrix6::zeros());
+            let z_x = truth.position + normal3(&mut rng, sigma[0]);
+            let z_q =
+                truth.attitude * UnitQuaternion::from_scaled_axis(normal3(&mut rng, sigma[1]));
+            let o = eskf.update(&z_x, &z_q, &cov);
+            assert!(o.applied(), "{o:?} at step {i}");
+            total[i] += eskf.nees(&truth);
+        }
+    }
+    let low = chi_square_quantile(12 * runs as usize, 0.025) / runs as f64;
+    let high = chi_square_quantile(12 * runs as usize, 0.975) / runs as f64;
+    let settled = &total[250..];
+    let inside = settled
+        .iter()
+        .filter(|&&s| (low..=high).contains(&(s / runs as f64)))
+        .count() as f64
+        / settled.len() as f64;
+    let mean = settled.iter().sum::<f64>() / (settled.len() * runs as usize) as f64;
+    eprintln!(
+        "payload ESKF: mean NEES {mean:.3} (12 dof), {:.1} % of steps in [{low:.2}, {high:.2}]",
+        100.0 * inside
+    );
+    assert!((11.0..=13.0).contains(&mean), "mean NEES {mean}");
+    assert!(inside >= 0.85, "{inside}");
+}
+
+#[test]
+fn the_eskf_keeps_the_uncertainty_of_a_drifting_measurement() {
+    // Pose measurements carrying a bias that random-walks as the filter is told: the
+    // covariance of the position must grow with the bias's, not shrink to the white noise's.
+    let filter = PayloadFilter::default();
+    let state = PayloadState {
+        position: Vector3::zeros(),
+        attitude: UnitQuaternion::identity(),
+        velocity: Vector3::zeros(),
+        angular_velocity: Vector3::zeros(),
+    };
+    let mut eskf = PayloadEskf::new(0.0, &state, [0.001, 0.001, 0.001, 0.001], &filter);
+    let growth = Matrix6::identity() * 1e-4; // (1 cm)² per second
+    let cov = Matrix6::identity() * 1e-6;
+    let none = (Vector3::zeros(), Vector3::zeros());
+    for i in 0..2500 {
+        eskf.predict((i + 1) as f64 * 0.004, &none, &growth);
+        eskf.update(&Vector3::zeros(), &UnitQuaternion::identity(), &cov);
+    }
+    // After 10 s the bias alone has σ² = 1e-3 m². The filter separates some of it by its
+    // roughness (a random walk, against a smooth payload), but the position's variance must
+    // stay of its order, three decades above what the white noise alone would leave.
+    let var = eskf.covariance()[(0, 0)];
+    eprintln!("position variance {var:.3e} m² with a bias of variance 1e-3 m²");
+    assert!(var > 0.25e-3 && var < 1.2e-3, "{var}");
+}
