@@ -1,12 +1,23 @@
-//! Closed-loop flights on the true state: the paper's trajectories tracked to the issue's
-//! bounds.
+//! Closed-loop flights on the true state (`state = "truth"`): the controllers alone, the
+//! paper's trajectories tracked to within 2 cm and 0.02 rad.
 
 mod common;
 
+use cablelift_core::model::{Scenario, ScenarioDocument};
 use cablelift_core::world::{Phase, World};
 
+/// A built-in scenario flown on the true state.
+fn truth(name: &str) -> Scenario {
+    ScenarioDocument::builtin(name)
+        .unwrap()
+        .with_override_str("state", "\"truth\"")
+        .unwrap()
+        .scenario()
+        .unwrap()
+}
+
 fn fly(name: &str) -> cablelift_core::world::FlightSummary {
-    let s = cablelift_core::model::load_scenario(name).unwrap();
+    let s = truth(name);
     let mut world = World::new(&s).unwrap();
     let log = world.run().unwrap();
     let summary = log.summary();
@@ -52,7 +63,7 @@ fn hexagon6_flies_the_circle_on_the_true_state() {
 fn feeding_the_cable_rates_forward_is_what_makes_the_tracking() {
     // The choice the paper leaves open (EQUATIONS §3): ξ̇_des, ω̇_des from the trajectory's
     // jerk and snap, or zero. Zero leaves the cables lagging their desired directions.
-    let s = cablelift_core::model::load_scenario("circle").unwrap();
+    let s = truth("circle");
     let with = World::new(&s).unwrap().run().unwrap().summary();
     let without = World::new(&s)
         .unwrap()
@@ -76,7 +87,10 @@ fn the_null_space_option_flies_in_closed_loop() {
     // minimum-norm forces already give the smallest largest angle and the option must leave
     // the flight as good; where the demand is uneven it pulls the cables in (unit test of
     // `distribute_within_angle`).
-    let base = cablelift_core::model::ScenarioDocument::builtin("hexagon6").unwrap();
+    let base = cablelift_core::model::ScenarioDocument::builtin("hexagon6")
+        .unwrap()
+        .with_override_str("state", "\"truth\"")
+        .unwrap();
     let free = base.scenario().unwrap();
     let limited = base
         .with_override_str("gains.allocation.max_cable_angle", "0.07")
@@ -99,7 +113,7 @@ fn the_attitude_rate_feed_forward_is_measured() {
     // Ω_k,des, Ω̇_k,des in (13): zero (the default) or differentiated from R_k,des between
     // control steps. The attitude loop is fast enough that either tracks within the bounds;
     // the test reports what the feed-forward changes.
-    let s = cablelift_core::model::load_scenario("lissajous").unwrap();
+    let s = truth("lissajous");
     let zero = World::new(&s).unwrap().run().unwrap().summary();
     let fed = World::new(&s)
         .unwrap()
@@ -121,7 +135,7 @@ fn the_attitude_rate_feed_forward_is_measured() {
 fn the_payload_angular_acceleration_choice_is_measured() {
     // Ω̇_L in (16): the desired one (the default, zero for a level payload) or the one the
     // payload controller's moment implies. Both fly within the bounds; the test reports both.
-    let s = cablelift_core::model::load_scenario("circle").unwrap();
+    let s = truth("circle");
     let desired = World::new(&s).unwrap().run().unwrap().summary();
     let implied = World::new(&s)
         .unwrap()
@@ -137,7 +151,11 @@ fn the_payload_angular_acceleration_choice_is_measured() {
     );
     for summary in [desired, implied] {
         assert_eq!(summary.last_phase, Phase::Done);
-        assert!(summary.rmse.iter().all(|e| *e <= 0.02));
+        assert!(
+            summary.rmse.iter().all(|e| *e <= 0.02),
+            "{:?}",
+            summary.rmse
+        );
     }
 }
 
@@ -146,6 +164,8 @@ fn a_tilted_and_turned_payload_is_flown_on_the_circle() {
     // Payload attitude references: roll 0.1, pitch −0.05, yaw 0.3 rad held along the circle,
     // reached during the transfer and left during the landing, every derivative continuous.
     let s = cablelift_core::model::ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("state", "\"truth\"")
         .unwrap()
         .with_override_str("trajectory.attitude", "[0.1, -0.05, 0.3]")
         .unwrap()

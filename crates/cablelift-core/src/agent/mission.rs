@@ -134,6 +134,7 @@ pub fn attitude_blend(
 
 /// What the mission asks of the robot now.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(clippy::large_enum_variant)] // made and matched once per control step, never stored
 pub enum Task {
     /// Fly the robot on its own position loop, holding its position, climbing at this speed
     /// (m/s) for the `since` s spent in the phase.
@@ -242,15 +243,22 @@ impl Mission {
     }
 
     /// Moves on to the next phase when its time has come: at time `t` (s, the robot's
-    /// clock), with `all_taut` whether every robot reports its cable taut and `abort`
+    /// clock), with `calibration_start` the time every robot's cable was taut (once known)
+    /// and `abort`
     /// whether the robot must land now (its cable estimate has lost the tag). Returns whether
     /// the phase changed.
-    pub fn advance(&mut self, t: f64, all_taut: bool, abort: bool) -> bool {
+    pub fn advance(&mut self, t: f64, calibration_start: Option<f64>, abort: bool) -> bool {
         let since = t - self.phase_start;
-        let p = &self.phases;
+        let mut entered = false;
+        let p = self.phases.clone();
         let next = match self.phase {
             Phase::Rest if since >= p.rest => Some(Phase::Takeoff),
-            Phase::Takeoff if all_taut => Some(Phase::Calibration),
+            Phase::Takeoff => calibration_start.map(|start| {
+                // The calibration counts from the common start, already past.
+                self.enter(Phase::Calibration, start.min(t));
+                entered = true;
+                Phase::Calibration
+            }),
             Phase::Calibration if since >= p.calibration => Some(Phase::Lift),
             Phase::Lift | Phase::Transfer | Phase::Fly if abort => Some(Phase::Land),
             Phase::Lift if since >= p.lift => Some(Phase::Transfer),
@@ -261,7 +269,7 @@ impl Mission {
             Phase::Land if since >= p.landing + SETTLE => Some(Phase::Done),
             _ => None,
         };
-        if let Some(phase) = next {
+        if let (Some(phase), false) = (next, entered) {
             self.enter(phase, t);
         }
         next.is_some()

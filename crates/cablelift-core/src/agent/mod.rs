@@ -52,8 +52,9 @@ pub struct Message {
     pub robot: usize,
     /// The sender's clock when it was sent, s.
     pub stamp: f64,
-    /// Whether the sender's cable is taut (its take-off is over).
-    pub taut: bool,
+    /// When the sender's cable became taut (its clock, s): its take-off is over. The team's
+    /// calibration starts at the latest of these, a time every robot computes alike.
+    pub taut_since: Option<f64>,
     /// The sender's attach point in I (m) and its covariance (m²), once it has calibrated its
     /// VIO offset.
     pub attach: Option<(Vector3<f64>, Matrix3<f64>)>,
@@ -164,7 +165,7 @@ pub struct Agent {
     imu: Option<ImuReading>,
     /// The last accepted detection: stamp, p^B, covariance.
     last_detection: Option<(f64, Vector3<f64>, Matrix3<f64>)>,
-    taut: bool,
+    taut_since: Option<f64>,
     taut_streak: usize,
     tension: f64,
     /// Hold position of the hover phases, in the agent's navigation frame.
@@ -249,7 +250,7 @@ impl Agent {
             calibration: (Vector3::zeros(), 0),
             imu: None,
             last_detection: None,
-            taut: false,
+            taut_since: None,
             taut_streak: 0,
             tension: 0.0,
             hold: None,
@@ -519,17 +520,29 @@ impl Agent {
         };
         self.last_time = t;
         self.watch_tension(&own);
-        let all_taut = self.taut
-            && self
-                .received
-                .iter()
-                .enumerate()
-                .all(|(j, m)| j == self.id || m.is_some_and(|m| m.taut));
+        // The team's calibration starts when the last cable became taut.
+        let calibration_start = self
+            .received
+            .iter()
+            .enumerate()
+            .map(|(j, m)| {
+                if j == self.id {
+                    self.taut_since
+                } else {
+                    m.and_then(|m| m.taut_since)
+                }
+            })
+            .try_fold(f64::NEG_INFINITY, |latest, since| {
+                since.map(|s| latest.max(s))
+            });
         let lost = self
             .last_detection
             .is_none_or(|(stamp, _, _)| t - stamp > TAG_TIMEOUT);
         let before = self.mission.phase();
-        if self.mission.advance(t, all_taut, lost && oracle.is_none()) {
+        if self
+            .mission
+            .advance(t, calibration_start, lost && oracle.is_none())
+        {
             self.on_phase(before, &own);
         }
         if self.mission.phase() == Phase::Calibration {
@@ -579,7 +592,7 @@ impl Agent {
         Message {
             robot: self.id,
             stamp: t,
-            taut: self.taut,
+            taut_since: self.taut_since,
             attach,
         }
     }
@@ -601,14 +614,14 @@ impl Agent {
         let tension = thrust.z - self.robot.mass * self.gravity;
         let a = (self.control_dt / TENSION_TIME_CONSTANT).min(1.0);
         self.tension += a * (tension - self.tension);
-        if !self.taut {
+        if self.taut_since.is_none() {
             self.taut_streak = if self.tension > TAUT_SHARE * self.share {
                 self.taut_streak + 1
             } else {
                 0
             };
             if self.taut_streak >= TAUT_STEPS && self.mission.phase() == Phase::Takeoff {
-                self.taut = true;
+                self.taut_since = Some(self.last_time);
                 self.hold = Some(own.position);
             }
         }
@@ -742,13 +755,13 @@ impl Agent {
         let gains = &self.gains.cable;
         let hold = *self.hold.get_or_insert(own.position);
         let mut target = FlatOutput::rest(hold, 0.0);
-        if self.mission.phase() == Phase::Takeoff && !self.taut {
+        if self.mission.phase() == Phase::Takeoff && self.taut_since.is_none() {
             let (dz, vz, az, jz) = climb_profile(climb, since);
             target.position.z += dz;
             target.velocity.z = vz;
             target.acceleration.z = az;
             target.jerk.z = jz;
-        } else if self.taut && self.mission.phase() <= Phase::Calibration {
+        } else if self.taut_since.is_some() && self.mission.phase() <= Phase::Calibration {
             // Taut, payload still down: keep pulling with the take-off tension (an upward
             // acceleration the cable stops) until the lift, so that the cable stays straight.
             target.acceleration.z = TAUT_SHARE * self.share / self.robot.mass;

@@ -228,6 +228,24 @@ impl CableEkf {
             .map(|s| s.input)
     }
 
+    /// The NEES of the direction and of the rate alone (2 degrees of freedom each, their
+    /// marginal covariances), for telling which half of the state a mismatch is in.
+    #[must_use]
+    pub fn nees_parts(&self, xi: &Vector3<f64>, xi_dot: &Vector3<f64>) -> (f64, f64) {
+        let mut truth = Vector6::zeros();
+        truth.fixed_rows_mut::<3>(0).copy_from(xi);
+        truth.fixed_rows_mut::<3>(3).copy_from(xi_dot);
+        let e = tangent_projector(&self.x) * (truth - self.x);
+        let part = |i: usize| {
+            let p = self.p.fixed_view::<3, 3>(i, i).into_owned();
+            let v = e.fixed_rows::<3>(i).into_owned();
+            let scale = p.norm().max(f64::MIN_POSITIVE);
+            p.pseudo_inverse(1e-9 * scale)
+                .map_or(f64::NAN, |inv| v.dot(&(inv * v)))
+        };
+        (part(0), part(3))
+    }
+
     /// The state's derivative (29) without noise.
     fn derivative(&self, x: &Vector6<f64>, input: &CableInput) -> Vector6<f64> {
         let xi = x.fixed_rows::<3>(0);

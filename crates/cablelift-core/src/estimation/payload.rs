@@ -140,6 +140,23 @@ impl PayloadEskf {
         Cholesky::new(p).map_or(f64::NAN, |c| e.dot(&c.solve(&e)))
     }
 
+    /// The NEES of each block of `[x, Θ, v, Ω]` alone (3 degrees of freedom each, their
+    /// marginal covariances), for telling where a mismatch is.
+    #[must_use]
+    pub fn nees_parts(&self, truth: &PayloadState) -> [f64; 4] {
+        let s = &self.state;
+        let errors = [
+            truth.position - s.position,
+            (s.attitude.inverse() * truth.attitude).scaled_axis(),
+            truth.velocity - s.velocity,
+            truth.angular_velocity - s.angular_velocity,
+        ];
+        std::array::from_fn(|b| {
+            let p = self.p.fixed_view::<3, 3>(3 * b, 3 * b).into_owned();
+            Cholesky::new(p).map_or(f64::NAN, |c| errors[b].dot(&c.solve(&errors[b])))
+        })
+    }
+
     /// The process update (22)–(23) to time `t`. `acceleration` is the payload's expected
     /// linear (m/s², I) and angular (rad/s², L) acceleration over the step, zero for the
     /// paper's constant-velocity model. `bias_growth` is the covariance the measurement's

@@ -45,9 +45,9 @@ pub struct ScenarioSpec {
 #[serde(rename_all = "lowercase")]
 pub enum StateSource {
     /// The plant's true state (controller development, upper bound of performance).
-    #[default]
     Truth,
     /// Each robot's own on-board estimates (the paper's system).
+    #[default]
     Estimated,
 }
 
@@ -384,10 +384,10 @@ pub struct CableFilter {
 impl Default for CableFilter {
     fn default() -> Self {
         Self {
-            process_noise: 4.0,
+            process_noise: 0.065,
             initial_direction: 0.1,
             initial_rate: 0.2,
-            position_floor: 0.002,
+            position_floor: 0.0005,
             rate_measurement: true,
             gate: 0.999,
             range_gate: 0.2,
@@ -433,7 +433,7 @@ impl Default for PayloadFilter {
             model: PayloadModel::Commanded,
             process_acceleration: 0.5,
             process_angular_acceleration: 1.0,
-            correlation: 10.0,
+            correlation: 1.0,
             message_timeout: 0.1,
             gate: 0.9999,
         }

@@ -286,13 +286,13 @@ impl World {
     fn tick(&mut self, log: &mut FlightLog) -> Result<()> {
         let t = self.plant.state().time;
         let n = self.agents.len();
-        if self.step % self.imu_steps == 0 {
+        if self.step.is_multiple_of(self.imu_steps) {
             for k in 0..n {
                 let reading = self.sensors.imu(self.plant.state(), k);
                 self.agents[k].on_imu(&reading);
             }
         }
-        if self.step % self.camera_steps == 0 {
+        if self.step.is_multiple_of(self.camera_steps) {
             for k in 0..n {
                 if let Some(d) = self.sensors.camera(self.plant.state(), k) {
                     let latency = self.scenario.team.robots[k].camera.latency;
@@ -312,7 +312,7 @@ impl World {
         let agents = &mut self.agents;
         self.links
             .deliver(t + 1e-9, |to, m| agents[to].on_message(m));
-        if self.step % self.control_steps == 0 {
+        if self.step.is_multiple_of(self.control_steps) {
             for k in 0..n {
                 let oracle = (self.scenario.state == StateSource::Truth).then(|| self.oracle(k));
                 let local = self.sensors.local_time(k, t);
