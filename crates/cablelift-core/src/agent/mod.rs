@@ -36,8 +36,8 @@ use crate::control::robot::{
 use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, PayloadTarget};
 use crate::error::{Error, Result};
 use crate::estimation::{
-    attach_point_from_pixel, bearing, payload_pose, pose_covariance, AttachMeasurement, CableEkf,
-    CableInput, PayloadEskf, PayloadState, PoseMethod, Update,
+    attach_point_from_pixel, bearing, payload_pose, pose_covariance, rigid_velocity,
+    AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod, Update,
 };
 use crate::math::hat;
 use crate::model::{
@@ -55,9 +55,19 @@ pub struct Message {
     /// When the sender's cable became taut (its clock, s): its take-off is over. The team's
     /// calibration starts at the latest of these, a time every robot computes alike.
     pub taut_since: Option<f64>,
-    /// The sender's attach point in I (m) and its covariance (m²), once it has calibrated its
-    /// VIO offset.
-    pub attach: Option<(Vector3<f64>, Matrix3<f64>)>,
+    /// The sender's attach point in I, once it has calibrated its VIO offset.
+    pub attach: Option<SharedPoint>,
+}
+
+/// A robot's attach point in I as it tells the others.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SharedPoint {
+    /// `x_k + l ξ`, m, and its covariance, m².
+    pub position: Vector3<f64>,
+    pub position_covariance: Matrix3<f64>,
+    /// `ẋ_k + l ξ̇`, m/s, and its covariance, (m/s)².
+    pub velocity: Vector3<f64>,
+    pub velocity_covariance: Matrix3<f64>,
 }
 
 /// The true state of one robot's world, offered by the simulator when the scenario's controllers
@@ -189,6 +199,8 @@ pub struct Agent {
     points: Vec<Vector3<f64>>,
     point_rho: Vec<Vector3<f64>>,
     point_cov: Vec<Matrix3<f64>>,
+    point_velocity: Vec<Vector3<f64>>,
+    velocity_cov: Vec<Matrix3<f64>>,
     drift_cov: Vec<Matrix3<f64>>,
     last_time: f64,
     control_dt: f64,
@@ -266,6 +278,8 @@ impl Agent {
             points: Vec::with_capacity(n),
             point_rho: Vec::with_capacity(n),
             point_cov: Vec::with_capacity(n),
+            point_velocity: Vec::with_capacity(n),
+            velocity_cov: Vec::with_capacity(n),
             drift_cov: Vec::with_capacity(n),
             last_time: 0.0,
             control_dt: 1.0 / scenario.rates.control,
@@ -588,7 +602,7 @@ impl Agent {
         Ok((speeds, self.message(t, attach)))
     }
 
-    fn message(&self, t: f64, attach: Option<(Vector3<f64>, Matrix3<f64>)>) -> Message {
+    fn message(&self, t: f64, attach: Option<SharedPoint>) -> Message {
         Message {
             robot: self.id,
             stamp: t,
@@ -597,14 +611,25 @@ impl Agent {
         }
     }
 
-    /// The robot's attach point in I with its covariance, once calibrated: `x_k + l ξ`.
-    fn attach_point(&self, own: &Own) -> Option<(Vector3<f64>, Matrix3<f64>)> {
+    /// The robot's attach point in I with its velocity and their covariances, once
+    /// calibrated: `x_k + l ξ` and `ẋ_k + l ξ̇` from its VIO and its cable EKF.
+    fn attach_point(&self, own: &Own) -> Option<SharedPoint> {
         self.offset?;
+        Some(self.own_point(own))
+    }
+
+    fn own_point(&self, own: &Own) -> SharedPoint {
         let l = self.robot.cable_length;
         let p = self.cable.covariance();
-        let cov = p.fixed_view::<3, 3>(0, 0) * (l * l)
-            + Matrix3::identity() * self.noise.vio_position.powi(2);
-        Some((own.position + self.cable.direction() * l, cov))
+        let n = &self.noise;
+        SharedPoint {
+            position: own.position + self.cable.direction() * l,
+            position_covariance: p.fixed_view::<3, 3>(0, 0) * (l * l)
+                + Matrix3::identity() * n.vio_position.powi(2),
+            velocity: own.velocity + self.cable.direction_rate() * l,
+            velocity_covariance: p.fixed_view::<3, 3>(3, 3) * (l * l)
+                + Matrix3::identity() * n.vio_velocity.powi(2),
+        }
     }
 
     /// The tension the rotors reveal: thrust beyond what the robot's own motion needs.
@@ -672,10 +697,10 @@ impl Agent {
     /// The payload ESKF's step: predict to `t`, then fuse the pose of the attach points known
     /// now (its own and the fresh ones received).
     fn estimate_payload(&mut self, t: f64, own: &Own) -> Result<()> {
-        let Some(eskf) = self.payload.as_mut() else {
+        let Some(state) = self.payload.as_ref().map(|f| *f.state()) else {
             return Ok(());
         };
-        let state = *eskf.state();
+        let own_point = self.own_point(own);
         let timeout = self.estimation.payload.message_timeout;
         self.points.clear();
         self.point_rho.clear();
@@ -684,29 +709,36 @@ impl Agent {
         let r_l = state.attitude.to_rotation_matrix();
         let n = &self.noise;
         let speed = state.velocity.norm().max(DRIFT_SPEED_FLOOR);
+        self.point_velocity.clear();
+        self.velocity_cov.clear();
         for j in 0..self.rho.len() {
             let entry = if j == self.id {
-                let l = self.robot.cable_length;
-                let p = self.cable.covariance();
-                let cov = p.fixed_view::<3, 3>(0, 0) * (l * l)
-                    + Matrix3::identity() * n.vio_position.powi(2);
-                Some((own.position + self.cable.direction() * l, cov))
+                Some(own_point)
             } else {
                 self.received[j].and_then(|m| {
                     let age = t - m.stamp;
-                    let (p, cov) = m.attach?;
+                    let point = m.attach?;
                     (age <= timeout).then(|| {
-                        let v = state.velocity + r_l * state.angular_velocity.cross(&self.rho[j]);
+                        // Moved on to now with its own velocity.
                         let spread = MESSAGE_AGE_SPEED * age.max(0.0);
-                        (p + v * age, cov + Matrix3::identity() * (spread * spread))
+                        SharedPoint {
+                            position: point.position + point.velocity * age,
+                            position_covariance: point.position_covariance
+                                + Matrix3::identity() * (spread * spread),
+                            ..point
+                        }
                     })
                 })
             };
-            if let Some((p, cov)) = entry {
+            if let Some(point) = entry {
+                let p = point.position;
                 self.points.push(p);
                 self.point_rho.push(self.rho[j]);
                 self.point_cov
-                    .push(cov * self.estimation.payload.correlation);
+                    .push(point.position_covariance * self.estimation.payload.correlation);
+                self.point_velocity.push(point.velocity);
+                self.velocity_cov
+                    .push(point.velocity_covariance * self.estimation.payload.velocity_correlation);
                 // Drift per second of this robot's VIO: its random walk in distance, and its
                 // yaw error turning its frame about its start.
                 let reach = (p - self.rho[j]).xy().norm() + self.rho[j].xy().norm();
@@ -717,6 +749,7 @@ impl Agent {
         }
         let growth =
             pose_covariance(&self.point_rho, &r_l, &self.drift_cov).unwrap_or_else(Matrix6::zeros);
+        let eskf = self.payload.as_mut().expect("checked above");
         eskf.predict(t, &self.expected_acceleration, &growth);
         let method = match self.estimation.pose {
             PoseMethodSpec::Svd => PoseMethod::Svd,
@@ -733,6 +766,15 @@ impl Agent {
                 pose_covariance(&self.point_rho, &r_l, &self.point_cov),
             ) {
                 eskf.update(&x, &UnitQuaternion::from_rotation_matrix(&r), &cov);
+            }
+            if self.estimation.payload.velocity_measurement {
+                let r_l = eskf.state().attitude.to_rotation_matrix();
+                if let (Some((v, w)), Some(cov)) = (
+                    rigid_velocity(&self.point_rho, &r_l, &self.point_velocity),
+                    pose_covariance(&self.point_rho, &r_l, &self.velocity_cov),
+                ) {
+                    eskf.update_velocity(&v, &w, &cov);
+                }
             }
         }
         let s = eskf.state();

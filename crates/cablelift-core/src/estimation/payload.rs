@@ -215,22 +215,57 @@ impl PayloadEskf {
         let predicted = s.attitude * UnitQuaternion::from_scaled_axis(self.bias_attitude);
         nu.fixed_rows_mut::<3>(3)
             .copy_from(&(predicted.inverse() * attitude).scaled_axis());
-        // H selects [δx + β_x; δΘ + β_Θ] (first order in the bias), so P Hᵀ is a sum of
-        // columns and H P Hᵀ a sum of blocks.
+        // H selects [δx + β_x; δΘ + β_Θ] (first order in the bias).
+        self.fuse(&nu, [(X, Some(BX)), (TH, Some(BT))], covariance)
+    }
+
+    /// A measurement of the payload's velocity `ẋ_L` (m/s, I) and angular velocity `Ω_L`
+    /// (rad/s, L), from the velocities of the attach points, with the covariance of its error
+    /// `[δv, δΩ]`. The VIO drift does not bias velocities.
+    pub fn update_velocity(
+        &mut self,
+        velocity: &Vector3<f64>,
+        angular_velocity: &Vector3<f64>,
+        covariance: &Matrix6<f64>,
+    ) -> Update {
+        let s = &self.state;
+        let mut nu = Vector6::zeros();
+        nu.fixed_rows_mut::<3>(0)
+            .copy_from(&(velocity - s.velocity));
+        nu.fixed_rows_mut::<3>(3)
+            .copy_from(&(angular_velocity - s.angular_velocity));
+        self.fuse(&nu, [(V, None), (W, None)], covariance)
+    }
+
+    /// The update for an innovation whose Jacobian selects, for each 3-row half, one block of
+    /// the error state plus optionally a second: P Hᵀ is then a sum of columns and H P Hᵀ a
+    /// sum of blocks.
+    fn fuse(
+        &mut self,
+        nu: &Vector6<f64>,
+        blocks: [(usize, Option<usize>); 2],
+        covariance: &Matrix6<f64>,
+    ) -> Update {
         let mut ph = SMatrix::<f64, ERROR_DIM, 6>::zeros();
-        for (col, (a, b)) in [(0, (X, BX)), (3, (TH, BT))] {
-            let sum = self.p.fixed_columns::<3>(a) + self.p.fixed_columns::<3>(b);
-            ph.fixed_columns_mut::<3>(col).copy_from(&sum);
+        for (half, (a, b)) in blocks.iter().enumerate() {
+            let mut sum = self.p.fixed_columns::<3>(*a).into_owned();
+            if let Some(b) = b {
+                sum += self.p.fixed_columns::<3>(*b);
+            }
+            ph.fixed_columns_mut::<3>(3 * half).copy_from(&sum);
         }
         let mut hph = Matrix6::zeros();
-        for (row, (a, b)) in [(0, (X, BX)), (3, (TH, BT))] {
-            let sum = ph.fixed_rows::<3>(a) + ph.fixed_rows::<3>(b);
-            hph.fixed_rows_mut::<3>(row).copy_from(&sum);
+        for (half, (a, b)) in blocks.iter().enumerate() {
+            let mut sum = ph.fixed_rows::<3>(*a).into_owned();
+            if let Some(b) = b {
+                sum += ph.fixed_rows::<3>(*b);
+            }
+            hph.fixed_rows_mut::<3>(3 * half).copy_from(&sum);
         }
         let Some(chol) = (hph + covariance).cholesky() else {
             return Update::Singular;
         };
-        let nis = nu.dot(&chol.solve(&nu));
+        let nis = nu.dot(&chol.solve(nu));
         if !nis.is_finite() {
             return Update::Singular;
         }

@@ -1,6 +1,6 @@
 //! The payload's pose from its attach points seen in I: (18)–(20), or the Procrustes fit.
 
-use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Matrix6x3, Rotation3, Vector3};
 
 use crate::math::hat;
 
@@ -57,41 +57,76 @@ pub fn payload_pose(
     Ok((x, r))
 }
 
-/// The covariance of the pose error `[δx (in I), δΘ (in L)]` (m, rad) that independent errors
-/// of covariance `covariances[k]` (m²) on the points give, to first order: the least-squares
-/// fit of `δp_k = δx − (R_L ρ_k)^ δθ` (δθ in I, δΘ = R_Lᵀ δθ). It is the Procrustes fit's
-/// exactly and a close description of (18)–(20), which use the same points. `None` when the
-/// points do not fix the pose (fewer than three, or collinear).
-#[must_use]
-pub fn pose_covariance(
-    rho: &[Vector3<f64>],
+/// The first-order sensitivity of a rigid fit to its points: the 6×3 block `G_k` per point
+/// such that `[δx (in I); δΘ (in L)] = Σ G_k δp_k` for the least-squares fit of
+/// `δp_k = δx − (R_L ρ_k)^ δθ` (δθ in I, δΘ = R_Lᵀ δθ). With `a_k = R_L (ρ_k − ρ̄)` and
+/// `c = R_L ρ̄`, the normal matrix is block diagonal about the centroid: the centroid moves by
+/// `δy = mean δp_k`, `δθ = (Σ −â_k²)⁻¹ Σ â_k δp_k`, and `δx = δy + ĉ δθ`. `None` when the
+/// points do not fix the pose (collinear).
+fn rigid_fit_gains<'a>(
+    rho: &'a [Vector3<f64>],
     attitude: &Rotation3<f64>,
-    covariances: &[Matrix3<f64>],
-) -> Option<Matrix6<f64>> {
+) -> Option<impl Iterator<Item = Matrix6x3<f64>> + 'a> {
+    let attitude = *attitude;
     let m = rho.len() as f64;
     let centre = rho.iter().sum::<Vector3<f64>>() / m;
-    // About the centroid the normal matrix is block diagonal: N = diag(m I, Σ −r̂²).
     let mut spread = Matrix3::zeros();
     for r in rho {
         let a = hat(&(attitude * (r - centre)));
         spread -= a * a;
     }
     let spread_inv = spread.try_inverse()?;
-    // With a_k = R_L (ρ_k − ρ̄) and c = R_L ρ̄: the centroid moves by δy = mean δp_k,
-    // δθ = (Σ −â_k²)⁻¹ Σ â_k δp_k, and δx = δy + ĉ δθ.
-    let mut cov = Matrix6::zeros();
     let rc = hat(&(attitude * centre));
-    for (r, c) in rho.iter().zip(covariances) {
-        let a = hat(&(attitude * (r - centre)));
-        let g_theta = spread_inv * a;
-        let g_x = Matrix3::identity() / m + rc * g_theta;
-        let mut g = nalgebra::Matrix6x3::zeros();
-        g.fixed_rows_mut::<3>(0).copy_from(&g_x);
-        g.fixed_rows_mut::<3>(3)
-            .copy_from(&(attitude.inverse().into_inner() * g_theta));
+    let to_body = attitude.inverse().into_inner();
+    Some(rho.iter().map(move |r| {
+        let g_theta = spread_inv * hat(&(attitude * (r - centre)));
+        let mut g = Matrix6x3::zeros();
+        g.fixed_rows_mut::<3>(0)
+            .copy_from(&(Matrix3::identity() / m + rc * g_theta));
+        g.fixed_rows_mut::<3>(3).copy_from(&(to_body * g_theta));
+        g
+    }))
+}
+
+/// The covariance of the pose error `[δx (in I), δΘ (in L)]` (m, rad) that independent errors
+/// of covariance `covariances[k]` (m²) on the points give, to first order (see
+/// [`rigid_fit_gains`]). It is the Procrustes fit's exactly and a close description of
+/// (18)–(20), which use the same points. `None` when the points do not fix the pose.
+#[must_use]
+pub fn pose_covariance(
+    rho: &[Vector3<f64>],
+    attitude: &Rotation3<f64>,
+    covariances: &[Matrix3<f64>],
+) -> Option<Matrix6<f64>> {
+    let mut cov = Matrix6::zeros();
+    for (g, c) in rigid_fit_gains(rho, attitude)?.zip(covariances) {
         cov += g * c * g.transpose();
     }
     Some((cov + cov.transpose()) * 0.5)
+}
+
+/// The payload's velocity `ẋ_L` (m/s, I) and angular velocity `Ω_L` (rad/s, L) that best
+/// explain the velocities `velocities` (m/s, I) of its attach points `rho` at attitude
+/// `attitude`: the least-squares fit of `ṗ_k = ẋ_L + ω × R_L ρ_k`, which is linear, so its
+/// covariance is [`pose_covariance`] of the velocities' covariances. `None` when the points do
+/// not fix the motion (fewer than three, or collinear).
+#[must_use]
+pub fn rigid_velocity(
+    rho: &[Vector3<f64>],
+    attitude: &Rotation3<f64>,
+    velocities: &[Vector3<f64>],
+) -> Option<(Vector3<f64>, Vector3<f64>)> {
+    if rho.len() < 3 || rho.len() != velocities.len() {
+        return None;
+    }
+    let mut fit = nalgebra::Vector6::zeros();
+    for (g, v) in rigid_fit_gains(rho, attitude)?.zip(velocities) {
+        fit += g * v;
+    }
+    Some((
+        fit.fixed_rows::<3>(0).into_owned(),
+        fit.fixed_rows::<3>(3).into_owned(),
+    ))
 }
 
 /// (18)–(19).

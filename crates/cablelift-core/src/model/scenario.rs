@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use super::spec::{
     Airframe, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise, Phases,
-    PhysicsSpec, Rates, RobotSpec, ScenarioSpec, StateSource, Trajectory, Wind,
+    PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, ScenarioSpec, StateSource, Trajectory, Wind,
 };
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
@@ -107,7 +107,8 @@ impl Scenario {
         check.at_least("wind.gust_std", spec.wind.gust_std, 0.0)?;
         check.positive("wind.gust_time_constant", spec.wind.gust_time_constant)?;
         check.gains(&spec.gains)?;
-        check.estimation(&spec.estimation, &spec.team.airframe.camera)?;
+        let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
+        check.estimation(&spec.estimation, &spec.team.airframe.camera, &rho)?;
         check.trajectory(&spec.trajectory)?;
         check.phases(&spec.phases, &team)?;
         Ok(Self {
@@ -419,7 +420,30 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn estimation(&self, estimation: &Estimation, camera: &CameraSpec) -> Result<()> {
+    fn estimation(
+        &self,
+        estimation: &Estimation,
+        camera: &CameraSpec,
+        rho: &[Vector3<f64>],
+    ) -> Result<()> {
+        if estimation.pose == PoseMethodSpec::Svd {
+            // (19) defines L by the attach points: all in one plane parallel to x_L–y_L,
+            // ρ_1 − ρ_3 along +y_L, 1, 2, 3 clockwise seen from above.
+            let scale = rho.iter().map(|r| r.norm()).fold(0.0, f64::max).max(1e-9);
+            let planar = rho.iter().all(|r| (r.z - rho[0].z).abs() <= 1e-6 * scale);
+            let d = rho[0] - rho[2];
+            let along_y = d.y > 0.0 && d.x.hypot(d.z) <= 1e-6 * d.norm();
+            let clockwise = (rho[2] - rho[0]).cross(&(rho[1] - rho[0])).z > 0.0;
+            if !(planar && along_y && clockwise) {
+                return Err(self.model(
+                    "estimation.pose",
+                    "\"svd\" is (18)–(20) as in the paper, which needs the attach points in one \
+                     plane parallel to x_L–y_L, ρ_1 − ρ_3 along +y_L and points 1, 2, 3 \
+                     clockwise seen from above; this payload's are not: use \"kabsch\""
+                        .into(),
+                ));
+            }
+        }
         let c = &estimation.cable;
         self.positive("estimation.cable.process_noise", c.process_noise)?;
         self.positive("estimation.cable.initial_direction", c.initial_direction)?;
@@ -459,6 +483,11 @@ impl Checker<'_> {
             p.process_angular_acceleration,
         )?;
         self.at_least("estimation.payload.correlation", p.correlation, 1.0)?;
+        self.at_least(
+            "estimation.payload.velocity_correlation",
+            p.velocity_correlation,
+            1.0,
+        )?;
         self.positive("estimation.payload.message_timeout", p.message_timeout)?;
         Ok(())
     }

@@ -384,7 +384,7 @@ pub struct CableFilter {
 impl Default for CableFilter {
     fn default() -> Self {
         Self {
-            process_noise: 0.065,
+            process_noise: 0.2,
             initial_direction: 0.1,
             initial_rate: 0.2,
             position_floor: 0.0005,
@@ -414,13 +414,20 @@ pub enum PayloadModel {
 pub struct PayloadFilter {
     /// The process model between measurements.
     pub model: PayloadModel,
+    /// Whether the velocities of the attach points (each robot's VIO velocity plus its cable
+    /// rate) are fused as a measurement of the payload's velocity and angular velocity, beside
+    /// the pose (24).
+    pub velocity_measurement: bool,
     /// White noise on ẍ_L of the constant-velocity model, m/s² per √Hz.
     pub process_acceleration: f64,
     /// White noise on Ω̇_L, rad/s² per √Hz.
     pub process_angular_acceleration: f64,
-    /// Factor on the pose measurement's covariance: the shared attach points come out of
-    /// filters, so successive measurements are correlated over about this many updates.
+    /// Factor on the pose measurement's covariance: where the shared attach points' errors are
+    /// correlated from one update to the next, about the number of updates they last.
     pub correlation: f64,
+    /// The same factor for the velocity measurement, whose errors come mostly from the cable
+    /// filters' rates and last about as long as those filters' time constants.
+    pub velocity_correlation: f64,
     /// Attach points older than this are not used, s.
     pub message_timeout: f64,
     /// Probability mass inside the Mahalanobis gate on the pose measurement (χ², 6 dof).
@@ -431,9 +438,11 @@ impl Default for PayloadFilter {
     fn default() -> Self {
         Self {
             model: PayloadModel::Commanded,
+            velocity_measurement: true,
             process_acceleration: 0.5,
             process_angular_acceleration: 1.0,
             correlation: 1.0,
+            velocity_correlation: 2.0,
             message_timeout: 0.1,
             gate: 0.9999,
         }
