@@ -1,0 +1,245 @@
+//! Flights on on-board sensing alone (`state = "estimated"`, the default): the paper's
+//! Tables II–V met or beaten, the same seed giving the same flight, the agents blind to the
+//! truth, and the team surviving lost messages and a lost camera.
+
+use cablelift_core::agent::{Agent, AgentOptions, Oracle};
+use cablelift_core::control::robot::CableState;
+use cablelift_core::estimation::{chi_square_quantile, PayloadState};
+use cablelift_core::model::{load_scenario, Scenario, ScenarioDocument};
+use cablelift_core::sim::Plant;
+use cablelift_core::world::{Metrics, Phase, World};
+use nalgebra::{Rotation3, UnitQuaternion, Vector3};
+
+fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
+    let mut doc = ScenarioDocument::builtin(name).unwrap();
+    for (k, v) in overrides {
+        doc = doc.with_override_str(k, v).unwrap();
+    }
+    doc.scenario().unwrap()
+}
+
+fn fly(s: &Scenario) -> (Metrics, cablelift_core::world::FlightSummary) {
+    let log = World::new(s).unwrap().run().unwrap();
+    (log.metrics(), log.summary())
+}
+
+/// The paper's Tables II–V for one trajectory (PARAMS.md): tracking (mean, RMSE) per axis,
+/// cable (angle mean, std, rate mean, std) per robot, pose RMSE, velocity RMSE.
+struct Paper {
+    tracking: [(f64, f64); 6],
+    cable: [[f64; 4]; 3],
+    pose_rmse: [f64; 6],
+    velocity_rmse: Option<[f64; 6]>,
+}
+
+const CIRCLE: Paper = Paper {
+    tracking: [
+        (0.08765, 0.1115),
+        (0.08808, 0.1074),
+        (0.02059, 0.04933),
+        (0.1075, 0.1162),
+        (0.07797, 0.09696),
+        (0.06725, 0.09472),
+    ],
+    cable: [
+        [0.02097, 0.009218, 0.1222, 0.06856],
+        [0.008134, 0.003879, 0.1255, 0.06745],
+        [0.03679, 0.004616, 0.1351, 0.06956],
+    ],
+    pose_rmse: [0.01979, 0.01776, 0.01161, 0.07228, 0.09186, 0.08093],
+    velocity_rmse: Some([0.09398, 0.07586, 0.02898, 0.1580, 0.1201, 0.2005]),
+};
+
+const LISSAJOUS: Paper = Paper {
+    tracking: [
+        (0.05398, 0.06521),
+        (0.07835, 0.09220),
+        (0.02969, 0.03242),
+        (0.07979, 0.08352),
+        (0.06234, 0.07312),
+        (0.09793, 0.1136),
+    ],
+    cable: [
+        [0.01671, 0.006406, 0.1242, 0.1084],
+        [0.008968, 0.004869, 0.1281, 0.07214],
+        [0.03540, 0.004647, 0.1306, 0.07574],
+    ],
+    pose_rmse: [0.03086, 0.02325, 0.03970, 0.06799, 0.1438, 0.05072],
+    velocity_rmse: None,
+};
+
+fn beats(name: &str, paper: &Paper) {
+    let (m, summary) = fly(&load_scenario(name).unwrap());
+    assert_eq!(summary.last_phase, Phase::Done);
+    assert!(m.samples > 1000, "{} rows in the window", m.samples);
+    let axes = ["x", "y", "z", "roll", "pitch", "yaw"];
+    for (a, axis) in axes.iter().enumerate() {
+        let t = &m.tracking[a];
+        eprintln!(
+            "{name} tracking {axis}: {:.4}/{:.4} (paper {:.4}/{:.4}); pose RMSE {:.4} (paper {:.4})",
+            t.mean, t.rmse, paper.tracking[a].0, paper.tracking[a].1, m.pose_estimation[a].rmse,
+            paper.pose_rmse[a]
+        );
+        assert!(
+            t.mean <= paper.tracking[a].0 && t.rmse <= paper.tracking[a].1,
+            "{axis}"
+        );
+        assert!(
+            m.pose_estimation[a].rmse <= paper.pose_rmse[a],
+            "pose {axis}"
+        );
+    }
+    for (k, (c, p)) in m.cable.iter().zip(&paper.cable).enumerate() {
+        eprintln!(
+            "{name} cable {}: angle {:.4}/{:.4}, rate {:.4}/{:.4} (paper {p:?})",
+            k + 1,
+            c.angle.mean,
+            c.angle.std,
+            c.rate.mean,
+            c.rate.std
+        );
+        assert!(
+            c.angle.mean <= p[0] && c.angle.std <= p[1],
+            "cable {k} angle"
+        );
+        assert!(c.rate.mean <= p[2] && c.rate.std <= p[3], "cable {k} rate");
+    }
+    if let Some(v) = paper.velocity_rmse {
+        for (a, (mine, theirs)) in m.velocity_estimation.iter().zip(v).enumerate() {
+            eprintln!("{name} velocity {a}: {:.4} (paper {theirs:.4})", mine.rmse);
+            assert!(mine.rmse <= theirs, "velocity {a}");
+        }
+    }
+}
+
+#[test]
+fn the_circle_beats_the_papers_tables() {
+    beats("circle", &CIRCLE);
+}
+
+#[test]
+fn the_lissajous_beats_the_papers_tables() {
+    beats("lissajous", &LISSAJOUS);
+}
+
+#[test]
+fn four_and_six_robots_fly_on_their_own_estimates() {
+    for name in ["square4", "hexagon6"] {
+        let (m, summary) = fly(&load_scenario(name).unwrap());
+        let rmse: Vec<f64> = m.tracking.iter().map(|s| s.rmse).collect();
+        eprintln!("{name}: tracking RMSE {rmse:.4?}");
+        assert_eq!(summary.last_phase, Phase::Done, "{name}");
+        assert!(rmse[..3].iter().all(|e| *e <= 0.02), "{name} {rmse:?}");
+        assert!(rmse[3..].iter().all(|e| *e <= 0.05), "{name} {rmse:?}");
+        assert!(summary.all_taut, "{name}");
+    }
+}
+
+#[test]
+fn a_seed_gives_the_same_flight_bit_for_bit() {
+    let s = scenario("circle", &[("trajectory.periods", "0.5")]);
+    let a = World::new(&s).unwrap().run().unwrap();
+    let b = World::new(&s).unwrap().run().unwrap();
+    assert_eq!(a.payload_position, b.payload_position);
+    assert_eq!(a.est_payload, b.est_payload);
+    assert_eq!(a.rotor_speed, b.rotor_speed);
+    let other = scenario("circle", &[("trajectory.periods", "0.5"), ("seed", "1")]);
+    let c = World::new(&other).unwrap().run().unwrap();
+    assert_ne!(a.payload_position, c.payload_position);
+}
+
+#[test]
+fn an_agent_flying_on_estimates_ignores_any_truth_offered() {
+    // Two copies of robot 1's agent get the same readings; one is also handed a made-up
+    // "true" state at every step. With state = "estimated" its commands must not change.
+    let s = load_scenario("circle").unwrap();
+    let world = World::new(&s).unwrap();
+    let mut plain = Agent::new(&s, 0, AgentOptions::default()).unwrap();
+    let mut offered = plain.clone();
+    let lie = Oracle {
+        position: Vector3::new(5.0, -3.0, 2.0),
+        velocity: Vector3::new(1.0, 1.0, 1.0),
+        attitude: Rotation3::from_euler_angles(0.3, 0.2, 0.1),
+        rate: Vector3::new(2.0, 0.0, 0.0),
+        cable: CableState {
+            direction: Vector3::x(),
+            rate: Vector3::zeros(),
+        },
+        payload: PayloadState {
+            position: Vector3::new(9.0, 9.0, 9.0),
+            attitude: UnitQuaternion::identity(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        },
+    };
+    let mut sensors = cablelift_core::sim::Sensors::new(&s, world.plant().state());
+    for i in 0..1000 {
+        let reading = sensors.imu(world.plant().state(), 0);
+        plain.on_imu(&reading);
+        offered.on_imu(&reading);
+        let t = i as f64 * 0.004;
+        let a = plain.control(t, None).unwrap();
+        let b = offered.control(t, Some(&lie)).unwrap();
+        assert_eq!(a, b);
+    }
+}
+
+#[test]
+fn the_team_flies_through_lost_messages() {
+    // A third of the attach-point messages lost, and twice the latency.
+    let s = scenario(
+        "circle",
+        &[("network.loss", "0.3"), ("network.latency", "0.01")],
+    );
+    let (m, summary) = fly(&s);
+    let rmse: Vec<f64> = m.tracking.iter().map(|s| s.rmse).collect();
+    eprintln!("circle with 30 % loss: tracking RMSE {rmse:.4?}");
+    assert_eq!(summary.last_phase, Phase::Done);
+    assert!(rmse[..3].iter().all(|e| *e <= 0.03));
+}
+
+#[test]
+fn robots_that_lose_their_tags_land_instead_of_flying_on() {
+    // Cameras that see nothing: the cable filters are never corrected, and after the tag
+    // timeout every robot lands instead of starting the trajectory.
+    let s = scenario("circle", &[("team.airframe.camera.max_view_angle", "1e-6")]);
+    let log = World::new(&s).unwrap().run().unwrap();
+    assert!(log.phase.iter().all(|p| *p != Some(Phase::Fly)));
+    assert_eq!(log.summary().last_phase, Phase::Done);
+    assert!(log.phase.iter().any(|p| *p == Some(Phase::Land)));
+}
+
+#[test]
+fn the_payload_filter_is_consistent_over_seeds() {
+    // 10 seeds of the default circle: the NEES of robot 1's payload ESKF (12 dof), averaged
+    // over the seeds at each step and then over the trajectory, must lie in the two-sided
+    // 95 % band of a 10-run average. The cable EKFs are tuned to stay stable on every team
+    // (square4 is the hardest), which makes them conservative on the circle: their NEES is
+    // bounded above by the band (never overconfident). The 20-seed study is
+    // `cargo run --release --example consistency`.
+    let runs = 10;
+    let mut payload = 0.0;
+    let mut cable = 0.0;
+    let mut count = 0.0;
+    for seed in 0..runs {
+        let s = scenario("circle", &[("seed", &seed.to_string())]);
+        let log = World::new(&s).unwrap().run().unwrap();
+        let window = log.window();
+        for &i in &window {
+            payload += log.payload_nees[i].unwrap();
+            cable += log.cable_nees[i].iter().sum::<f64>() / log.cable_nees[i].len() as f64;
+        }
+        count += window.len() as f64;
+    }
+    let (payload, cable) = (payload / count, cable / count);
+    let band = |dof: usize| {
+        (
+            chi_square_quantile(dof * runs, 0.025) / runs as f64,
+            chi_square_quantile(dof * runs, 0.975) / runs as f64,
+        )
+    };
+    let (lo, hi) = band(12);
+    eprintln!("payload ESKF NEES {payload:.2} in [{lo:.2}, {hi:.2}]; cable EKF NEES {cable:.2}");
+    assert!((lo..=hi).contains(&payload));
+    assert!(cable > 0.5 && cable <= band(4).1);
+}
