@@ -206,7 +206,7 @@ fn robots_that_lose_their_tags_land_instead_of_flying_on() {
     let log = World::new(&s).unwrap().run().unwrap();
     assert!(log.phase.iter().all(|p| *p != Some(Phase::Fly)));
     assert_eq!(log.summary().last_phase, Phase::Done);
-    assert!(log.phase.iter().any(|p| *p == Some(Phase::Land)));
+    assert!(log.phase.contains(&Some(Phase::Land)));
 }
 
 #[test]
