@@ -120,3 +120,52 @@ fn controller_calls_do_not_allocate() {
     }
     assert_eq!(allocations() - before, 0);
 }
+
+#[test]
+fn an_agent_step_in_flight_does_not_allocate() {
+    // Robot 1 of the default circle 3 s into its trajectory, on its own estimates: a second of
+    // IMU readings, messages, detections and control steps, counted.
+    use cablelift_core::world::{FlightLog, World};
+    let s = cablelift_core::model::load_scenario("circle").unwrap();
+    let mut world = World::new(&s).unwrap();
+    let mut log = FlightLog::default();
+    world.run_until(12.0, &mut log).unwrap();
+    let state = world.plant().state().clone();
+    let mut t = state.time;
+    let messages: Vec<_> = world.agents()[1..]
+        .iter()
+        .map(|a| a.clone().control(t, None).unwrap().1)
+        .collect();
+    let mut agent = world.agents()[0].clone();
+    let mut sensors = world.sensors().clone();
+    let detection = sensors.camera(&state, 0).unwrap();
+    let mut step = |i: usize, t: f64| {
+        let mut reading = sensors.imu(&state, 0);
+        reading.stamp = t;
+        agent.on_imu(&reading);
+        for m in &messages {
+            agent.on_message(&cablelift_core::agent::Message { stamp: t, ..*m });
+        }
+        if i % 10 == 0 {
+            agent.on_detection(&cablelift_core::sim::Detection {
+                stamp: t,
+                ..detection
+            });
+        }
+        agent.control(t, None).unwrap()
+    };
+    t += 0.004;
+    step(0, t);
+    let before = allocations();
+    for i in 1..=250 {
+        t += 0.004;
+        step(i, t);
+    }
+    let after = allocations();
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in 250 agent steps",
+        after - before
+    );
+}

@@ -282,6 +282,21 @@ impl World {
         Ok(log)
     }
 
+    /// Flies until the plant's time reaches `t` (s) or the flight ends, appending to `log`:
+    /// for inspecting a flight midway (the agents, the plant) and going on.
+    pub fn run_until(&mut self, t: f64, log: &mut FlightLog) -> Result<()> {
+        while self.plant.state().time < t && !self.agents.iter().all(|a| a.phase() == Phase::Done) {
+            self.tick(log)?;
+        }
+        Ok(())
+    }
+
+    /// The sensors of the robots.
+    #[must_use]
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+
     /// One loop tick (see the module documentation).
     fn tick(&mut self, log: &mut FlightLog) -> Result<()> {
         let t = self.plant.state().time;

@@ -1,0 +1,190 @@
+//! On-board estimation: the cable EKF's predict and update, the payload ESKF's predict and
+//! updates, the payload pose for 3 and 24 attach points, and one whole agent step (IMU
+//! reading, estimation and every controller) of a robot in flight. Budget for the whole step:
+//! 10 µs, 0.25 % of the 4 ms period at 250 Hz.
+
+use std::hint::black_box;
+
+use cablelift_core::estimation::{
+    payload_pose, pose_covariance, AttachMeasurement, CableEkf, CableInput, PayloadEskf,
+    PayloadState, PoseMethod,
+};
+use cablelift_core::model::{load_scenario, CableFilter, PayloadFilter};
+use cablelift_core::sim::{Plant, Sensors};
+use cablelift_core::world::{FlightLog, World};
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
+
+fn input(t: f64) -> CableInput {
+    CableInput {
+        thrust: Vector3::new(0.3 * t.sin(), 0.2, 3.27),
+        acceleration: Vector3::new(0.0, 0.0, 9.81),
+        attitude: Rotation3::from_euler_angles(0.05, -0.02, 0.3),
+        rate: Vector3::new(0.02, 0.01, 0.0),
+    }
+}
+
+fn cable(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cable_ekf");
+    let dt = 0.004;
+    let mut ekf = CableEkf::new(0.25, 0.5, &CableFilter::default(), dt);
+    let mut t = 0.0;
+    for _ in 0..100 {
+        t += dt;
+        ekf.predict(t, &input(t));
+    }
+    group.bench_function("predict/budget_1us", |b| {
+        b.iter(|| {
+            t += dt;
+            ekf.predict(black_box(t), &input(t));
+        })
+    });
+    // A detection at the newest state, position and rate (the 6-dim (30)).
+    let base = ekf.clone();
+    let stamp = base.time();
+    let m = AttachMeasurement {
+        stamp,
+        position: input(stamp).attitude.inverse() * base.direction() * 0.5
+            + Vector3::new(1e-3, -1e-3, 0.0),
+        position_covariance: Matrix3::identity() * 1e-6,
+        rate: Some((
+            Vector3::new(0.01, 0.0, 0.0),
+            Matrix3::identity() * 1e-3,
+            Matrix3::identity() * 2e-5,
+        )),
+    };
+    group.bench_function("update/budget_1us", |b| {
+        b.iter_batched_ref(
+            || base.clone(),
+            |f| black_box(f.update(&m)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    // The same detection 32 ms late: 8 process steps repeated.
+    let late = AttachMeasurement {
+        stamp: stamp - 8.0 * dt,
+        ..m
+    };
+    group.bench_function("update_32ms_late/budget_3us", |b| {
+        b.iter_batched_ref(
+            || base.clone(),
+            |f| black_box(f.update(&late)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    group.finish();
+}
+
+fn payload(c: &mut Criterion) {
+    let mut group = c.benchmark_group("payload_eskf");
+    let state = PayloadState {
+        position: Vector3::new(0.0, 0.0, 0.3),
+        attitude: UnitQuaternion::from_euler_angles(0.01, 0.02, 0.3),
+        velocity: Vector3::new(0.5, 0.1, 0.0),
+        angular_velocity: Vector3::new(0.0, 0.0, 0.1),
+    };
+    let mut eskf = PayloadEskf::new(
+        0.0,
+        &state,
+        [0.005, 0.01, 0.01, 0.02],
+        &PayloadFilter::default(),
+    );
+    let growth = Matrix6::identity() * 1e-6;
+    let accel = (Vector3::new(-0.6, 0.0, 0.0), Vector3::zeros());
+    let mut t = 0.0;
+    group.bench_function("predict/budget_1us", |b| {
+        b.iter(|| {
+            t += 0.004;
+            eskf.predict(black_box(t), &accel, &growth);
+        })
+    });
+    let cov = Matrix6::identity() * 1e-5;
+    let base = eskf.clone();
+    let z = *base.state();
+    let offset = Vector3::new(1e-3, -2e-3, 1e-3);
+    group.bench_function("update_pose/budget_2us", |b| {
+        b.iter_batched_ref(
+            || base.clone(),
+            |f| black_box(f.update(&(z.position + offset), &z.attitude, &cov)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    group.bench_function("update_velocity/budget_2us", |b| {
+        b.iter_batched_ref(
+            || base.clone(),
+            |f| black_box(f.update_velocity(&(z.velocity + offset), &z.angular_velocity, &cov)),
+            criterion::BatchSize::SmallInput,
+        )
+    });
+    group.finish();
+}
+
+fn pose(c: &mut Criterion) {
+    let mut group = c.benchmark_group("payload_pose");
+    let r = Rotation3::from_euler_angles(0.05, -0.03, 0.4);
+    let x = Vector3::new(0.3, -0.2, 0.3);
+    for m in [3usize, 24] {
+        let rho: Vec<Vector3<f64>> = (0..m)
+            .map(|k| {
+                // Clockwise from above, point 1 and 3 as (19) wants for m = 3.
+                let a = std::f64::consts::FRAC_PI_2 + 0.5
+                    - 2.0 * std::f64::consts::PI * k as f64 / m as f64;
+                Vector3::new(0.3 * a.cos(), 0.3 * a.sin(), 0.011)
+            })
+            .collect();
+        let points: Vec<Vector3<f64>> = rho.iter().map(|p| x + r * p).collect();
+        let covs = vec![Matrix3::identity() * 1e-6; m];
+        for method in [PoseMethod::Svd, PoseMethod::Kabsch] {
+            group.bench_function(format!("{method:?}/m{m}").to_lowercase(), |b| {
+                b.iter(|| black_box(payload_pose(black_box(&points), &rho, method)))
+            });
+        }
+        group.bench_function(format!("covariance/m{m}"), |b| {
+            b.iter(|| black_box(pose_covariance(black_box(&rho), &r, &covs)))
+        });
+    }
+    group.finish();
+}
+
+fn agent(c: &mut Criterion) {
+    // Robot 1 of the default circle, 3 s into the trajectory, on its own estimates. Each step:
+    // its IMU reading (cable EKF predict), the other robots' fresh messages, every tenth step
+    // a camera detection (25 Hz of 250 Hz), then the control step (payload ESKF predict, pose
+    // and velocity updates, payload and robot controllers, mixer).
+    let s = load_scenario("circle").unwrap();
+    let mut world = World::new(&s).unwrap();
+    let mut log = FlightLog::default();
+    world.run_until(12.0, &mut log).unwrap();
+    let state = world.plant().state().clone();
+    let mut t = state.time;
+    let messages: Vec<_> = world.agents()[1..]
+        .iter()
+        .map(|a| a.clone().control(t, None).unwrap().1)
+        .collect();
+    let mut agent = world.agents()[0].clone();
+    let mut sensors: Sensors = world.sensors().clone();
+    let detection = sensors.camera(&state, 0).expect("the tag is in view");
+    let mut step = 0usize;
+    c.bench_function("agent_step/budget_10us", |b| {
+        b.iter(|| {
+            t += 0.004;
+            step += 1;
+            let mut reading = sensors.imu(&state, 0);
+            reading.stamp = t;
+            agent.on_imu(&reading);
+            for m in &messages {
+                agent.on_message(&cablelift_core::agent::Message { stamp: t, ..*m });
+            }
+            if step % 10 == 0 {
+                agent.on_detection(&cablelift_core::sim::Detection {
+                    stamp: t,
+                    ..detection
+                });
+            }
+            black_box(agent.control(t, None).unwrap())
+        })
+    });
+}
+
+criterion_group!(benches, cable, payload, pose, agent);
+criterion_main!(benches);
