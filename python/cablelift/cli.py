@@ -7,7 +7,11 @@ import sys
 from collections.abc import Sequence
 
 from cablelift._native import CableliftError, Config, builtin_scenarios, load_config
-from cablelift.world import AXES, fly
+from cablelift.paper import CABLE as PAPER_CABLE
+from cablelift.paper import POSE_RMSE as PAPER_POSE
+from cablelift.paper import TRACKING as PAPER_TRACKING
+from cablelift.paper import VELOCITY_RMSE as PAPER_VELOCITY
+from cablelift.world import AXES, FlightSummary, fly
 
 DESCRIPTION = """\
 cablelift flies a team of quadrotors that carry one rigid payload on cables, as in Li, Ge and
@@ -20,7 +24,8 @@ scenario file, which may start with `extends = "circle"` and set only the keys i
 
 EPILOG = """\
 examples:
-  cablelift run circle                      fly the paper's circle, print the tracking errors
+  cablelift run circle                      fly the paper's circle on on-board sensing, print
+                                            Tables II–V beside the paper's
   cablelift run lissajous --set trajectory.periods=2
   cablelift scenarios                       list the built-in scenarios
   cablelift show circle                     print the circle scenario, every key resolved
@@ -45,7 +50,9 @@ def _parser() -> argparse.ArgumentParser:
         description=(
             "Fly every phase of a scenario — rest, take-off until the cables are taut,\n"
             "calibration, lift, transfer, the trajectory, landing — in Rust, and print the\n"
-            "payload's tracking RMSE over the trajectory window with the flight's margins."
+            "payload's tracking RMSE over the trajectory window with the flight's margins.\n"
+            "On on-board sensing (the default) also the paper's Tables II–V for this run:\n"
+            "tracking, cable, pose and velocity estimation errors, beside the paper's figures."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -123,9 +130,43 @@ def _run(args: argparse.Namespace) -> int:
     print(f"rotors at their limit: {100 * summary.saturated_fraction:.2f} % of the window")
     print(f"closest robots: {summary.min_robot_distance:.3f} m; "
           f"lowest landing gear: {summary.min_gear_clearance:.3f} m above the ground")
+    if config.get("state") == "estimated":
+        _print_tables(summary, config.get("trajectory.kind"))
     print(f"simulated {summary.simulated_s:.1f} s in {summary.wall_s:.3f} s "
           f"({summary.realtime_factor:.0f}× real time)")
     return 0
+
+
+def _print_tables(summary: FlightSummary, kind: object) -> None:
+    """Tables II–V of this run, with the paper's figures where it flew the same trajectory."""
+    m = summary.metrics
+    trajectory = str(kind)
+
+    def paper(value: float | None) -> str:
+        return f" ({value:.4f})" if value is not None else ""
+
+    print("paper's figures in parentheses" if trajectory in PAPER_TRACKING
+          else "the paper did not fly this trajectory")
+    print("tracking mean/RMSE:  " + "  ".join(
+        f"{a} {m['tracking'][a]['mean']:.4f}/{m['tracking'][a]['rmse']:.4f}"
+        + (f" ({PAPER_TRACKING[trajectory][a][0]:.4f}/{PAPER_TRACKING[trajectory][a][1]:.4f})"
+           if trajectory in PAPER_TRACKING else "")
+        for a in AXES))
+    for k, c in enumerate(m["cable"]):
+        ref = PAPER_CABLE.get(trajectory, [])
+        theirs = (f" ({ref[k][0]:.4f}/{ref[k][1]:.4f} rad, {ref[k][2]:.4f}/{ref[k][3]:.4f} 1/s)"
+                  if k < len(ref) else "")
+        print(f"cable {c['robot']} angle mean/std {c['angle']['mean']:.4f}/{c['angle']['std']:.4f} "
+              f"rad, rate {c['rate']['mean']:.4f}/{c['rate']['std']:.4f} 1/s{theirs}; "
+              f"filter NEES {c['nees']:.2f} (4 dof)")
+    pose = PAPER_POSE.get(trajectory, {})
+    print("pose estimation RMSE:  " + "  ".join(
+        f"{a} {m['pose_estimation'][a]['rmse']:.4f}{paper(pose.get(a))}" for a in AXES))
+    velocity = PAPER_VELOCITY.get(trajectory, {})
+    print("velocity estimation RMSE:  " + "  ".join(
+        f"{a} {m['velocity_estimation'][a]['rmse']:.4f}{paper(velocity.get(a))}"
+        for a in ("vx", "vy", "vz", "wx", "wy", "wz")))
+    print(f"payload filter NEES {m['payload_nees']:.2f} (12 dof)")
 
 
 def _scenarios(args: argparse.Namespace) -> int:

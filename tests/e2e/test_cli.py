@@ -56,7 +56,7 @@ def test_the_installed_command_runs() -> None:
 
 
 def test_run_flies_the_circle_and_prints_its_errors(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["run", "circle"]) == 0
+    assert main(["run", "circle", "--state", "truth"]) == 0
     out = capsys.readouterr().out
     assert "tracking RMSE:" in out and "flight ended in phase 'done'" in out
     rmse = out.split("tracking RMSE:")[1].split()
@@ -65,6 +65,15 @@ def test_run_flies_the_circle_and_prints_its_errors(capsys: pytest.CaptureFixtur
     assert all(values[a] <= 0.02 for a in ("x", "y", "z")), values
 
 
-def test_run_with_estimated_state_is_refused_clearly(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["run", "circle", "--state", "estimated"]) == 2
-    assert "on-board estimators" in capsys.readouterr().err
+def test_run_on_estimates_prints_the_papers_tables(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "circle", "--state", "estimated"]) == 0
+    out = capsys.readouterr().out
+    assert "state estimated" in out and "flight ended in phase 'done'" in out
+    # "pose estimation RMSE:  x 0.0015 (0.0198)  y …": every entry beats the paper's.
+    line = next(l for l in out.splitlines() if l.startswith("pose estimation RMSE:"))
+    words = line.split(":", 1)[1].split()
+    pairs = {words[i]: (float(words[i + 1]), float(words[i + 2].strip("()")))
+             for i in range(0, len(words), 3)}
+    assert set(pairs) == {"x", "y", "z", "roll", "pitch", "yaw"}
+    assert all(mine <= theirs for mine, theirs in pairs.values()), pairs
+    assert out.count("filter NEES") == 3

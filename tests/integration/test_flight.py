@@ -1,15 +1,18 @@
-"""Whole flights from Python, on the true state."""
+"""Whole flights from Python: on the true state (the controllers alone) and on on-board sensing
+(the default), against the paper's Tables II–V."""
 
 from __future__ import annotations
 
 import pytest
 
 import cablelift
+from cablelift import paper
 
 
 @pytest.mark.parametrize("name", ["circle", "lissajous", "square4", "hexagon6"])
-def test_builtin_flights_track_within_two_centimetres(name: str) -> None:
-    summary = cablelift.fly(cablelift.load_config(name))
+def test_builtin_flights_on_the_true_state_track_within_two_centimetres(name: str) -> None:
+    config = cablelift.load_config(name).with_overrides({"state": "truth"})
+    summary = cablelift.fly(config)
     assert summary.last_phase == "done"
     assert all(summary.rmse[a] <= 0.02 for a in ("x", "y", "z")), summary.rmse
     assert all(summary.rmse[a] <= 0.02 for a in ("roll", "pitch", "yaw")), summary.rmse
@@ -17,3 +20,35 @@ def test_builtin_flights_track_within_two_centimetres(name: str) -> None:
     assert summary.saturated_fraction <= 0.01
     assert summary.min_gear_clearance > 0
     assert summary.realtime_factor > 1
+
+
+@pytest.mark.parametrize("name", ["circle", "lissajous"])
+def test_flights_on_board_sensing_beat_the_papers_tables(name: str) -> None:
+    summary = cablelift.fly(cablelift.load_config(name))
+    m = summary.metrics
+    assert summary.last_phase == "done"
+    for axis, (mean, rmse) in paper.TRACKING[name].items():
+        assert m["tracking"][axis]["mean"] <= mean and m["tracking"][axis]["rmse"] <= rmse, axis
+        assert m["pose_estimation"][axis]["rmse"] <= paper.POSE_RMSE[name][axis], axis
+    for mine, (angle_mean, angle_std, rate_mean, rate_std) in zip(
+        m["cable"], paper.CABLE[name], strict=True
+    ):
+        assert mine["angle"]["mean"] <= angle_mean and mine["angle"]["std"] <= angle_std
+        assert mine["rate"]["mean"] <= rate_mean and mine["rate"]["std"] <= rate_std
+    for axis, rmse in paper.VELOCITY_RMSE.get(name, {}).items():
+        assert m["velocity_estimation"][axis]["rmse"] <= rmse, axis
+    # The statistics are consistent with each other: rmse² = mean² + std², max ≥ rmse.
+    for stats in m["tracking"].values():
+        assert stats["rmse"] ** 2 == pytest.approx(stats["mean"] ** 2 + stats["std"] ** 2)
+        assert stats["max"] >= stats["rmse"]
+    start, end = summary.window
+    assert (m["window"]["start_s"], m["window"]["end_s"]) == (start, end)
+
+
+def test_a_seed_changes_the_noise_and_repeats_exactly() -> None:
+    base = cablelift.load_config("circle").with_overrides({"trajectory.periods": 0.5})
+    a = cablelift.fly(base).metrics
+    b = cablelift.fly(base).metrics
+    c = cablelift.fly(base.with_overrides({"seed": 7})).metrics
+    assert a["pose_estimation"] == b["pose_estimation"]
+    assert a["pose_estimation"] != c["pose_estimation"]

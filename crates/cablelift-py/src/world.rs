@@ -1,8 +1,8 @@
-//! `fly`: a whole flight in Rust, GIL released, and its tracking summary.
+//! `fly`: a whole flight in Rust, GIL released, its summary and the paper's statistics.
 
-use cablelift_core::world::World;
+use cablelift_core::world::{Metrics, Stats, World};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 use crate::config::Config;
 use crate::errors::{guard, IntoPyResult};
@@ -28,6 +28,53 @@ pub fn fly<'py>(py: Python<'py>, config: &Bound<'py, Config>) -> PyResult<Bound<
         d.set_item("last_phase", format!("{:?}", s.last_phase).to_lowercase())?;
         d.set_item("simulated_s", log.time.last().copied().unwrap_or(0.0))?;
         d.set_item("wall_s", wall)?;
+        d.set_item("metrics", metrics(py, &log.metrics())?)?;
         Ok(d)
     })
+}
+
+fn stats<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("mean", s.mean)?;
+    d.set_item("rmse", s.rmse)?;
+    d.set_item("std", s.std)?;
+    d.set_item("max", s.max)?;
+    Ok(d)
+}
+
+fn axes<'py>(py: Python<'py>, names: [&str; 6], s: &[Stats; 6]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, st) in names.iter().zip(s) {
+        d.set_item(*name, stats(py, st)?)?;
+    }
+    Ok(d)
+}
+
+/// Tables II–V in the layout of the run folder's `metrics.json`.
+fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let pose = ["x", "y", "z", "roll", "pitch", "yaw"];
+    let d = PyDict::new(py);
+    d.set_item("tracking", axes(py, pose, &m.tracking)?)?;
+    d.set_item("pose_estimation", axes(py, pose, &m.pose_estimation)?)?;
+    d.set_item(
+        "velocity_estimation",
+        axes(py, ["vx", "vy", "vz", "wx", "wy", "wz"], &m.velocity_estimation)?,
+    )?;
+    let cable = PyList::empty(py);
+    for (k, c) in m.cable.iter().enumerate() {
+        let e = PyDict::new(py);
+        e.set_item("robot", k + 1)?;
+        e.set_item("angle", stats(py, &c.angle)?)?;
+        e.set_item("rate", stats(py, &c.rate)?)?;
+        e.set_item("nees", c.nees)?;
+        cable.append(e)?;
+    }
+    d.set_item("cable", cable)?;
+    d.set_item("payload_nees", m.payload_nees)?;
+    let window = PyDict::new(py);
+    window.set_item("start_s", m.window.0)?;
+    window.set_item("end_s", m.window.1)?;
+    d.set_item("window", window)?;
+    d.set_item("samples", m.samples)?;
+    Ok(d)
 }

@@ -1,0 +1,46 @@
+"""What the paper reports for its real flights (Li, Ge, Loianno, RA-L 2021, Tables II–V, Vicon
+ground truth), for comparing a run with them."""
+
+from __future__ import annotations
+
+from typing import Final
+
+#: Table II, tracking error: axis -> (mean, RMSE), m or rad.
+TRACKING: Final[dict[str, dict[str, tuple[float, float]]]] = {
+    "lissajous": {
+        "x": (0.05398, 0.06521), "y": (0.07835, 0.09220), "z": (0.02969, 0.03242),
+        "roll": (0.07979, 0.08352), "pitch": (0.06234, 0.07312), "yaw": (0.09793, 0.1136),
+    },
+    "circle": {
+        "x": (0.08765, 0.1115), "y": (0.08808, 0.1074), "z": (0.02059, 0.04933),
+        "roll": (0.1075, 0.1162), "pitch": (0.07797, 0.09696), "yaw": (0.06725, 0.09472),
+    },
+}
+
+#: Table III, cable estimation per robot: (e_angle mean, std) rad, (e_ξ̇ mean, std) 1/s.
+CABLE: Final[dict[str, list[tuple[float, float, float, float]]]] = {
+    "circle": [
+        (0.02097, 0.009218, 0.1222, 0.06856),
+        (0.008134, 0.003879, 0.1255, 0.06745),
+        (0.03679, 0.004616, 0.1351, 0.06956),
+    ],
+    "lissajous": [
+        (0.01671, 0.006406, 0.1242, 0.1084),
+        (0.008968, 0.004869, 0.1281, 0.07214),
+        (0.03540, 0.004647, 0.1306, 0.07574),
+    ],
+}
+
+#: Table IV, payload pose estimation RMSE: axis -> m or rad.
+POSE_RMSE: Final[dict[str, dict[str, float]]] = {
+    "circle": {"x": 0.01979, "y": 0.01776, "z": 0.01161,
+               "roll": 0.07228, "pitch": 0.09186, "yaw": 0.08093},
+    "lissajous": {"x": 0.03086, "y": 0.02325, "z": 0.03970,
+                  "roll": 0.06799, "pitch": 0.1438, "yaw": 0.05072},
+}
+
+#: Table V, payload velocity estimation RMSE (circle only): m/s and rad/s.
+VELOCITY_RMSE: Final[dict[str, dict[str, float]]] = {
+    "circle": {"vx": 0.09398, "vy": 0.07586, "vz": 0.02898,
+               "wx": 0.1580, "wy": 0.1201, "wz": 0.2005},
+}
