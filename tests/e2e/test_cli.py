@@ -76,4 +76,4 @@ def test_run_on_estimates_prints_the_papers_tables(capsys: pytest.CaptureFixture
              for i in range(0, len(words), 3)}
     assert set(pairs) == {"x", "y", "z", "roll", "pitch", "yaw"}
     assert all(mine <= theirs for mine, theirs in pairs.values()), pairs
-    assert out.count("filter NEES") == 3
+    assert out.count("NEES") == 4 and out.count("(4 dof)") == 3
