@@ -175,7 +175,7 @@ fn agent(c: &mut Criterion) {
             for m in &messages {
                 agent.on_message(&cablelift_core::agent::Message { stamp: t, ..*m });
             }
-            if step % 10 == 0 {
+            if step.is_multiple_of(10) {
                 agent.on_detection(&cablelift_core::sim::Detection {
                     stamp: t,
                     ..detection

@@ -146,7 +146,7 @@ fn an_agent_step_in_flight_does_not_allocate() {
         for m in &messages {
             agent.on_message(&cablelift_core::agent::Message { stamp: t, ..*m });
         }
-        if i % 10 == 0 {
+        if i.is_multiple_of(10) {
             agent.on_detection(&cablelift_core::sim::Detection {
                 stamp: t,
                 ..detection
