@@ -58,7 +58,11 @@ fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("pose_estimation", axes(py, pose, &m.pose_estimation)?)?;
     d.set_item(
         "velocity_estimation",
-        axes(py, ["vx", "vy", "vz", "wx", "wy", "wz"], &m.velocity_estimation)?,
+        axes(
+            py,
+            ["vx", "vy", "vz", "wx", "wy", "wz"],
+            &m.velocity_estimation,
+        )?,
     )?;
     let cable = PyList::empty(py);
     for (k, c) in m.cable.iter().enumerate() {
