@@ -2,12 +2,13 @@
 
 import os
 from collections.abc import Sequence
-from typing import Any, final
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "CableEkf",
     "CableliftError",
     "Camera",
     "Config",
@@ -15,6 +16,7 @@ __all__ = [
     "InputError",
     "InternalError",
     "ModelError",
+    "PayloadEskf",
     "SimulationError",
     "Simulator",
     "__version__",
@@ -166,3 +168,121 @@ def payload_pose(
 def attach_point_from_pixel(
     pixel: tuple[float, float], camera: Camera, cable_length: float
 ) -> npt.NDArray[np.float64] | None: ...
+
+@final
+class CableEkf:
+    """The cable EKF (27)–(30) of one robot; updates return ``(outcome, nis)``."""
+
+    def __new__(
+        cls,
+        mass: float,
+        cable_length: float,
+        *,
+        imu_dt: float = 0.004,
+        process_noise: float = 0.2,
+        initial_direction: float = 0.1,
+        initial_rate: float = 0.2,
+        gate: float = 0.999,
+        history: float = 0.2,
+    ) -> CableEkf: ...
+    @staticmethod
+    def for_robot(config: Config, k: int) -> CableEkf: ...
+    def reset(
+        self,
+        t: float,
+        xi: npt.ArrayLike,
+        xi_dot: npt.ArrayLike,
+        sigma_direction: float,
+        sigma_rate: float,
+    ) -> None: ...
+    def predict(
+        self,
+        t: float,
+        thrust: npt.ArrayLike,
+        acceleration: npt.ArrayLike,
+        R: npt.ArrayLike,
+        rate: npt.ArrayLike,
+    ) -> None: ...
+    def update(
+        self,
+        stamp: float,
+        p_body: npt.ArrayLike,
+        cov: npt.ArrayLike,
+        rate: npt.ArrayLike | None = None,
+        rate_cov: npt.ArrayLike | None = None,
+        cross_cov: npt.ArrayLike | None = None,
+    ) -> tuple[Literal["applied", "rejected", "too_old", "singular"], float | None]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def direction(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def direction_rate(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def angular_rate(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def covariance(self) -> npt.NDArray[np.float64]: ...
+    def nees(self, xi: npt.ArrayLike, xi_dot: npt.ArrayLike) -> float: ...
+
+@final
+class PayloadEskf:
+    """The payload ESKF (21)–(24); updates return ``(outcome, nis)``."""
+
+    def __new__(
+        cls,
+        t: float,
+        position: npt.ArrayLike,
+        attitude_wxyz: npt.ArrayLike,
+        velocity: npt.ArrayLike,
+        angular_velocity: npt.ArrayLike,
+        *,
+        sigmas: tuple[float, float, float, float] = ...,
+        process_acceleration: float = 0.5,
+        process_angular_acceleration: float = 1.0,
+        gate: float = 0.9999,
+    ) -> PayloadEskf: ...
+    @staticmethod
+    def for_config(
+        config: Config,
+        t: float,
+        position: npt.ArrayLike,
+        attitude_wxyz: npt.ArrayLike,
+        velocity: npt.ArrayLike,
+        angular_velocity: npt.ArrayLike,
+        *,
+        sigmas: tuple[float, float, float, float] = ...,
+    ) -> PayloadEskf: ...
+    def predict(
+        self,
+        t: float,
+        acceleration: npt.ArrayLike | None = None,
+        angular_acceleration: npt.ArrayLike | None = None,
+        bias_growth: npt.ArrayLike | None = None,
+    ) -> None: ...
+    def update(
+        self, position: npt.ArrayLike, attitude_wxyz: npt.ArrayLike, cov: npt.ArrayLike
+    ) -> tuple[Literal["applied", "rejected", "too_old", "singular"], float | None]: ...
+    def update_velocity(
+        self, velocity: npt.ArrayLike, angular_velocity: npt.ArrayLike, cov: npt.ArrayLike
+    ) -> tuple[Literal["applied", "rejected", "too_old", "singular"], float | None]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def position(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def attitude_wxyz(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def velocity(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def angular_velocity(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def covariance(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def measurement_bias(self) -> npt.NDArray[np.float64]: ...
+    def nees(
+        self,
+        position: npt.ArrayLike,
+        attitude_wxyz: npt.ArrayLike,
+        velocity: npt.ArrayLike,
+        angular_velocity: npt.ArrayLike,
+    ) -> float: ...

@@ -1,5 +1,23 @@
-"""Estimation: the payload's pose from shared attach points (17)–(20), and the attach point a
-robot's camera sees (25)–(26)."""
+"""Estimation: the payload's pose from shared attach points (17)–(20), the attach point a
+robot's camera sees (25)–(26), and the two filters of the on-board stack.
+
+:class:`CableEkf` is one robot's cable EKF (27)–(30): the cable direction ξ (unit, from the robot
+to the attach point, world frame) and its rate ξ̇, predicted at the IMU rate from the thrust and
+the attach point's acceleration, corrected by the attach point seen in the body frame at its
+exposure time (late detections are fused where they belong, within ``history`` seconds).
+
+:class:`PayloadEskf` is the payload's error-state Kalman filter (21)–(24): position, attitude
+(``attitude_wxyz``), velocity and body angular velocity, corrected by the pose computed from the
+attach points (and optionally their velocities), with the pose measurement's bias from the
+robots' VIO drift in its error state.
+
+Every update returns ``(outcome, nis)``: ``outcome`` is ``"applied"``, ``"rejected"`` (outside
+the χ² gate), ``"too_old"`` (older than the cable filter's history, or before its first
+``predict``) or ``"singular"`` (innovation covariance not positive definite), and ``nis`` the
+normalised innovation squared (``None`` for the last two). Only ``"applied"`` changes the filter.
+Arrays are float64; wrong shapes, non-finite values and out-of-range tuning raise
+:class:`cablelift.InputError` naming the argument.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +27,9 @@ import numpy as np
 import numpy.typing as npt
 
 from cablelift import _native
-from cablelift._native import Camera
+from cablelift._native import CableEkf, Camera, PayloadEskf
+
+__all__ = ["CableEkf", "Camera", "PayloadEskf", "attach_point_from_pixel", "payload_pose"]
 
 Array = npt.NDArray[np.float64]
 

@@ -10,6 +10,7 @@ mod convert;
 mod dynamics;
 mod errors;
 mod estimation;
+mod filters;
 mod sim;
 mod world;
 
@@ -31,6 +32,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(world::fly, m)?)?;
     m.add_class::<estimation::Camera>()?;
+    m.add_class::<filters::CableEkf>()?;
+    m.add_class::<filters::PayloadEskf>()?;
     m.add_function(wrap_pyfunction!(estimation::payload_pose, m)?)?;
     m.add_function(wrap_pyfunction!(estimation::attach_point_from_pixel, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
