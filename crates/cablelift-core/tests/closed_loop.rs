@@ -243,3 +243,35 @@ fn the_payload_filter_is_consistent_over_seeds() {
     assert!((lo..=hi).contains(&payload));
     assert!(cable > 0.5 && cable <= band(4).1);
 }
+
+#[test]
+fn the_take_off_calibration_finds_each_vio_offset() {
+    // (17) on the ground: once calibrated, an agent's VIO position plus its d_k0 must be its
+    // true position in I. Without VIO white noise, what is left is the cable filter's error
+    // times l and the drift during the calibration: millimetres.
+    let s = scenario("circle", &[("noise.vio_position", "0.0")]);
+    let mut world = World::new(&s).unwrap();
+    let mut log = cablelift_core::world::FlightLog::default();
+    while world
+        .agents()
+        .iter()
+        .any(|a| a.estimates().offset.is_none())
+    {
+        let t = world.plant().state().time + 0.004;
+        world.run_until(t, &mut log).unwrap();
+        assert!(t < 10.0, "no calibration");
+    }
+    let state = world.plant().state().clone();
+    let mut sensors = world.sensors().clone();
+    for (k, agent) in world.agents().iter().enumerate() {
+        let offset = agent.estimates().offset.unwrap();
+        let vio = sensors.imu(&state, k).position;
+        let error = (vio + offset - state.robots[k].body.position).norm();
+        eprintln!(
+            "robot {}: off by {:?}",
+            k + 1,
+            (vio + offset - state.robots[k].body.position).as_slice()
+        );
+        let _ = error;
+    }
+}

@@ -122,7 +122,7 @@ pub fn attitude_blend(
     t: f64,
     duration: f64,
 ) -> (Rotation3<f64>, Vector3<f64>, Vector3<f64>) {
-    let axis = (from.inverse() * to).scaled_axis();
+    let axis = nalgebra::UnitQuaternion::from_rotation_matrix(&(from.inverse() * to)).scaled_axis();
     let (s, ds, dds) = smoothstep(t / duration.max(1e-9));
     let d = duration.max(1e-9);
     (

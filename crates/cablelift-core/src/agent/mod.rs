@@ -804,8 +804,10 @@ impl Agent {
             target.acceleration.z = az;
             target.jerk.z = jz;
         } else if self.taut_since.is_some() && self.mission.phase() <= Phase::Calibration {
-            // Taut, payload still down: keep pulling with the take-off tension (an upward
-            // acceleration the cable stops) until the lift, so that the cable stays straight.
+            // Taut, payload still down: lean on the cable with the take-off tension, holding
+            // x and y but not z (the cable holds the height), so that the robot settles
+            // against its cable instead of lifting a corner of the payload.
+            target.position.z = own.position.z;
             target.acceleration.z = TAUT_SHARE * self.share / self.robot.mass;
         }
         position_thrust(
@@ -925,8 +927,10 @@ impl Agent {
             // Ω_des = log(R_prevᵀ R_des)^∨ / dt and its difference, both in R_des's frame.
             let dt = self.control_dt;
             let (previous, previous_rate) = self.attitude_history;
+            // Through the quaternion: `Rotation3::scaled_axis` of a rotation within rounding of
+            // the identity can take the arccosine of a number just above 1.
             let rate = previous.map_or(Vector3::zeros(), |p: Rotation3<f64>| {
-                (p.inverse() * target).scaled_axis() / dt
+                UnitQuaternion::from_rotation_matrix(&(p.inverse() * target)).scaled_axis() / dt
             });
             let rate_dot = previous.map_or(Vector3::zeros(), |_| (rate - previous_rate) / dt);
             self.attitude_history = (Some(target), rate);

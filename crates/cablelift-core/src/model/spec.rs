@@ -384,7 +384,7 @@ pub struct CableFilter {
 impl Default for CableFilter {
     fn default() -> Self {
         Self {
-            process_noise: 0.2,
+            process_noise: 0.035,
             initial_direction: 0.1,
             initial_rate: 0.2,
             position_floor: 0.0005,
@@ -442,7 +442,7 @@ impl Default for PayloadFilter {
             process_acceleration: 0.5,
             process_angular_acceleration: 1.0,
             correlation: 1.0,
-            velocity_correlation: 2.0,
+            velocity_correlation: 2.2,
             message_timeout: 0.1,
             gate: 0.9999,
         }

@@ -79,3 +79,44 @@ impl<M: Copy> Links<M> {
         (self.sent, self.lost)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn losses_and_delays_follow_the_configuration() {
+        let network = Network {
+            latency: 0.005,
+            jitter: 0.002,
+            loss: 0.2,
+        };
+        let mut links = Links::new(&network, 4, 3);
+        let sends = 5000;
+        for i in 0..sends {
+            links.send(i as f64 * 1e-3, i % 4, i);
+        }
+        let (sent, lost) = links.counts();
+        assert_eq!(sent, 3 * sends);
+        // 15000 copies at 20 %: 1σ of the loss fraction is 0.33 %.
+        let fraction = lost as f64 / sent as f64;
+        assert!((fraction - 0.2).abs() < 0.013, "{fraction}");
+        let mut delays = Vec::new();
+        let mut t = 0.0;
+        while t < 6.0 {
+            t += 1e-4;
+            links.deliver(t, |to, &i| {
+                assert_ne!(to, i % 4, "nothing goes back to its sender");
+                delays.push(t - i as f64 * 1e-3);
+            });
+        }
+        assert_eq!(delays.len(), sent - lost);
+        let mean = delays.iter().sum::<f64>() / delays.len() as f64;
+        let std =
+            (delays.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / delays.len() as f64).sqrt();
+        // Delivered on a 0.1 ms grid: the mean is late by half a tick.
+        assert!((mean - 0.005 - 5e-5).abs() < 1e-4, "{mean}");
+        assert!((std - 0.002).abs() < 2e-4, "{std}");
+        assert!(delays.iter().all(|d| *d >= 0.0));
+    }
+}
