@@ -211,12 +211,10 @@ fn robots_that_lose_their_tags_land_instead_of_flying_on() {
 
 #[test]
 fn the_payload_filter_is_consistent_over_seeds() {
-    // 10 seeds of the default circle: the NEES of robot 1's payload ESKF (12 dof), averaged
-    // over the seeds at each step and then over the trajectory, must lie in the two-sided
-    // 95 % band of a 10-run average. The cable EKFs are tuned to stay stable on every team
-    // (square4 is the hardest), which makes them conservative on the circle: their NEES is
-    // bounded above by the band (never overconfident). The 20-seed study is
-    // `cargo run --release --example consistency`.
+    // 10 seeds of the default circle: the NEES of robot 1's payload ESKF (12 dof) and of
+    // every cable EKF (4 dof), averaged over the seeds at each step and then over the
+    // trajectory, must lie in the two-sided 95 % band of a 10-run average. The 20-seed study
+    // is `cargo run --release --example consistency`.
     let runs = 10;
     let mut payload = 0.0;
     let mut cable = 0.0;
@@ -241,7 +239,8 @@ fn the_payload_filter_is_consistent_over_seeds() {
     let (lo, hi) = band(12);
     eprintln!("payload ESKF NEES {payload:.2} in [{lo:.2}, {hi:.2}]; cable EKF NEES {cable:.2}");
     assert!((lo..=hi).contains(&payload));
-    assert!(cable > 0.5 && cable <= band(4).1);
+    let (lo, hi) = band(4);
+    assert!((lo..=hi).contains(&cable), "{cable} outside [{lo}, {hi}]");
 }
 
 #[test]
@@ -267,11 +266,7 @@ fn the_take_off_calibration_finds_each_vio_offset() {
         let offset = agent.estimates().offset.unwrap();
         let vio = sensors.imu(&state, k).position;
         let error = (vio + offset - state.robots[k].body.position).norm();
-        eprintln!(
-            "robot {}: off by {:?}",
-            k + 1,
-            (vio + offset - state.robots[k].body.position).as_slice()
-        );
-        let _ = error;
+        eprintln!("robot {}: d_k0 off by {error:.5} m", k + 1);
+        assert!(error < 0.003, "robot {k}: {error} m");
     }
 }
