@@ -179,11 +179,11 @@ class CableEkf:
         cable_length: float,
         *,
         imu_dt: float = 0.004,
-        process_noise: float = 0.2,
-        initial_direction: float = 0.1,
-        initial_rate: float = 0.2,
-        gate: float = 0.999,
-        history: float = 0.2,
+        process_noise: float = ...,
+        initial_direction: float = ...,
+        initial_rate: float = ...,
+        gate: float = ...,
+        history: float = ...,
     ) -> CableEkf: ...
     @staticmethod
     def for_robot(config: Config, k: int) -> CableEkf: ...
@@ -237,9 +237,9 @@ class PayloadEskf:
         angular_velocity: npt.ArrayLike,
         *,
         sigmas: tuple[float, float, float, float] = ...,
-        process_acceleration: float = 0.5,
-        process_angular_acceleration: float = 1.0,
-        gate: float = 0.9999,
+        process_acceleration: float = ...,
+        process_angular_acceleration: float = ...,
+        gate: float = ...,
     ) -> PayloadEskf: ...
     @staticmethod
     def for_config(

@@ -412,7 +412,7 @@ def test_for_robot_reads_the_robot_and_the_tuning() -> None:
     manual = CableEkf(0.3, 0.6, imu_dt=1.0 / config.get("rates.imu"), process_noise=0.35,
                       initial_direction=0.15, initial_rate=0.3, gate=0.99, history=0.3)
     assert_same_run(CableEkf.for_robot(config, 1), manual)
-    # The keyword defaults are CableFilter::default().
+    # The keyword defaults are those of a scenario that leaves `estimation.cable` out.
     assert_same_run(CableEkf.for_robot(defaults_config(), 0), CableEkf(MASS, LENGTH))
     with pytest.raises(cablelift.InputError, match="robot index 3"):
         CableEkf.for_robot(config, 3)
@@ -593,9 +593,10 @@ def test_payload_velocity_update() -> None:
 
 def test_payload_gate_and_outliers() -> None:
     quantile = chi2_quantile(0.9999, 6)
+    config = defaults_config().with_overrides({"estimation.payload.gate": 0.9999})
     for eskf in (
-        PayloadEskf(0.0, X0, Q0, V_TRUE, W_TRUE),
-        PayloadEskf.for_config(defaults_config(), 0.0, X0, Q0, V_TRUE, W_TRUE),
+        PayloadEskf(0.0, X0, Q0, V_TRUE, W_TRUE, gate=0.9999),
+        PayloadEskf.for_config(config, 0.0, X0, Q0, V_TRUE, W_TRUE),
     ):
         cov = 1e-6 * np.eye(6)
         offset = np.array([1.0, -2.0, 0.5])
@@ -619,17 +620,25 @@ def test_payload_for_config_reads_the_tuning() -> None:
         "estimation.payload.process_angular_acceleration": 1.7,
         "estimation.payload.gate": 0.99,
     })
-    a = PayloadEskf.for_config(config, 0.5, X0, Q0, V_TRUE, W_TRUE, sigmas=(0.01, 0.02, 0.03, 0.04))
-    b = PayloadEskf(0.5, X0, Q0, V_TRUE, W_TRUE, sigmas=(0.01, 0.02, 0.03, 0.04),
-                    process_acceleration=0.8, process_angular_acceleration=1.7, gate=0.99)
-    results = []
-    for eskf in (a, b):
-        eskf.predict(0.6)
-        x, q = pose_at(0.1)
-        results.append((eskf.update(x + 0.01, q, 1e-6 * np.eye(6)), eskf.covariance, eskf.position))
-    assert results[0][0] == results[1][0]
-    np.testing.assert_array_equal(results[0][1], results[1][1])
-    np.testing.assert_array_equal(results[0][2], results[1][2])
+    sigmas = (0.01, 0.02, 0.03, 0.04)
+    pairs = [
+        (PayloadEskf.for_config(config, 0.5, X0, Q0, V_TRUE, W_TRUE, sigmas=sigmas),
+         PayloadEskf(0.5, X0, Q0, V_TRUE, W_TRUE, sigmas=sigmas, process_acceleration=0.8,
+                     process_angular_acceleration=1.7, gate=0.99)),
+        # The keyword defaults are those of a scenario that leaves `estimation.payload` out.
+        (PayloadEskf.for_config(defaults_config(), 0.5, X0, Q0, V_TRUE, W_TRUE),
+         PayloadEskf(0.5, X0, Q0, V_TRUE, W_TRUE)),
+    ]
+    for pair in pairs:
+        results = []
+        for eskf in pair:
+            eskf.predict(0.6)
+            x, q = pose_at(0.1)
+            outcome = eskf.update(x + np.array([0.01, 0.0, 0.0]), q, 1e-6 * np.eye(6))
+            results.append((outcome, eskf.covariance, eskf.position))
+        assert results[0][0] == results[1][0]
+        np.testing.assert_array_equal(results[0][1], results[1][1])
+        np.testing.assert_array_equal(results[0][2], results[1][2])
 
 
 def test_payload_nees_and_singular() -> None:

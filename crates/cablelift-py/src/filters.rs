@@ -279,11 +279,12 @@ impl CableEkf {
     /// A robot of `mass` (kg) on a cable of `cable_length` (m), with process steps of
     /// `imu_dt` (s). `process_noise` is the white noise on ξ̈ (1/s² per √Hz),
     /// `initial_direction` (rad) and `initial_rate` (1/s) the 1σ of the start, `gate` the
-    /// probability inside the χ² gate and `history` (s) how far back detections are fused.
-    /// It starts at time 0 with the cable hanging straight down, at rest.
+    /// probability inside the χ² gate and `history` (s) how far back detections are fused;
+    /// their defaults are those of a scenario's `estimation.cable`. It starts at time 0 with
+    /// the cable hanging straight down, at rest.
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (mass, cable_length, *, imu_dt = 0.004, process_noise = 0.2, initial_direction = 0.1, initial_rate = 0.2, gate = 0.999, history = 0.2))]
+    #[pyo3(signature = (mass, cable_length, *, imu_dt = 0.004, process_noise = CableFilter::default().process_noise, initial_direction = CableFilter::default().initial_direction, initial_rate = CableFilter::default().initial_rate, gate = CableFilter::default().gate, history = CableFilter::default().history))]
     fn new(
         py: Python<'_>,
         mass: f64,
@@ -563,10 +564,11 @@ impl PayloadEskf {
     /// The filter at time `t` (s) at the given state (`attitude_wxyz` is normalised), with 1σ
     /// `sigmas` on each axis of `[δx, δΘ, δv, δΩ]` and no bias yet. `process_acceleration`
     /// (m/s² per √Hz) and `process_angular_acceleration` (rad/s² per √Hz) are the white noise
-    /// of the motion model, `gate` the probability inside the χ² gate (6 degrees of freedom).
+    /// of the motion model, `gate` the probability inside the χ² gate (6 degrees of freedom);
+    /// their defaults are those of a scenario's `estimation.payload`.
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t, position, attitude_wxyz, velocity, angular_velocity, *, sigmas = (0.005, 0.01, 0.01, 0.02), process_acceleration = 0.5, process_angular_acceleration = 1.0, gate = 0.9999))]
+    #[pyo3(signature = (t, position, attitude_wxyz, velocity, angular_velocity, *, sigmas = (0.005, 0.01, 0.01, 0.02), process_acceleration = PayloadFilter::default().process_acceleration, process_angular_acceleration = PayloadFilter::default().process_angular_acceleration, gate = PayloadFilter::default().gate))]
     fn new(
         py: Python<'_>,
         t: f64,
