@@ -29,6 +29,7 @@ __all__ = [
     "load_config",
     "payload_pose",
     "taut_accelerations",
+    "time_agent_step",
 ]
 
 __version__: str
@@ -137,6 +138,7 @@ def distribute_wrench(
 ) -> npt.NDArray[np.float64]: ...
 
 def fly(config: Config) -> dict[str, Any]: ...
+def time_agent_step(config: Config, steps: int = 2500, repeats: int = 5) -> list[float]: ...
 
 @final
 class Camera:

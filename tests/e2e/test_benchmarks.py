@@ -39,3 +39,15 @@ def test_the_mujoco_model_has_the_team_of_the_scenario() -> None:
     assert list(model.tendon_range[:, 1]) == list(config.cable_lengths)
     total = sum(model.body_mass)
     assert total == pytest.approx(config.payload_mass + config.robot_masses.sum())
+
+
+def test_agent_step_runs_and_reports_rust_beside_numpy() -> None:
+    result = subprocess.run(
+        [sys.executable, str(BENCHMARKS / "agent_step.py"), "--steps", "100", "--repeats", "1"],
+        capture_output=True, text=True, check=True,
+    )
+    out = result.stdout
+    assert "cablelift (Rust)" in out and "NumPy" in out and "speed-up" in out
+    rust = float(out.split("cablelift (Rust):")[1].split("µs")[0])
+    numpy = float(out.split("NumPy:")[1].split("µs")[0])
+    assert 0 < rust < numpy

@@ -82,3 +82,67 @@ fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("samples", m.samples)?;
     Ok(d)
 }
+
+/// Wall time of robot 1's whole on-board step (IMU reading, the others' messages, a detection
+/// every tenth step, estimation and control) in flight, 3 s into the scenario's trajectory:
+/// seconds per step for each of `repeats` runs of `steps` steps, GIL released. The same step
+/// as `cargo bench --bench estimation`'s `agent_step`, for comparing with Python code.
+#[pyfunction]
+#[pyo3(signature = (config, steps = 2500, repeats = 5))]
+pub fn time_agent_step(
+    py: Python<'_>,
+    config: &Bound<'_, Config>,
+    steps: usize,
+    repeats: usize,
+) -> PyResult<Vec<f64>> {
+    guard(py, || {
+        use cablelift_core::agent::Message;
+        use cablelift_core::sim::{Detection, Plant};
+        use cablelift_core::world::FlightLog;
+        let scenario = config.get().scenario.clone();
+        let mut world = World::new(&scenario).py_err(py)?;
+        let window_start = scenario.phases.rest + 10.0;
+        let mut log = FlightLog::default();
+        world.run_until(window_start, &mut log).py_err(py)?;
+        let state = world.plant().state().clone();
+        let t0 = state.time;
+        let mut messages = Vec::new();
+        for agent in &world.agents()[1..] {
+            messages.push(agent.clone().control(t0, None).py_err(py)?.1);
+        }
+        let Some(detection) = world.sensors().clone().camera(&state, 0) else {
+            return Err(crate::errors::input_error(
+                py,
+                "robot 1 does not see its tag at the benchmark's instant".into(),
+            ));
+        };
+        let times = py.detach(|| -> cablelift_core::Result<Vec<f64>> {
+            let mut out = Vec::with_capacity(repeats);
+            for _ in 0..repeats {
+                let mut agent = world.agents()[0].clone();
+                let mut sensors = world.sensors().clone();
+                let mut t = t0;
+                let start = std::time::Instant::now();
+                for i in 0..steps {
+                    t += 0.004;
+                    let mut reading = sensors.imu(&state, 0);
+                    reading.stamp = t;
+                    agent.on_imu(&reading);
+                    for m in &messages {
+                        agent.on_message(&Message { stamp: t, ..*m });
+                    }
+                    if i.is_multiple_of(10) {
+                        agent.on_detection(&Detection {
+                            stamp: t,
+                            ..detection
+                        });
+                    }
+                    std::hint::black_box(agent.control(t, None)?);
+                }
+                out.push(start.elapsed().as_secs_f64() / steps as f64);
+            }
+            Ok(out)
+        });
+        times.py_err(py)
+    })
+}
