@@ -168,7 +168,12 @@ def payload_pose(
     points: npt.ArrayLike, rho: npt.ArrayLike, method: str = "svd"
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
 def attach_point_from_pixel(
-    pixel: tuple[float, float], camera: Camera, cable_length: float
+    pixel: tuple[float, float],
+    camera: Camera,
+    cable_length: float,
+    *,
+    range: float | None = None,
+    range_gate: float = 0.2,
 ) -> npt.NDArray[np.float64] | None: ...
 
 @final

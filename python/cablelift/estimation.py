@@ -46,9 +46,22 @@ def payload_pose(
     return _native.payload_pose(points, rho, method)
 
 
-def attach_point_from_pixel(pixel: npt.ArrayLike, camera: Camera, cable_length: float) -> Array | None:
+def attach_point_from_pixel(
+    pixel: npt.ArrayLike,
+    camera: Camera,
+    cable_length: float,
+    *,
+    range: float | None = None,
+    range_gate: float = 0.2,
+) -> Array | None:
     """(25)–(26): the attach point in the robot's body frame (m, (3,)) from the tag's pixel,
     or ``None`` when the pixel's ray has no point at the cable's length in front of the camera
-    (not a valid detection)."""
+    (not a valid detection).
+
+    With ``range`` (m, the camera-to-tag distance read from the tag's apparent size), the real
+    robots' check comes first: the detection is also ``None`` when that range puts the tag
+    ``range_gate`` (m) or more off the cable's length from the robot."""
     u, v = (float(x) for x in np.asarray(pixel, dtype=np.float64).reshape(2))
-    return _native.attach_point_from_pixel((u, v), camera, cable_length)
+    return _native.attach_point_from_pixel(
+        (u, v), camera, cable_length, range=range, range_gate=range_gate
+    )

@@ -67,3 +67,21 @@ def test_bad_inputs() -> None:
     # never comes that close to the centre.
     pinhole = cablelift.Camera(275.0, 275.0, 320.0, 240.0, p_body_camera=[0.2, 0, 0])
     assert attach_point_from_pixel((0.0, 0.0), pinhole, 0.05) is None
+
+
+def test_the_range_gate_refuses_tags_off_the_cable_sphere() -> None:
+    config = cablelift.load_config("circle")
+    camera = config.camera(0)
+    # A tag straight below the camera, 0.5 m along its optical axis (the body's −z).
+    pixel = (config.get("team.airframe.camera.cx"), config.get("team.airframe.camera.cy"))
+    c = np.array(config.get("team.airframe.camera.p_body_camera"))
+    on_sphere = float(np.linalg.norm(c + np.array([0.0, 0.0, -0.5])))
+    assert attach_point_from_pixel(pixel, camera, on_sphere, range=0.5) is not None
+    assert attach_point_from_pixel(pixel, camera, on_sphere + 0.19, range=0.5) is not None
+    assert attach_point_from_pixel(pixel, camera, on_sphere + 0.21, range=0.5) is None
+    assert attach_point_from_pixel(
+        pixel, camera, on_sphere + 0.21, range=0.5, range_gate=0.3) is not None
+    # Without a range, only (26) decides.
+    assert attach_point_from_pixel(pixel, camera, on_sphere + 0.21) is not None
+    with pytest.raises(cablelift.InputError, match="range_gate"):
+        attach_point_from_pixel(pixel, camera, 0.5, range=0.5, range_gate=-1.0)

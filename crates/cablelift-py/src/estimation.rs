@@ -208,11 +208,14 @@ pub fn camera_of(config: &Config, k: usize) -> Option<Camera> {
 
 /// (25)–(26): the attach point in the body frame (3,), or None for an invalid detection.
 #[pyfunction]
+#[pyo3(signature = (pixel, camera, cable_length, *, range = None, range_gate = 0.2))]
 pub fn attach_point_from_pixel<'py>(
     py: Python<'py>,
     pixel: (f64, f64),
     camera: &Bound<'py, Camera>,
     cable_length: f64,
+    range: Option<f64>,
+    range_gate: f64,
 ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
     guard(py, || {
         if !(cable_length.is_finite() && cable_length > 0.0) {
@@ -221,11 +224,28 @@ pub fn attach_point_from_pixel<'py>(
                 format!("cable_length must be positive, got {cable_length}"),
             ));
         }
-        Ok(estimation::attach_point_from_pixel(
-            &camera.get().camera,
-            [pixel.0, pixel.1],
-            cable_length,
+        if !(range_gate.is_finite() && range_gate > 0.0) {
+            return Err(input_error(
+                py,
+                format!("range_gate must be positive, got {range_gate}"),
+            ));
+        }
+        let camera = &camera.get().camera;
+        let pixel = [pixel.0, pixel.1];
+        if let Some(range) = range {
+            if !range.is_finite() {
+                return Err(input_error(
+                    py,
+                    format!("range must be finite, got {range}"),
+                ));
+            }
+            if !estimation::passes_range_gate(camera, pixel, range, cable_length, range_gate) {
+                return Ok(None);
+            }
+        }
+        Ok(
+            estimation::attach_point_from_pixel(camera, pixel, cable_length)
+                .map(|p| PyArray1::from_slice(py, p.as_slice())),
         )
-        .map(|p| PyArray1::from_slice(py, p.as_slice())))
     })
 }

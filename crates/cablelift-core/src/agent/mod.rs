@@ -36,7 +36,7 @@ use crate::control::robot::{
 use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, PayloadTarget};
 use crate::error::{Error, Result};
 use crate::estimation::{
-    attach_point_from_pixel, bearing, payload_pose, pose_covariance, rigid_velocity,
+    attach_point_from_pixel, passes_range_gate, payload_pose, pose_covariance, rigid_velocity,
     AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod, Update,
 };
 use crate::math::hat;
@@ -391,13 +391,15 @@ impl Agent {
     fn fuse_detection(&mut self, detection: &Detection) -> Update {
         let camera = &self.robot.camera;
         let length = self.robot.cable_length;
-        let Some(n) = bearing(camera, detection.pixel) else {
-            return Update::Rejected { nis: f64::NAN };
-        };
         // The real robots' check: the range read from the tag's size must put the tag on the
         // cable's sphere.
-        let seen = camera.position_body_camera + camera.rotation_body_camera * n * detection.range;
-        if (seen.norm() - length).abs() >= self.estimation.cable.range_gate {
+        if !passes_range_gate(
+            camera,
+            detection.pixel,
+            detection.range,
+            length,
+            self.estimation.cable.range_gate,
+        ) {
             return Update::Rejected { nis: f64::NAN };
         }
         let Some(p) = attach_point_from_pixel(camera, detection.pixel, length) else {

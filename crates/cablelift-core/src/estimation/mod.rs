@@ -12,4 +12,4 @@ pub use cable::{AttachMeasurement, CableEkf, CableInput};
 pub use kalman::{chi_square_quantile, Update};
 pub use payload::{PayloadEskf, PayloadState};
 pub use pose::{payload_pose, pose_covariance, rigid_velocity, PoseMethod};
-pub use tag::{attach_point_from_pixel, bearing, project};
+pub use tag::{attach_point_from_pixel, bearing, passes_range_gate, project};

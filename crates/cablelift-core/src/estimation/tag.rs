@@ -106,6 +106,23 @@ pub fn attach_point_from_pixel(
         .min_by(|p, q| p.z.total_cmp(&q.z))
 }
 
+/// The real robots' check of a detection: the tag's range from the camera, read from its
+/// apparent size (`range`, m), puts it `‖x_C^B + range · R_C^B n^C‖` from the robot, which must
+/// be within `gate` (m) of the cable's length. `false` also when the pixel has no bearing.
+#[must_use]
+pub fn passes_range_gate(
+    camera: &Camera,
+    pixel: [f64; 2],
+    range: f64,
+    cable_length: f64,
+    gate: f64,
+) -> bool {
+    bearing(camera, pixel).is_some_and(|n| {
+        let seen = camera.position_body_camera + camera.rotation_body_camera * n * range;
+        (seen.norm() - cable_length).abs() < gate
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,6 +171,21 @@ mod tests {
             let found = attach_point_from_pixel(&cam, pixel.unwrap(), 0.5).unwrap();
             prop_assert!((found - p_body).norm() < 1e-9, "{found} vs {p_body}");
         }
+    }
+
+    #[test]
+    fn the_range_gate_rejects_tags_off_the_cable_sphere() {
+        let cam = camera("fisheye");
+        // The tag straight below the camera at 0.5 m: 0.5 m (and a bit) from the robot.
+        let below = project(&cam, &Vector3::new(0.0, 0.0, 0.5)).unwrap();
+        let at = |range: f64| {
+            (cam.position_body_camera + cam.rotation_body_camera * Vector3::z() * range).norm()
+        };
+        assert!(passes_range_gate(&cam, below, 0.5, at(0.5), 0.2));
+        assert!(passes_range_gate(&cam, below, 0.5, at(0.5) + 0.19, 0.2));
+        assert!(!passes_range_gate(&cam, below, 0.5, at(0.5) + 0.21, 0.2));
+        assert!(!passes_range_gate(&cam, below, 0.25, at(0.5), 0.2));
+        assert!(!passes_range_gate(&cam, [f64::NAN, 0.0], 0.5, 0.5, 0.2));
     }
 
     #[test]
