@@ -554,12 +554,11 @@ impl Agent {
         let lost = self
             .last_detection
             .is_none_or(|(stamp, _, _)| t - stamp > TAG_TIMEOUT);
-        let before = self.mission.phase();
         if self
             .mission
             .advance(t, calibration_start, lost && oracle.is_none())
         {
-            self.on_phase(before, &own);
+            self.on_phase(&own);
         }
         if self.mission.phase() == Phase::Calibration {
             self.calibrate(&own);
@@ -654,7 +653,7 @@ impl Agent {
         }
     }
 
-    fn on_phase(&mut self, before: Phase, own: &Own) {
+    fn on_phase(&mut self, own: &Own) {
         match self.mission.phase() {
             Phase::Lift => {
                 self.payload_controller.reset();
@@ -683,7 +682,6 @@ impl Agent {
             Phase::Done => self.hold = Some(own.position),
             _ => {}
         }
-        let _ = before;
     }
 
     /// (17): d_k0 = ρ_k − x_k0 − l ξ, averaged over the calibration while the payload rests at
