@@ -3,7 +3,8 @@
     python benchmarks/agent_step.py [SCENARIO] [--steps 2500] [--repeats 5]
 
 The step is what every robot computes at 250 Hz in flight: the cable EKF's process update
-(27)–(29), every tenth step a detection fused with (30) (the camera's 25 Hz), the payload ESKF's
+(27)–(29), every tenth step a detection fused with (30) (the camera's 25 Hz; in Rust it arrives 32 ms
+after its exposure and the filter replays the 8 steps since), the payload ESKF's
 prediction with the commanded wrench, the pose of the shared attach points (18)–(20) with its
 covariance, the ESKF's pose and velocity updates, the payload controller (6)–(8), the
 allocation (9)–(10), the cable controller (11)–(16), the attitude controller (13) and the rotor

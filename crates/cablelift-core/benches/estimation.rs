@@ -29,43 +29,49 @@ fn cable(c: &mut Criterion) {
     let dt = 0.004;
     let mut ekf = CableEkf::new(0.25, 0.5, &CableFilter::default(), dt);
     let mut t = 0.0;
-    for _ in 0..100 {
+    let mut past = ekf.clone();
+    for i in 0..100 {
         t += dt;
         ekf.predict(t, &input(t));
+        if i == 91 {
+            past = ekf.clone();
+        }
     }
+    let base = ekf.clone();
     group.bench_function("predict/budget_1us", |b| {
         b.iter(|| {
             t += dt;
             ekf.predict(black_box(t), &input(t));
         })
     });
-    // A detection at the newest state, position and rate (the 6-dim (30)).
-    let base = ekf.clone();
-    let stamp = base.time();
-    let m = AttachMeasurement {
-        stamp,
-        position: input(stamp).attitude.inverse() * base.direction() * 0.5
-            + Vector3::new(1e-3, -1e-3, 0.0),
-        position_covariance: Matrix3::identity() * 1e-6,
-        rate: Some((
-            Vector3::new(0.01, 0.0, 0.0),
-            Matrix3::identity() * 1e-3,
-            Matrix3::identity() * 2e-5,
-        )),
+    // A detection of position and rate (the 6-dim (30)) 1 mm off the estimate, on time and
+    // 32 ms late (8 process steps repeated after it).
+    let detection = |f: &CableEkf| {
+        let stamp = f.time();
+        AttachMeasurement {
+            stamp,
+            position: input(stamp).attitude.inverse() * f.direction() * 0.5
+                + Vector3::new(1e-3, -1e-3, 0.0),
+            position_covariance: Matrix3::identity() * 1e-6,
+            rate: Some((
+                input(stamp).attitude.inverse() * f.direction_rate() * 0.5,
+                Matrix3::identity() * 1e-3,
+                Matrix3::identity() * 2e-5,
+            )),
+        }
     };
+    let on_time = detection(&base);
+    let late = detection(&past);
+    assert!(base.clone().update(&on_time).applied());
+    assert!(base.clone().update(&late).applied());
     group.bench_function("update/budget_1us", |b| {
         b.iter_batched_ref(
             || base.clone(),
-            |f| black_box(f.update(&m)),
+            |f| black_box(f.update(&on_time)),
             criterion::BatchSize::SmallInput,
         )
     });
-    // The same detection 32 ms late: 8 process steps repeated.
-    let late = AttachMeasurement {
-        stamp: stamp - 8.0 * dt,
-        ..m
-    };
-    group.bench_function("update_32ms_late/budget_3us", |b| {
+    group.bench_function("update_32ms_late", |b| {
         b.iter_batched_ref(
             || base.clone(),
             |f| black_box(f.update(&late)),
@@ -102,6 +108,14 @@ fn payload(c: &mut Criterion) {
     let base = eskf.clone();
     let z = *base.state();
     let offset = Vector3::new(1e-3, -2e-3, 1e-3);
+    assert!(base
+        .clone()
+        .update(&(z.position + offset), &z.attitude, &cov)
+        .applied());
+    assert!(base
+        .clone()
+        .update_velocity(&(z.velocity + offset), &z.angular_velocity, &cov)
+        .applied());
     group.bench_function("update_pose/budget_2us", |b| {
         b.iter_batched_ref(
             || base.clone(),
@@ -149,8 +163,9 @@ fn pose(c: &mut Criterion) {
 fn agent(c: &mut Criterion) {
     // Robot 1 of the default circle, 3 s into the trajectory, on its own estimates. Each step:
     // its IMU reading (cable EKF predict), the other robots' fresh messages, every tenth step
-    // a camera detection (25 Hz of 250 Hz), then the control step (payload ESKF predict, pose
-    // and velocity updates, payload and robot controllers, mixer).
+    // a camera detection exposed 32 ms before (25 Hz of 250 Hz, fused by replaying 8 steps),
+    // then the control step (payload ESKF predict, pose and velocity updates, payload and
+    // robot controllers, mixer).
     let s = load_scenario("circle").unwrap();
     let mut world = World::new(&s).unwrap();
     let mut log = FlightLog::default();
@@ -177,7 +192,8 @@ fn agent(c: &mut Criterion) {
             }
             if step.is_multiple_of(10) {
                 agent.on_detection(&cablelift_core::sim::Detection {
-                    stamp: t,
+                    // Exposed 32 ms ago: the camera's latency, as in flight.
+                    stamp: t - 0.032,
                     ..detection
                 });
             }

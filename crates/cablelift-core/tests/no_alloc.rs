@@ -148,7 +148,8 @@ fn an_agent_step_in_flight_does_not_allocate() {
         }
         if i.is_multiple_of(10) {
             agent.on_detection(&cablelift_core::sim::Detection {
-                stamp: t,
+                // Exposed 32 ms ago: the camera's latency, as in flight.
+                stamp: t - 0.032,
                 ..detection
             });
         }
@@ -168,4 +169,7 @@ fn an_agent_step_in_flight_does_not_allocate() {
         "{} allocations in 250 agent steps",
         after - before
     );
+    // The steps did the work: the late detections were fused, not refused.
+    let counts = agent.detection_counts();
+    assert!(counts.applied >= 20, "{counts:?}");
 }

@@ -84,7 +84,7 @@ fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
 }
 
 /// Wall time of robot 1's whole on-board step (IMU reading, the others' messages, a detection
-/// every tenth step, estimation and control) in flight, 3 s into the scenario's trajectory:
+/// exposed 32 ms before every tenth step, estimation and control) in flight, 3 s into the scenario's trajectory:
 /// seconds per step for each of `repeats` runs of `steps` steps, GIL released. The same step
 /// as `cargo bench --bench estimation`'s `agent_step`, for comparing with Python code.
 #[pyfunction]
@@ -133,7 +133,8 @@ pub fn time_agent_step(
                     }
                     if i.is_multiple_of(10) {
                         agent.on_detection(&Detection {
-                            stamp: t,
+                            // Exposed 32 ms ago: the camera's latency, as in flight.
+                            stamp: t - 0.032,
                             ..detection
                         });
                     }
