@@ -270,3 +270,54 @@ fn the_take_off_calibration_finds_each_vio_offset() {
         assert!(error < 0.003, "robot {k}: {error} m");
     }
 }
+
+#[test]
+fn images_mode_hands_out_exposures_and_flies_on_what_comes_back() {
+    // A stand-in for the renderer and detector: the exact projection of the tag's centre and
+    // its exact range. The flight must go as in `pixels` mode (which adds 0.5 px of noise).
+    use cablelift_core::estimation::project;
+    let s = scenario("circle", &[("measurement", "\"images\"")]);
+    let mut world = World::new(&s).unwrap();
+    assert!(world.run().is_err(), "run() refuses images mode");
+    let mut log = cablelift_core::world::FlightLog::default();
+    let mut instants = 0;
+    loop {
+        let exposures = world.next_exposures(&mut log).unwrap();
+        if exposures.is_empty() {
+            break;
+        }
+        instants += 1;
+        assert_eq!(exposures.len(), 3);
+        for e in exposures {
+            let camera = &s.team.robots[e.robot].camera;
+            let body = &e.robot_state;
+            let tag = e.payload_state.position
+                + e.payload_state.orientation * s.team.robots[e.robot].attach_point;
+            let in_body = body.orientation.inverse() * (tag - body.position);
+            let in_camera =
+                camera.rotation_body_camera.inverse() * (in_body - camera.position_body_camera);
+            let found = project(camera, &in_camera).map(|pixel| (pixel, in_camera.norm()));
+            world.deliver(e.robot, e.time, found).unwrap();
+        }
+    }
+    assert!(world.done());
+    let m = log.metrics();
+    let pixels = fly(&load_scenario("circle").unwrap()).0;
+    eprintln!(
+        "images mode ({instants} camera instants): tracking x RMSE {:.4} (pixels {:.4}), pose x \
+         RMSE {:.4} (pixels {:.4})",
+        m.tracking[0].rmse,
+        pixels.tracking[0].rmse,
+        m.pose_estimation[0].rmse,
+        pixels.pose_estimation[0].rmse
+    );
+    assert!(instants > 500);
+    for a in 0..6 {
+        assert!(
+            m.tracking[a].rmse <= 1.2 * pixels.tracking[a].rmse + 1e-3,
+            "axis {a}"
+        );
+    }
+    assert!(world.deliver(7, 0.0, None).is_err());
+    assert!(world.deliver(0, 0.0, Some(([f64::NAN, 1.0], 0.5))).is_err());
+}

@@ -23,9 +23,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::agent::{Agent, AgentOptions, Message, Oracle};
 use crate::control::robot::CableState;
+use crate::dynamics::BodyState;
 use crate::error::{Error, Result};
 use crate::estimation::PayloadState;
-use crate::model::{Scenario, StateSource};
+use crate::model::{Measurement, Scenario, StateSource};
 use crate::sim::{AnalyticPlant, Detection, Links, Plant, Sensors};
 
 /// One row per control step.
@@ -137,6 +138,18 @@ impl FlightLog {
     }
 }
 
+/// A camera instant in `images` mode: what robot `robot`'s camera sees is up to the caller,
+/// who renders the image, finds the tag and hands the result to [`World::deliver`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Exposure {
+    pub robot: usize,
+    /// True time of the exposure, s.
+    pub time: f64,
+    /// The robot's and the payload's true state at the exposure.
+    pub robot_state: BodyState,
+    pub payload_state: BodyState,
+}
+
 /// Plant, sensors, network and one agent per robot.
 pub struct World {
     scenario: Scenario,
@@ -153,6 +166,8 @@ pub struct World {
     camera_steps: u64,
     tick_steps: u64,
     step: u64,
+    /// In `images` mode, the camera instants not yet handed out.
+    exposures: Vec<Exposure>,
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -212,6 +227,7 @@ impl World {
             control_steps,
             camera_steps,
             step: 0,
+            exposures: Vec::with_capacity(n),
             scenario: scenario.clone(),
             plant,
         })
@@ -266,17 +282,86 @@ impl World {
         self.agents[0].phase()
     }
 
-    /// Flies every phase and returns the log (one row per control step).
-    pub fn run(&mut self) -> Result<FlightLog> {
-        let mut log = FlightLog::default();
+    /// Whether every robot has landed and finished.
+    #[must_use]
+    pub fn done(&self) -> bool {
+        self.agents.iter().all(|a| a.phase() == Phase::Done)
+    }
+
+    /// In `images` mode: flies on to the next camera instant and returns its exposures, one
+    /// per robot (empty once the flight is done). Each must be answered with
+    /// [`World::deliver`] before the flight goes on; a robot's detection then reaches its
+    /// agent after the camera's processing latency.
+    pub fn next_exposures(&mut self, log: &mut FlightLog) -> Result<Vec<Exposure>> {
+        if self.scenario.measurement != Measurement::Images {
+            return Err(Error::InvalidInput(
+                "exposures are handed out in measurement = \"images\" mode only".into(),
+            ));
+        }
+        while self.exposures.is_empty() && !self.done() {
+            self.check_time_limit()?;
+            self.tick(log)?;
+        }
+        Ok(std::mem::take(&mut self.exposures))
+    }
+
+    /// In `images` mode: what robot `robot`'s tag detector found in its image of the exposure
+    /// at true time `time` (s): the tag centre's pixel and its range from the camera (m, from
+    /// its apparent size), or `None` for no detection.
+    pub fn deliver(
+        &mut self,
+        robot: usize,
+        time: f64,
+        found: Option<([f64; 2], f64)>,
+    ) -> Result<()> {
+        if robot >= self.agents.len() {
+            return Err(Error::InvalidInput(format!(
+                "no robot {robot} in a team of {}",
+                self.agents.len()
+            )));
+        }
+        let Some((pixel, range)) = found else {
+            return Ok(());
+        };
+        if !(pixel.iter().all(|v| v.is_finite()) && range.is_finite() && range > 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "a detection needs a finite pixel and a positive range, got {pixel:?} at {range} m"
+            )));
+        }
+        let latency = self.scenario.team.robots[robot].camera.latency;
+        let detection = Detection {
+            stamp: self.sensors.local_time(robot, time),
+            pixel,
+            range,
+        };
+        self.detections.push((time + latency, robot, detection));
+        Ok(())
+    }
+
+    fn check_time_limit(&self) -> Result<()> {
         let limit = 600.0; // s: a flight that never lands is stopped and reported
-        while !self.agents.iter().all(|a| a.phase() == Phase::Done) {
-            if self.plant.state().time > limit {
-                return Err(Error::InvalidInput(format!(
-                    "the flight did not finish within {limit} s (robot 1 stuck in {:?})",
-                    self.phase()
-                )));
-            }
+        if self.plant.state().time > limit {
+            return Err(Error::InvalidInput(format!(
+                "the flight did not finish within {limit} s (robot 1 stuck in {:?})",
+                self.phase()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Flies every phase and returns the log (one row per control step). In `images` mode the
+    /// caller flies with [`World::next_exposures`] and [`World::deliver`] instead.
+    pub fn run(&mut self) -> Result<FlightLog> {
+        if self.scenario.measurement == Measurement::Images {
+            return Err(Error::InvalidInput(
+                "measurement = \"images\" needs images: fly it with next_exposures and deliver \
+                 (in Python, cablelift.fly renders and detects them)"
+                    .into(),
+            ));
+        }
+        let mut log = FlightLog::default();
+        while !self.done() {
+            self.check_time_limit()?;
             self.tick(&mut log)?;
         }
         Ok(log)
@@ -285,6 +370,11 @@ impl World {
     /// Flies until the plant's time reaches `t` (s) or the flight ends, appending to `log`:
     /// for inspecting a flight midway (the agents, the plant) and going on.
     pub fn run_until(&mut self, t: f64, log: &mut FlightLog) -> Result<()> {
+        if self.scenario.measurement == Measurement::Images {
+            return Err(Error::InvalidInput(
+                "measurement = \"images\": fly with next_exposures and deliver".into(),
+            ));
+        }
         while self.plant.state().time < t && !self.agents.iter().all(|a| a.phase() == Phase::Done) {
             self.tick(log)?;
         }
@@ -308,10 +398,21 @@ impl World {
             }
         }
         if self.step.is_multiple_of(self.camera_steps) {
+            let state = self.plant.state();
             for k in 0..n {
-                if let Some(d) = self.sensors.camera(self.plant.state(), k) {
-                    let latency = self.scenario.team.robots[k].camera.latency;
-                    self.detections.push((t + latency, k, d));
+                match self.scenario.measurement {
+                    Measurement::Pixels => {
+                        if let Some(d) = self.sensors.camera(state, k) {
+                            let latency = self.scenario.team.robots[k].camera.latency;
+                            self.detections.push((t + latency, k, d));
+                        }
+                    }
+                    Measurement::Images => self.exposures.push(Exposure {
+                        robot: k,
+                        time: t,
+                        robot_state: state.robots[k].body.clone(),
+                        payload_state: state.payload.clone(),
+                    }),
                 }
             }
         }
