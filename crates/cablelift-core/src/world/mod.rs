@@ -140,7 +140,7 @@ impl FlightLog {
 
 /// A camera instant in `images` mode: what robot `robot`'s camera sees is up to the caller,
 /// who renders the image, finds the tag and hands the result to [`World::deliver`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Exposure {
     pub robot: usize,
     /// True time of the exposure, s.
@@ -410,8 +410,8 @@ impl World {
                     Measurement::Images => self.exposures.push(Exposure {
                         robot: k,
                         time: t,
-                        robot_state: state.robots[k].body.clone(),
-                        payload_state: state.payload.clone(),
+                        robot_state: state.robots[k].body,
+                        payload_state: state.payload,
                     }),
                 }
             }
