@@ -1,0 +1,264 @@
+"""The tag camera's model in NumPy, the same as the Rust core's (``estimation::tag``).
+
+A pixel ``(u, v)`` and the normalised image point ``(x, y) = ((u - cx) / fx, (v - cy) / fy)``
+are related to a point ``p`` of the camera frame (z along the optical axis) by
+
+* the pinhole ``(x, y) = (p_x / p_z, p_y / p_z)``, defined for ``p_z > 0``;
+* OpenCV's equidistant fisheye: with ``θ`` the angle of ``p`` from the optical axis,
+  ``θ_d = θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸)`` and ``(x, y) = θ_d (p_x, p_y) / |p_xy|``,
+  defined for ``θ < 90°``.
+
+:class:`cablelift.Camera` (the native class) does not expose its intrinsics, so the vision
+code works with :class:`CameraModel`, built from a scenario with :meth:`CameraModel.from_config`
+and turned into the native class with :meth:`CameraModel.to_native`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from .. import _native
+
+__all__ = [
+    "CameraModel",
+    "bearings",
+    "camera_pose_in_world",
+    "check_position",
+    "check_rotation",
+    "project_points",
+]
+
+F64 = npt.NDArray[np.float64]
+Lens = Literal["pinhole", "fisheye"]
+
+#: Newton steps of the fisheye inversion; from θ = θ_d they converge to machine precision for
+#: the distortions of real lenses well within this.
+NEWTON_STEPS = 10
+
+
+def _vector3(value: npt.ArrayLike, name: str) -> F64:
+    v = np.asarray(value, dtype=np.float64)
+    if v.shape != (3,):
+        raise _native.InputError(f"{name} has shape {v.shape}, expected (3,)")
+    if not np.all(np.isfinite(v)):
+        raise _native.InputError(f"{name} must be finite, got {v.tolist()}")
+    return v
+
+
+def check_position(value: npt.ArrayLike, name: str) -> F64:
+    """``value`` as a finite (3,) float64 array; :class:`cablelift.InputError` otherwise."""
+    return _vector3(value, name)
+
+
+def check_rotation(value: npt.ArrayLike, name: str, tol: float = 1e-6) -> F64:
+    """``value`` as a (3, 3) rotation matrix; :class:`cablelift.InputError` unless it is one
+    (finite, orthonormal within ``tol``, determinant +1)."""
+    r = np.asarray(value, dtype=np.float64)
+    if r.shape != (3, 3):
+        raise _native.InputError(f"{name} has shape {r.shape}, expected (3, 3)")
+    if not np.all(np.isfinite(r)):
+        raise _native.InputError(f"{name} must be finite")
+    err = float(np.max(np.abs(r.T @ r - np.eye(3))))
+    if err > tol or np.linalg.det(r) <= 0.0:
+        raise _native.InputError(
+            f"{name} is not a rotation matrix (|RᵀR - I| = {err:.3g}, det = {np.linalg.det(r):.3g})"
+        )
+    return r
+
+
+@dataclass(frozen=True, eq=False)
+class CameraModel:
+    """A robot's tag camera: intrinsics (px), lens, image size and pose in the body frame.
+
+    ``R_body_camera`` is R_C^B (camera to body) and ``p_body_camera`` is x_C^B (m), as in
+    the scenario's ``team.airframe.camera``.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    lens: Lens = "pinhole"
+    distortion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    width: int = 640
+    height: int = 480
+    R_body_camera: F64 = field(default_factory=lambda: np.eye(3))
+    p_body_camera: F64 = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        if self.lens not in ("pinhole", "fisheye"):
+            raise _native.InputError(f'lens must be "pinhole" or "fisheye", got {self.lens!r}')
+        for name in ("fx", "fy"):
+            f = getattr(self, name)
+            if not (math.isfinite(f) and f > 0.0):
+                raise _native.InputError(f"{name} must be positive and finite (px), got {f}")
+        for name in ("cx", "cy"):
+            if not math.isfinite(getattr(self, name)):
+                raise _native.InputError(f"{name} must be finite (px)")
+        if len(self.distortion) != 4 or not all(math.isfinite(k) for k in self.distortion):
+            raise _native.InputError("distortion must be 4 finite numbers k1…k4")
+        if self.width < 1 or self.height < 1:
+            raise _native.InputError(f"image size must be positive, got {self.width}×{self.height}")
+        r = check_rotation(self.R_body_camera, "R_body_camera")
+        p = check_position(self.p_body_camera, "p_body_camera")
+        r.setflags(write=False)
+        p.setflags(write=False)
+        object.__setattr__(self, "R_body_camera", r)
+        object.__setattr__(self, "p_body_camera", p)
+        object.__setattr__(self, "distortion", tuple(float(k) for k in self.distortion))
+
+    @classmethod
+    def from_dict(cls, spec: dict[str, Any]) -> CameraModel:
+        """From a camera table as in the scenario (``config.get("team.airframe.camera")``)."""
+        d = spec.get("distortion", (0.0, 0.0, 0.0, 0.0))
+        return cls(
+            fx=float(spec["fx"]),
+            fy=float(spec["fy"]),
+            cx=float(spec["cx"]),
+            cy=float(spec["cy"]),
+            lens=spec.get("lens", "pinhole"),
+            distortion=(float(d[0]), float(d[1]), float(d[2]), float(d[3])),
+            width=int(spec.get("width", 640)),
+            height=int(spec.get("height", 480)),
+            R_body_camera=np.asarray(spec.get("R_body_camera", np.eye(3)), dtype=np.float64),
+            p_body_camera=np.asarray(spec.get("p_body_camera", np.zeros(3)), dtype=np.float64),
+        )
+
+    @classmethod
+    def from_config(cls, config: _native.Config, k: int) -> CameraModel:
+        """Robot ``k``'s camera: its own ``team.robots[k].camera`` if the scenario gives one,
+        else the airframe's."""
+        if not 0 <= k < config.robots:
+            raise _native.InputError(f"robot index {k} out of range (the team has {config.robots})")
+        try:
+            spec = config.get(f"team.robots[{k}].camera")
+        except _native.InputError:
+            spec = config.get("team.airframe.camera")
+        return cls.from_dict(spec)
+
+    def to_native(self) -> _native.Camera:
+        """The same camera as the native :class:`cablelift.Camera`."""
+        return _native.Camera(
+            self.fx,
+            self.fy,
+            self.cx,
+            self.cy,
+            lens=self.lens,
+            distortion=self.distortion,
+            R_body_camera=self.R_body_camera,
+            p_body_camera=self.p_body_camera,
+        )
+
+    @property
+    def K(self) -> F64:
+        """The intrinsic matrix, (3, 3)."""
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """The image's ``(height, width)``."""
+        return (self.height, self.width)
+
+    def key(self) -> tuple[Any, ...]:
+        """The parameters that fix the camera's rays (a hashable cache key)."""
+        return (self.fx, self.fy, self.cx, self.cy, self.lens, self.distortion, self.width, self.height)
+
+
+def project_points(camera: CameraModel, points_camera: npt.ArrayLike) -> F64:
+    """Pixels (N, 2) of points (N, 3) given in the camera frame (m).
+
+    A row is NaN for a point behind the camera (pinhole), at 90° or more from the optical axis
+    (fisheye), or not finite. Points outside the image keep their pixel coordinates (the Rust
+    ``project`` also rejects those; compare with ``0 <= u < width``, ``0 <= v < height``).
+    """
+    p = np.asarray(points_camera, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise _native.InputError(f"points_camera has shape {p.shape}, expected (N, 3)")
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if camera.lens == "pinhole":
+            valid = z > 0.0
+            xn = x / z
+            yn = y / z
+        else:
+            r = np.hypot(x, y)
+            theta = np.arctan2(r, z)
+            valid = theta < 0.5 * np.pi
+            k1, k2, k3, k4 = camera.distortion
+            t2 = theta * theta
+            d = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))))
+            scale = np.where(r < 1e-15, 0.0, d / np.where(r < 1e-15, 1.0, r))
+            xn = x * scale
+            yn = y * scale
+    out = np.empty((p.shape[0], 2))
+    out[:, 0] = camera.fx * xn + camera.cx
+    out[:, 1] = camera.fy * yn + camera.cy
+    out[~(valid & np.all(np.isfinite(out), axis=1))] = np.nan
+    return out
+
+
+def bearings(camera: CameraModel, pixels: npt.ArrayLike) -> F64:
+    """Unit bearings (N, 3) in the camera frame of pixels (N, 2): the inverse of
+    :func:`project_points` (for the fisheye, θ from θ_d by Newton's method). NaN rows for
+    pixels that are not finite or whose angle would reach 90°."""
+    uv = np.asarray(pixels, dtype=np.float64)
+    if uv.ndim != 2 or uv.shape[1] != 2:
+        raise _native.InputError(f"pixels has shape {uv.shape}, expected (N, 2)")
+    x = (uv[:, 0] - camera.cx) / camera.fx
+    y = (uv[:, 1] - camera.cy) / camera.fy
+    out = np.empty((uv.shape[0], 3))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if camera.lens == "pinhole":
+            n = np.sqrt(x * x + y * y + 1.0)
+            out[:, 0] = x / n
+            out[:, 1] = y / n
+            out[:, 2] = 1.0 / n
+            valid = np.isfinite(n)
+        else:
+            r = np.hypot(x, y)
+            theta = _invert_distortion(r, camera.distortion)
+            valid = np.isfinite(theta) & (theta >= 0.0) & (theta < 0.5 * np.pi)
+            small = r < 1e-12
+            s = np.where(small, 1.0, np.sin(theta) / np.where(small, 1.0, r))
+            out[:, 0] = np.where(small, 0.0, x * s)
+            out[:, 1] = np.where(small, 0.0, y * s)
+            out[:, 2] = np.where(small, 1.0, np.cos(theta))
+    out[~valid] = np.nan
+    return out
+
+
+def _invert_distortion(r: F64, distortion: tuple[float, float, float, float]) -> F64:
+    """θ with θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸) = r, elementwise (Newton from θ = r)."""
+    k1, k2, k3, k4 = distortion
+    theta = r.copy()
+    if k1 == k2 == k3 == k4 == 0.0:
+        return theta
+    for _ in range(NEWTON_STEPS):
+        t2 = theta * theta
+        f = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))) - r
+        df = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)))
+        theta = theta - f / df
+    # Where Newton did not converge, the distortion has no inverse there: no bearing.
+    t2 = theta * theta
+    residual = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))) - r
+    bad = ~(np.abs(residual) <= 1e-9 * np.maximum(1.0, r))
+    theta[bad] = np.nan
+    return theta
+
+
+def camera_pose_in_world(
+    camera: CameraModel, robot_position: npt.ArrayLike, robot_R: npt.ArrayLike
+) -> tuple[F64, F64]:
+    """``(R_world_camera, p_world_camera)`` of a robot's camera: ``R_WB R_C^B`` and
+    ``p_WB + R_WB x_C^B``, with ``robot_R`` (R_WB, body to world) and ``robot_position`` (m).
+
+    A point ``q`` of the world is ``R_world_camera.T @ (q - p_world_camera)`` in the camera
+    frame."""
+    p = check_position(robot_position, "robot_position")
+    r = check_rotation(robot_R, "robot_R")
+    return r @ camera.R_body_camera, p + r @ camera.p_body_camera
