@@ -13,6 +13,7 @@ __all__ = [
     "Camera",
     "Config",
     "ConfigError",
+    "Flight",
     "InputError",
     "InternalError",
     "ModelError",
@@ -139,6 +140,23 @@ def distribute_wrench(
 
 def fly(config: Config) -> dict[str, Any]: ...
 def time_agent_step(config: Config, steps: int = 2500, repeats: int = 5) -> list[float]: ...
+
+@final
+class Flight:
+    """A flight in ``images`` mode, driven at its camera instants."""
+
+    def __new__(cls, config: Config) -> Flight: ...
+    def next_exposures(self) -> list[dict[str, Any]]: ...
+    def deliver(
+        self,
+        robot: int,
+        time: float,
+        pixel: tuple[float, float] | None,
+        range: float | None = None,
+    ) -> None: ...
+    @property
+    def done(self) -> bool: ...
+    def summary(self) -> dict[str, Any]: ...
 
 @final
 class Camera:

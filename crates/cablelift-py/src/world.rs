@@ -1,10 +1,12 @@
-//! `fly`: a whole flight in Rust, GIL released, its summary and the paper's statistics.
+//! `fly`: a whole flight in Rust, GIL released, its summary and the paper's statistics;
+//! `Flight`: the same flight driven from Python at its camera instants (`images` mode).
 
-use cablelift_core::world::{Metrics, Stats, World};
+use cablelift_core::world::{FlightLog, Metrics, Stats, World};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::config::Config;
+use crate::convert::{matrix3, vector3};
 use crate::errors::{guard, IntoPyResult};
 
 /// Flies the scenario's whole flight and returns its summary (native part of `cablelift.fly`).
@@ -15,22 +17,120 @@ pub fn fly<'py>(py: Python<'py>, config: &Bound<'py, Config>) -> PyResult<Bound<
         let mut world = World::new(&scenario).py_err(py)?;
         let start = std::time::Instant::now();
         let log = py.detach(|| world.run()).py_err(py)?;
-        let wall = start.elapsed().as_secs_f64();
-        let s = log.summary();
-        let d = PyDict::new(py);
-        d.set_item("rmse", s.rmse.to_vec())?;
-        d.set_item("saturated_fraction", s.saturated_fraction)?;
-        d.set_item("all_taut", s.all_taut)?;
-        d.set_item("min_robot_distance", s.min_robot_distance)?;
-        d.set_item("min_gear_clearance", s.min_gear_clearance)?;
-        d.set_item("max_cable_angle", s.max_cable_angle)?;
-        d.set_item("window", (s.window.0, s.window.1))?;
-        d.set_item("last_phase", format!("{:?}", s.last_phase).to_lowercase())?;
-        d.set_item("simulated_s", log.time.last().copied().unwrap_or(0.0))?;
-        d.set_item("wall_s", wall)?;
-        d.set_item("metrics", metrics(py, &log.metrics())?)?;
-        Ok(d)
+        summary(py, &log, start.elapsed().as_secs_f64())
     })
+}
+
+/// The summary of a flown log, `wall` s after it started.
+fn summary<'py>(py: Python<'py>, log: &FlightLog, wall: f64) -> PyResult<Bound<'py, PyDict>> {
+    let s = log.summary();
+    let d = PyDict::new(py);
+    d.set_item("rmse", s.rmse.to_vec())?;
+    d.set_item("saturated_fraction", s.saturated_fraction)?;
+    d.set_item("all_taut", s.all_taut)?;
+    d.set_item("min_robot_distance", s.min_robot_distance)?;
+    d.set_item("min_gear_clearance", s.min_gear_clearance)?;
+    d.set_item("max_cable_angle", s.max_cable_angle)?;
+    d.set_item("window", (s.window.0, s.window.1))?;
+    d.set_item("last_phase", format!("{:?}", s.last_phase).to_lowercase())?;
+    d.set_item("simulated_s", log.time.last().copied().unwrap_or(0.0))?;
+    d.set_item("wall_s", wall)?;
+    d.set_item("metrics", metrics(py, &log.metrics())?)?;
+    Ok(d)
+}
+
+/// A flight in `images` mode, driven from Python: at every camera instant `next_exposures`
+/// returns what each camera needs to be rendered, `deliver` takes each detection back.
+#[pyclass(module = "cablelift._native", name = "Flight")]
+pub struct Flight {
+    world: World,
+    log: FlightLog,
+    start: std::time::Instant,
+}
+
+#[pymethods]
+impl Flight {
+    #[new]
+    fn new(py: Python<'_>, config: &Bound<'_, Config>) -> PyResult<Self> {
+        guard(py, || {
+            let scenario = config.get().scenario.clone();
+            Ok(Self {
+                world: World::new(&scenario).py_err(py)?,
+                log: FlightLog::default(),
+                start: std::time::Instant::now(),
+            })
+        })
+    }
+
+    /// Flies on to the next camera instant: one dict per robot with `robot`, `time` (s) and
+    /// the true `robot_position`, `robot_R`, `robot_velocity`, `robot_angular_velocity` (body),
+    /// `payload_position`, `payload_R`, `payload_velocity`, `payload_angular_velocity` (body);
+    /// empty once the flight is over.
+    fn next_exposures<'py>(&mut self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        guard(py, || {
+            let (world, log) = (&mut self.world, &mut self.log);
+            let exposures = py.detach(|| world.next_exposures(log)).py_err(py)?;
+            let mut out = Vec::with_capacity(exposures.len());
+            for e in exposures {
+                let d = PyDict::new(py);
+                d.set_item("robot", e.robot)?;
+                d.set_item("time", e.time)?;
+                for (name, body) in [("robot", &e.robot_state), ("payload", &e.payload_state)] {
+                    d.set_item(format!("{name}_position"), vector3(py, &body.position))?;
+                    d.set_item(
+                        format!("{name}_R"),
+                        matrix3(py, body.orientation.to_rotation_matrix().matrix())?,
+                    )?;
+                    d.set_item(format!("{name}_velocity"), vector3(py, &body.velocity))?;
+                    d.set_item(
+                        format!("{name}_angular_velocity"),
+                        vector3(py, &body.angular_velocity),
+                    )?;
+                }
+                out.push(d);
+            }
+            Ok(out)
+        })
+    }
+
+    /// What robot `robot`'s detector found in its image of the exposure at `time`: the tag
+    /// centre `pixel` (u, v) and its `range` from the camera (m), or `pixel=None`.
+    #[pyo3(signature = (robot, time, pixel, range = None))]
+    fn deliver(
+        &mut self,
+        py: Python<'_>,
+        robot: usize,
+        time: f64,
+        pixel: Option<(f64, f64)>,
+        range: Option<f64>,
+    ) -> PyResult<()> {
+        guard(py, || {
+            let found = match (pixel, range) {
+                (Some((u, v)), Some(r)) => Some(([u, v], r)),
+                (None, _) => None,
+                (Some(_), None) => {
+                    return Err(crate::errors::input_error(
+                        py,
+                        "a detection needs its range (from the tag's apparent size)".into(),
+                    ))
+                }
+            };
+            self.world.deliver(robot, time, found).py_err(py)
+        })
+    }
+
+    /// Whether every robot has landed.
+    #[getter]
+    fn done(&self) -> bool {
+        self.world.done()
+    }
+
+    /// The flight's summary, as `fly` returns it (the flight need not be over).
+    fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || {
+            summary(py, &self.log, self.start.elapsed().as_secs_f64())
+        })
+    }
 }
 
 fn stats<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
