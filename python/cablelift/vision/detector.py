@@ -1,0 +1,443 @@
+"""Roundel (WhyCon-style) tag detector: a black ring with a white inner disc on a white margin.
+
+Pipeline, all on OpenCV primitives and whole-array NumPy operations:
+
+1. Segmentation. The full frame is thresholded with ``cv2.adaptiveThreshold`` (local mean over
+   a block wide enough to cover the thickest ring allowed by ``max_outer_px``); a search window
+   around a predicted position is thresholded with Otsu's method, the window being local enough
+   for one global threshold.
+2. Candidates. ``cv2.findContours(RETR_CCOMP)`` gives the dark regions and their holes. A ring is
+   a dark region with exactly one hole of significant area (specks of noise are ignored) that
+   does not touch the border of the searched region.
+3. Geometry tests on ellipses fitted to both contours (``cv2.fitEllipse``): outer size within
+   ``[min_outer_px, max_outer_px]``, aspect ratio no lower than ``min_aspect``, roundness
+   (contour area over fitted-ellipse area), concentricity of the two ellipses, and similar
+   aspect ratios of the two (under perspective both projections of concentric circles have the
+   same shape to first order).
+4. Photometry. The white level ``W`` is the median of a margin annulus just outside the outer
+   edge, the dark level ``B`` a low percentile of the ring pixels, the inner level the median of
+   the core of the inner disc. Ring and disc must differ from each other and the ring from the
+   margin by ``min_contrast`` grey levels.
+5. Sub-pixel refinement by grey-level moments. With ``d = (W - I) / (W - B)`` the ink fraction
+   of each pixel, the filled outer ellipse is ``d`` outside a mask ``H`` that reaches from the
+   inner disc to the middle of the ring, and 1 inside ``H``; the filled inner ellipse is
+   ``1 - d`` inside ``H``. Their zeroth and first moments give the two ellipse centres
+   ``c_o``, ``c_i`` and areas ``A_o``, ``A_i`` without any dependence on the threshold; the
+   area ratio ``sqrt(A_i / A_o)`` is the test against ``inner_diameter / outer_diameter``.
+   Blur preserves centroids, so the refined centres are unbiased by the optics' blur as long as
+   the margin is uniform.
+6. Perspective. A circle of radius ``r`` on a plane seen in perspective projects to an ellipse
+   whose centre is displaced from the projection of the circle's centre by ``k r**2`` to first
+   order in ``r / Z`` (``k`` depends on the plane's tilt and distance, not on ``r``). With two
+   concentric circles, ``c_o = c + k r_o**2`` and ``c_i = c + k r_i**2`` give
+   ``c = c_o + (c_i - c_o) * r_o**2 / (r_o**2 - r_i**2)`` (with the physical radii). With
+   ``correct_perspective=True`` that estimate is returned; otherwise the centre is the outer
+   ellipse's centre ``c_o``. The correction amplifies the noise of ``c_i - c_o`` by
+   ``r_o**2 / (r_o**2 - r_i**2)`` (1.36 for the default tag), and it assumes a pinhole image:
+   on a fisheye image it must be applied after undistortion to be exact.
+
+Coordinates follow OpenCV: the centre of pixel ``(row v, column u)`` is at ``(u, v)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from cablelift._native import InputError
+
+if TYPE_CHECKING:
+    from cv2.typing import MatLike
+
+__all__ = ["Detection", "RoundelDetector"]
+
+FloatArray = npt.NDArray[np.float32]
+GrayImage = npt.NDArray[np.uint8]
+
+# Side of the search window, px, when the tag's size is not known yet.
+_DEFAULT_WINDOW_PX = 80.0
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detected roundel.
+
+    ``center`` is ``(u, v)`` in pixels, sub-pixel; ``quality`` in ``(0, 1]`` says how well the
+    blob matches a roundel (1 for a perfect match); ``outer_axes`` and ``inner_axes`` are the
+    semi-axes ``(major, minor)`` in pixels of the ellipses fitted to the outer and inner edges.
+    """
+
+    center: tuple[float, float]
+    quality: float
+    outer_axes: tuple[float, float]
+    inner_axes: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class _Ellipse:
+    cx: float
+    cy: float
+    a: float  # semi-axis along the direction `angle`, px
+    b: float  # the other semi-axis, px
+    angle: float  # radians
+
+    @staticmethod
+    def fit(points: MatLike) -> _Ellipse:
+        (cx, cy), (w, h), ang = cv2.fitEllipse(points)
+        return _Ellipse(float(cx), float(cy), 0.5 * float(w), 0.5 * float(h), math.radians(ang))
+
+    @property
+    def major(self) -> float:
+        return max(self.a, self.b)
+
+    @property
+    def minor(self) -> float:
+        return min(self.a, self.b)
+
+    @property
+    def area(self) -> float:
+        return math.pi * self.a * self.b
+
+    def rho2(self, dx: FloatArray, dy: FloatArray) -> FloatArray:
+        """Squared normalised radius (1 on the ellipse) at offsets ``dx`` (row), ``dy`` (column)
+        from the ellipse's centre."""
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        ia2, ib2 = 1.0 / (self.a * self.a), 1.0 / (self.b * self.b)
+        qa = c * c * ia2 + s * s * ib2
+        qb = 2.0 * c * s * (ia2 - ib2)
+        qc = s * s * ia2 + c * c * ib2
+        out: FloatArray = (qa * dx * dx + qb * dx * dy + qc * dy * dy).astype(np.float32)
+        return out
+
+
+class RoundelDetector:
+    """Detects one roundel tag (black ring, white inner disc, white margin) in a grey image.
+
+    Parameters
+    ----------
+    outer_diameter, inner_diameter:
+        Physical diameters of the ring's outer edge and of the white inner disc, m. Only their
+        ratio matters for detection; both are used by the perspective correction.
+    min_outer_px, max_outer_px:
+        Range of the outer diameter (major axis) in pixels.
+    window:
+        Side of the tracking search window as a multiple of the expected outer diameter.
+    min_aspect:
+        Lowest minor/major axis ratio accepted (cos 60° by default, for tilts well past 40°).
+    ratio_tolerance:
+        Relative tolerance on the measured diameter ratio against ``inner/outer``.
+    min_roundness:
+        Lowest contour-area / fitted-ellipse-area ratio (either way round) of the outer edge.
+    max_offset:
+        Largest distance between the two ellipses' centres as a fraction of the outer
+        semi-major axis (plus half a pixel for quantisation).
+    min_contrast:
+        Least grey-level difference between ring and inner disc and between ring and margin.
+    adaptive_offset:
+        Offset ``C`` of the adaptive threshold: a pixel is dark when it is darker than the local
+        mean by more than this.
+    correct_perspective:
+        Return the first-order perspective-corrected centre (see the module docstring) instead
+        of the outer ellipse's centre.
+
+    ``detect`` remembers the last detection's outer diameter to size its tracking window.
+    """
+
+    def __init__(
+        self,
+        outer_diameter: float = 0.068,
+        inner_diameter: float = 0.035,
+        *,
+        min_outer_px: float = 8.0,
+        max_outer_px: float = 250.0,
+        window: float = 3.0,
+        min_aspect: float = 0.5,
+        ratio_tolerance: float = 0.2,
+        min_roundness: float = 0.85,
+        max_offset: float = 0.15,
+        min_contrast: float = 20.0,
+        adaptive_offset: float = 8.0,
+        correct_perspective: bool = False,
+    ) -> None:
+        if not (math.isfinite(outer_diameter) and math.isfinite(inner_diameter)):
+            raise InputError("roundel diameters must be finite")
+        if not 0.0 < inner_diameter < outer_diameter:
+            raise InputError(
+                f"need 0 < inner_diameter < outer_diameter, got {inner_diameter} and {outer_diameter}"
+            )
+        if not 5.0 <= min_outer_px < max_outer_px:
+            raise InputError(
+                f"need 5 <= min_outer_px < max_outer_px, got {min_outer_px} and {max_outer_px}"
+            )
+        if not window >= 1.5:
+            raise InputError(f"window must be at least 1.5 outer diameters, got {window}")
+        if not 0.0 < min_aspect <= 1.0:
+            raise InputError(f"min_aspect must be in (0, 1], got {min_aspect}")
+        if not 0.0 < ratio_tolerance < 1.0:
+            raise InputError(f"ratio_tolerance must be in (0, 1), got {ratio_tolerance}")
+        if not 0.0 < min_roundness <= 1.0:
+            raise InputError(f"min_roundness must be in (0, 1], got {min_roundness}")
+        if not max_offset > 0.0:
+            raise InputError(f"max_offset must be positive, got {max_offset}")
+        if not min_contrast > 0.0:
+            raise InputError(f"min_contrast must be positive, got {min_contrast}")
+        if not adaptive_offset >= 0.0:
+            raise InputError(f"adaptive_offset must be non-negative, got {adaptive_offset}")
+        self.outer_diameter = float(outer_diameter)
+        self.inner_diameter = float(inner_diameter)
+        self.ratio = self.inner_diameter / self.outer_diameter
+        self.min_outer_px = float(min_outer_px)
+        self.max_outer_px = float(max_outer_px)
+        self.window = float(window)
+        self.min_aspect = float(min_aspect)
+        self.ratio_tolerance = float(ratio_tolerance)
+        self.min_roundness = float(min_roundness)
+        self.max_offset = float(max_offset)
+        self.min_contrast = float(min_contrast)
+        self.adaptive_offset = float(adaptive_offset)
+        self.correct_perspective = bool(correct_perspective)
+        # Adaptive-threshold block: at least twice the thickest ring, so that the middle of the
+        # ring is darker than its local mean.
+        thickness = 0.5 * (1.0 - self.ratio) * self.max_outer_px
+        self._block = 2 * int(math.ceil(thickness)) + 1
+        # Factor of the perspective correction, r_o^2 / (r_o^2 - r_i^2).
+        self._persp = 1.0 / (1.0 - self.ratio * self.ratio)
+        self._last_outer_px: float | None = None
+
+    # ----------------------------------------------------------------------------------------
+    def detect(
+        self,
+        gray: npt.NDArray[np.generic],
+        predicted: tuple[float, float] | None = None,
+        *,
+        predicted_size: float | None = None,
+    ) -> Detection | None:
+        """The best roundel in ``gray`` (2-D ``uint8``), or ``None`` when none passes the tests.
+
+        With ``predicted`` ``(u, v)``, a window of ``window`` × the expected outer diameter
+        (``predicted_size``, else the last detection's, else a fixed 80 px) centred there is
+        searched first, then the whole frame if nothing is found in it.
+        Float images are refused (``ValueError``): convert them to ``uint8`` first, e.g.
+        ``np.clip(x * 255, 0, 255).astype(np.uint8)`` for an image in [0, 1].
+        """
+        img = _check_image(gray)
+        found: Detection | None = None
+        if predicted is not None:
+            pu, pv = _check_point(predicted)
+            size = predicted_size if predicted_size is not None else self._last_outer_px
+            if size is not None and not (math.isfinite(size) and size > 0.0):
+                raise InputError(f"predicted_size must be positive and finite, got {size}")
+            side = _DEFAULT_WINDOW_PX if size is None else max(self.window * size, size + 12.0)
+            h, w = img.shape
+            half = 0.5 * side
+            x0, x1 = max(0, int(pu - half)), min(w, int(pu + half) + 1)
+            y0, y1 = max(0, int(pv - half)), min(h, int(pv + half) + 1)
+            if x1 - x0 >= 8 and y1 - y0 >= 8:
+                roi = img[y0:y1, x0:x1]
+                _, binary = cv2.threshold(roi, 0, 255, cv2.THRESH_BINARY_INV | cv2.THRESH_OTSU)
+                found = self._search(img, binary, x0, y0)
+        if found is None:
+            binary = cv2.adaptiveThreshold(
+                img,
+                255,
+                cv2.ADAPTIVE_THRESH_MEAN_C,
+                cv2.THRESH_BINARY_INV,
+                self._block,
+                self.adaptive_offset,
+            )
+            found = self._search(img, binary, 0, 0)
+        if found is not None:
+            self._last_outer_px = 2.0 * found.outer_axes[0]
+        return found
+
+    # ----------------------------------------------------------------------------------------
+    def _search(self, img: GrayImage, binary: MatLike, x0: int, y0: int) -> Detection | None:
+        """Best candidate among the dark regions of ``binary`` (a region of ``img`` at x0, y0)."""
+        contours, hierarchy = cv2.findContours(binary, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
+        if hierarchy is None or len(contours) == 0:
+            return None
+        hier = hierarchy[0]
+        bh, bw = binary.shape
+        min_area = 0.25 * math.pi * (self.min_outer_px * 0.5) ** 2 * self.min_aspect
+        max_side = self.max_outer_px + 2.0
+        outer_ids = np.flatnonzero((hier[:, 3] < 0) & (hier[:, 2] >= 0))
+        best: Detection | None = None
+        for i in outer_ids:
+            outer = contours[int(i)]
+            if len(outer) < 12:
+                continue
+            x, y, w, h = cv2.boundingRect(outer)
+            if x <= 0 or y <= 0 or x + w >= bw or y + h >= bh:
+                continue  # cut by the border of the searched region
+            if max(w, h) < self.min_outer_px * 0.8 or max(w, h) > max_side:
+                continue
+            outer_area = cv2.contourArea(outer)
+            if outer_area < min_area:
+                continue
+            # The holes: exactly one of significant area.
+            hole = -1
+            holes = 0
+            j = int(hier[i, 2])
+            while j >= 0:
+                if cv2.contourArea(contours[j]) > 0.02 * outer_area or len(contours[j]) >= 12:
+                    holes += 1
+                    hole = j
+                j = int(hier[j, 0])
+            if holes != 1 or len(contours[hole]) < 5:
+                continue
+            det = self._evaluate(img, outer, contours[hole], x0, y0)
+            if det is not None and (best is None or det.quality > best.quality):
+                best = det
+        return best
+
+    def _evaluate(
+        self,
+        img: GrayImage,
+        outer_c: MatLike,
+        inner_c: MatLike,
+        x0: int,
+        y0: int,
+    ) -> Detection | None:
+        """Tests one ring candidate; its refined detection, or None."""
+        eo = _Ellipse.fit(outer_c)
+        ei = _Ellipse.fit(inner_c)
+        if not (eo.minor > 0.0 and ei.minor > 0.0):
+            return None
+        # Size and shape of the outer edge.
+        if not self.min_outer_px <= 2.0 * eo.major <= self.max_outer_px:
+            return None
+        aspect_o = eo.minor / eo.major
+        aspect_i = ei.minor / ei.major
+        if aspect_o < self.min_aspect:
+            return None
+        # The inner fit is coarse on small discs: allow a quantisation term.
+        if abs(aspect_o - aspect_i) > 0.15 + 1.0 / ei.major:
+            return None
+        round_o = _roundness(cv2.contourArea(outer_c), eo.area)
+        round_i = _roundness(cv2.contourArea(inner_c), ei.area)
+        if round_o < self.min_roundness or round_i < self.min_roundness - 0.15 - 1.0 / ei.minor:
+            return None
+        offset = math.hypot(eo.cx - ei.cx, eo.cy - ei.cy)
+        if offset > self.max_offset * eo.major + 0.5:
+            return None
+        # Rough ratio from the contours (the refined one is tested below).
+        rough = math.sqrt(ei.area / eo.area)
+        if abs(rough / self.ratio - 1.0) > 2.0 * self.ratio_tolerance + 1.0 / ei.minor:
+            return None
+
+        # Region of interest around the tag in full-image coordinates.
+        cx, cy = eo.cx + x0, eo.cy + y0
+        eo = _Ellipse(cx, cy, eo.a, eo.b, eo.angle)
+        ei = _Ellipse(ei.cx + x0, ei.cy + y0, ei.a, ei.b, ei.angle)
+        pad = 0.3 * eo.major + 4.0
+        ih, iw = img.shape
+        rx0, rx1 = max(0, int(cx - eo.major - pad)), min(iw, int(cx + eo.major + pad) + 2)
+        ry0, ry1 = max(0, int(cy - eo.major - pad)), min(ih, int(cy + eo.major + pad) + 2)
+        roi = img[ry0:ry1, rx0:rx1].astype(np.float32)
+        dx = (np.arange(rx0, rx1, dtype=np.float32) - np.float32(cx))[None, :]
+        dy = (np.arange(ry0, ry1, dtype=np.float32) - np.float32(cy))[:, None]
+        rho_o = np.sqrt(eo.rho2(dx, dy))
+        dxi = dx + np.float32(cx - ei.cx)
+        dyi = dy + np.float32(cy - ei.cy)
+        rho_i = np.sqrt(ei.rho2(dxi, dyi))
+
+        # Photometry: margin (white), ring (dark), inner disc core (white).
+        edge = 2.5 / eo.minor  # ~2.5 px beyond the binarised edge, past the blur
+        margin = (rho_o > 1.0 + edge) & (rho_o < 1.0 + edge + max(0.12, 1.5 / eo.minor))
+        r_m = ei.major / eo.major
+        ring_mid = 0.5 * (1.0 + 1.0 / r_m)  # middle of the ring in inner-radius units
+        ring = np.abs(rho_o - 0.5 * (1.0 + r_m)) < 0.25 * (1.0 - r_m)  # its central half
+        core = rho_i < max(0.5, 1.0 - 1.5 / ei.minor)
+        if not (margin.any() and ring.any() and core.any()):
+            return None
+        outside = float(np.median(roi[margin]))
+        dark = float(np.percentile(roi[ring], 10.0))
+        inner = float(np.median(roi[core]))
+        if outside - dark < self.min_contrast or inner - dark < self.min_contrast:
+            return None
+        if abs(inner - outside) > 0.5 * (max(inner, outside) - dark):
+            return None
+        # The white level: a narrow margin can let a darker background into the annulus, and
+        # blur can darken the core of a small inner disc, so take the brighter of the two.
+        white = max(outside, inner)
+        contrast = white - dark
+
+        # Grey-level moments of the filled outer and inner ellipses.
+        d = (np.float32(white) - roi) * np.float32(1.0 / contrast)
+        hmask = rho_i < ring_mid
+        omask = rho_o < 1.0 + edge
+        f_in = np.where(hmask, 1.0 - d, 0.0).astype(np.float32)
+        f_out = np.where(hmask, 1.0, np.where(omask, d, 0.0)).astype(np.float32)
+        m_in = cv2.moments(f_in)
+        m_out = cv2.moments(f_out)
+        if m_in["m00"] <= 0.0 or m_out["m00"] <= m_in["m00"]:
+            return None
+        co = (m_out["m10"] / m_out["m00"] + rx0, m_out["m01"] / m_out["m00"] + ry0)
+        ci = (m_in["m10"] / m_in["m00"] + rx0, m_in["m01"] / m_in["m00"] + ry0)
+        ratio = math.sqrt(m_in["m00"] / m_out["m00"])
+        ratio_err = ratio / self.ratio - 1.0
+        if abs(ratio_err) > self.ratio_tolerance:
+            return None
+        shift = math.hypot(co[0] - cx, co[1] - cy)
+        if shift > 0.1 * eo.major + 1.0:
+            return None
+        if self.correct_perspective:
+            k = self._persp
+            center = (co[0] + (ci[0] - co[0]) * k, co[1] + (ci[1] - co[1]) * k)
+        else:
+            center = co
+
+        # Quality: product of scores in (0, 1].
+        q_ratio = math.exp(-0.5 * (ratio_err / (0.5 * self.ratio_tolerance)) ** 2)
+        q_offset = math.exp(-0.5 * (math.hypot(co[0] - ci[0], co[1] - ci[1]) / (0.1 * eo.major + 0.5)) ** 2)
+        q_aspect = math.exp(-0.5 * ((aspect_o - aspect_i) / (0.1 + 1.0 / ei.major)) ** 2)
+        q_contrast = min(1.0, contrast / (3.0 * self.min_contrast))
+        quality = max(1e-6, q_ratio * q_offset * q_aspect * round_o * q_contrast)
+        return Detection(
+            center=(float(center[0]), float(center[1])),
+            quality=float(quality),
+            outer_axes=(eo.major, eo.minor),
+            inner_axes=(ei.major, ei.minor),
+        )
+
+
+def _roundness(contour_area: float, ellipse_area: float) -> float:
+    if contour_area <= 0.0 or ellipse_area <= 0.0:
+        return 0.0
+    r = contour_area / ellipse_area
+    return min(r, 1.0 / r)
+
+
+def _check_point(p: tuple[float, float]) -> tuple[float, float]:
+    try:
+        u, v = float(p[0]), float(p[1])
+    except (TypeError, ValueError, IndexError) as e:
+        raise InputError(f"predicted must be a (u, v) pair of numbers, got {p!r}") from e
+    if not (math.isfinite(u) and math.isfinite(v)):
+        raise InputError(f"predicted must be finite, got {p!r}")
+    return u, v
+
+
+def _check_image(gray: object) -> GrayImage:
+    if not isinstance(gray, np.ndarray):
+        raise InputError(f"image must be a numpy array, got {type(gray).__name__}")
+    if gray.ndim != 2:
+        raise InputError(f"image must be 2-D (grayscale), got shape {gray.shape}")
+    if gray.size == 0:
+        raise InputError(f"image is empty, shape {gray.shape}")
+    if gray.dtype != np.uint8:
+        if np.issubdtype(gray.dtype, np.floating) and bool(np.isnan(gray).any()):
+            raise InputError("image contains NaN; it must be a uint8 grayscale image")
+        raise InputError(
+            f"image must be uint8, got {gray.dtype}; convert it first "
+            "(e.g. np.clip(x * 255, 0, 255).astype(np.uint8) for floats in [0, 1])"
+        )
+    if not gray.flags.c_contiguous:
+        gray = np.ascontiguousarray(gray)
+    out: GrayImage = gray
+    return out
