@@ -118,3 +118,146 @@ def test_camera_pose_in_world() -> None:
         camera_pose_in_world(cam, p, 2.0 * R)
     with pytest.raises(cablelift.InputError, match="robot_position must be finite"):
         camera_pose_in_world(cam, [np.nan, 0.0, 0.0], R)
+
+
+# ---------------------------------------------------------------------------------------------
+# Rendered images
+
+from cablelift.vision import RenderedImage, render_camera_image  # noqa: E402
+
+I3 = np.eye(3)
+TAG = np.array([[0.0, 0.0, 0.011]])
+
+
+def _above(cam: CameraModel, point: np.ndarray, height: float) -> np.ndarray:
+    """The position of a level robot whose camera is ``height`` above ``point``."""
+    return point + np.array([0.0, 0.0, height]) - cam.p_body_camera
+
+
+def _render(cam: CameraModel, height: float = 0.5, **kw: object) -> RenderedImage:
+    return render_camera_image(cam, _above(cam, TAG[0], height), I3, np.zeros(3), I3, TAG, **kw)  # type: ignore[arg-type]
+
+
+def _outer_diameter(row: np.ndarray, u: float, mid: float) -> float:
+    """The ring's outer diameter along an image row, from the centre outwards: the second
+    crossing of ``mid`` on each side (white disc, black ring, white margin), interpolated."""
+    def edge(step: int) -> float:
+        j = int(round(u))
+        crossings = 0
+        while 0 < j + step < len(row):
+            a, b = float(row[j]), float(row[j + step])
+            if (a - mid) * (b - mid) < 0:
+                crossings += 1
+                if crossings == 2:
+                    return j + step * (a - mid) / (a - b)
+            j += step
+        raise AssertionError("no ring edge")
+    return edge(1) - edge(-1)
+
+
+@pytest.mark.parametrize("lens", ["pinhole", "fisheye"])
+def test_the_tag_centre_is_white_and_the_ring_has_its_apparent_size(lens: str) -> None:
+    cam = _camera(lens, (0.0, 0.0, 0.0, 0.0))
+    out = _render(cam, 0.5, supersample=3)
+    assert out.image.dtype == np.uint8 and out.image.shape == (cam.height, cam.width)
+    assert out.visible.tolist() == [True]
+    u, v = out.centers[0]
+    np.testing.assert_allclose(out.centers[0], (cam.cx, cam.cy), atol=1e-9)
+    assert out.image[int(round(v)), int(round(u))] > 200  # the inner white disc
+    # The black ring around it.
+    dark = out.image[int(round(v)), int(round(u + cam.fx * 0.0255 / 0.5))]
+    assert dark < 60
+    measured = _outer_diameter(out.image[int(round(v))].astype(float), u, 0.5 * (235 + 20))
+    assert abs(measured - cam.fx * 0.068 / 0.5) < 1.0, measured
+
+
+def test_supersampling_gives_edge_pixels_intermediate_values() -> None:
+    cam = _camera("fisheye", (0.0, 0.0, 0.0, 0.0))
+    # The pixels within the ring's outer edge (radius f 0.034 / 0.45 ≈ 20.8 px).
+    vv, uu = np.mgrid[0 : cam.height, 0 : cam.width]
+    inside = np.hypot(uu - cam.cx, vv - cam.cy) < 20.0
+
+    def intermediate(ss: int) -> int:
+        img = _render(cam, 0.45, supersample=ss).image[inside].astype(int)
+        return int(np.count_nonzero((img > 30) & (img < 225)))
+
+    assert intermediate(1) == 0  # one sample per pixel: black or white only on the tag
+    assert intermediate(3) > 50
+
+
+def test_noise_is_reproducible_with_a_seeded_generator() -> None:
+    cam = _camera()
+    kw: dict[str, object] = {"noise_sigma": 4.0, "supersample": 2}
+    a = _render(cam, rng=np.random.default_rng(7), **kw).image
+    b = _render(cam, rng=np.random.default_rng(7), **kw).image
+    c = _render(cam, rng=np.random.default_rng(8), **kw).image
+    clean = _render(cam, supersample=2).image
+    np.testing.assert_array_equal(a, b)
+    assert np.any(a != c)
+    assert 2.0 < np.std(a.astype(float) - clean) < 6.0
+
+
+def test_blur_gain_gradient_and_motion() -> None:
+    cam = _camera()
+    clean = _render(cam, supersample=2).image.astype(float)
+    blurred = _render(cam, supersample=2, blur_sigma=2.0).image.astype(float)
+    moved = _render(cam, supersample=2, motion=(8.0, 0.0)).image.astype(float)
+    dim = _render(cam, supersample=2, gain=0.5).image.astype(float)
+    ramp = _render(cam, supersample=2, gradient=0.4).image.astype(float)
+    # Blur lowers the contrast between the ring and the disc; a horizontal motion blurs the
+    # centre row's edges, not the centre column's.
+    assert np.ptp(blurred[230:256, 300:340]) < np.ptp(clean[230:256, 300:340])
+    v, u = int(round(cam.cy)), int(round(cam.cx))
+    assert np.abs(np.diff(moved[v, u - 30 : u + 30])).max() < np.abs(np.diff(clean[v, u - 30 : u + 30])).max()
+    np.testing.assert_allclose(dim, np.round(clean * 0.5), atol=1.0)
+    assert ramp[:, -20:].mean() / ramp[:, :20].mean() > clean[:, -20:].mean() / clean[:, :20].mean() * 1.2
+
+
+def test_a_tag_behind_the_camera_is_not_visible() -> None:
+    cam = _camera("pinhole", (0.0, 0.0, 0.0, 0.0))
+    # The camera 0.5 m below the payload's top face, looking down: the tag is behind it.
+    out = render_camera_image(cam, _above(cam, TAG[0], -0.5), I3, np.zeros(3), I3, TAG)
+    assert out.visible.tolist() == [False]
+    assert np.isnan(out.centers).all()
+    # Tilted so that the tag is beyond the image's edge.
+    c, s = np.cos(1.2), np.sin(1.2)
+    tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    out = render_camera_image(cam, _above(cam, TAG[0], 0.5), tilt, np.zeros(3), I3, TAG)
+    assert out.visible.tolist() == [False]
+
+
+def test_several_tags_on_the_scenario_payload() -> None:
+    config = cablelift.Config.load("circle")
+    cam = CameraModel.from_config(config, 0)
+    rho = np.asarray(config.attach_points)
+    payload = np.array([0.0, 0.0, 0.3])
+    robot = payload + np.array([rho[0, 0] + 0.1, rho[0, 1], 0.55])
+    out = render_camera_image(cam, robot, I3, payload, I3, rho, supersample=2)
+    assert out.visible.all()
+    for u, v in out.centers:
+        assert out.image[int(round(v)), int(round(u))] > 200
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"robot_position": [np.nan, 0.0, 1.0]}, "robot_position must be finite"),
+        ({"payload_position": [0.0, 0.0]}, "payload_position has shape"),
+        ({"robot_R": 2.0 * I3}, "robot_R is not a rotation"),
+        ({"payload_R": np.diag([1.0, 1.0, -1.0])}, "payload_R is not a rotation"),
+        ({"tags": [[0.0, np.inf, 0.0]]}, "tags must be finite"),
+        ({"supersample": 0}, "supersample"),
+        ({"noise_sigma": -1.0}, "noise_sigma"),
+        ({"motion": (1.0, 2.0, 3.0)}, "motion"),
+    ],
+)
+def test_bad_inputs_raise(change: dict[str, object], message: str) -> None:
+    cam = _camera()
+    args: dict[str, object] = {
+        "robot_position": _above(cam, TAG[0], 0.5), "robot_R": I3,
+        "payload_position": np.zeros(3), "payload_R": I3, "tags": TAG,
+    }
+    args.update(change)
+    with pytest.raises(cablelift.InputError, match=message):
+        render_camera_image(cam, **args)  # type: ignore[arg-type]
+    assert issubclass(cablelift.InputError, ValueError)
