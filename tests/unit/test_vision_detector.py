@@ -230,6 +230,14 @@ def test_distractors_are_not_detected(kwargs: dict[str, object], outer: float) -
     assert RoundelDetector().detect(img, (320.0, 240.0)) is None
 
 
+def test_square_ring_is_not_detected() -> None:
+    img = np.full((H, W), 210, dtype=np.uint8)
+    cv2.rectangle(img, (300, 200), (340, 240), 40, -1)
+    cv2.rectangle(img, (310, 210), (330, 230), 210, -1)
+    img = np.asarray(cv2.GaussianBlur(img, (0, 0), 0.7), dtype=np.uint8)
+    assert RoundelDetector().detect(img) is None
+
+
 @pytest.mark.parametrize("center", [(10.0, 240.0), (320.0, 472.0), (636.0, 3.0)])
 def test_tag_cut_by_the_border_is_not_detected(center: tuple[float, float]) -> None:
     img = render(center, 40.0)

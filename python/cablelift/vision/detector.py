@@ -9,9 +9,11 @@ Pipeline, all on OpenCV primitives and whole-array NumPy operations:
 2. Candidates. ``cv2.findContours(RETR_CCOMP)`` gives the dark regions and their holes. A ring is
    a dark region with exactly one hole of significant area (specks of noise are ignored) that
    does not touch the border of the searched region.
-3. Geometry tests on ellipses fitted to both contours (``cv2.fitEllipse``): outer size within
-   ``[min_outer_px, max_outer_px]``, aspect ratio no lower than ``min_aspect``, roundness
-   (contour area over fitted-ellipse area), concentricity of the two ellipses, and similar
+3. Geometry tests on the ellipses with the same area moments as the two contours
+   (``cv2.moments``; as exact as ``cv2.fitEllipse`` on these digital contours, and several
+   times faster): outer size within ``[min_outer_px, max_outer_px]``, aspect ratio no lower
+   than ``min_aspect``, roundness (contour area over ellipse area, and the RMS distance of the
+   outer contour's points from its ellipse), concentricity of the two ellipses, and similar
    aspect ratios of the two (under perspective both projections of concentric circles have the
    same shape to first order).
 4. Photometry. The white level ``W`` is the median of a margin annulus just outside the outer
@@ -87,9 +89,24 @@ class _Ellipse:
     angle: float  # radians
 
     @staticmethod
-    def fit(points: MatLike) -> _Ellipse:
-        (cx, cy), (w, h), ang = cv2.fitEllipse(points)
-        return _Ellipse(float(cx), float(cy), 0.5 * float(w), 0.5 * float(h), math.radians(ang))
+    def of_contour(points: MatLike) -> tuple[_Ellipse, float] | None:
+        """The ellipse with the area moments (up to second order) of the polygon ``points``,
+        and the polygon's roundness: its area over that ellipse's, 1 for an ellipse and less
+        for any other shape (the ellipse has the least second moments for its area)."""
+        m = cv2.moments(points)
+        area = m["m00"]
+        if area <= 0.0:
+            return None
+        mu20, mu02, mu11 = m["mu20"] / area, m["mu02"] / area, m["mu11"] / area
+        half_tr = 0.5 * (mu20 + mu02)
+        disc = math.sqrt(max(0.0, 0.25 * (mu20 - mu02) ** 2 + mu11 * mu11))
+        lmin = half_tr - disc
+        if lmin <= 0.0:
+            return None
+        a, b = 2.0 * math.sqrt(half_tr + disc), 2.0 * math.sqrt(lmin)
+        angle = 0.5 * math.atan2(2.0 * mu11, mu20 - mu02)
+        ell = _Ellipse(m["m10"] / area, m["m01"] / area, a, b, angle)
+        return ell, min(1.0, area / ell.area)
 
     @property
     def major(self) -> float:
@@ -132,7 +149,11 @@ class RoundelDetector:
     ratio_tolerance:
         Relative tolerance on the measured diameter ratio against ``inner/outer``.
     min_roundness:
-        Lowest contour-area / fitted-ellipse-area ratio (either way round) of the outer edge.
+        Lowest ratio of the outer contour's area to that of the ellipse with the same second
+        moments (1 for an ellipse, 0.955 for a square).
+    max_residual:
+        Largest RMS distance, px, of the outer contour's points from that ellipse, plus 2 % of
+        its semi-major axis.
     max_offset:
         Largest distance between the two ellipses' centres as a fraction of the outer
         semi-major axis (plus half a pixel for quantisation).
@@ -158,7 +179,8 @@ class RoundelDetector:
         window: float = 3.0,
         min_aspect: float = 0.5,
         ratio_tolerance: float = 0.2,
-        min_roundness: float = 0.85,
+        min_roundness: float = 0.9,
+        max_residual: float = 0.6,
         max_offset: float = 0.15,
         min_contrast: float = 20.0,
         adaptive_offset: float = 8.0,
@@ -182,6 +204,8 @@ class RoundelDetector:
             raise InputError(f"ratio_tolerance must be in (0, 1), got {ratio_tolerance}")
         if not 0.0 < min_roundness <= 1.0:
             raise InputError(f"min_roundness must be in (0, 1], got {min_roundness}")
+        if not max_residual > 0.0:
+            raise InputError(f"max_residual must be positive, got {max_residual}")
         if not max_offset > 0.0:
             raise InputError(f"max_offset must be positive, got {max_offset}")
         if not min_contrast > 0.0:
@@ -197,6 +221,7 @@ class RoundelDetector:
         self.min_aspect = float(min_aspect)
         self.ratio_tolerance = float(ratio_tolerance)
         self.min_roundness = float(min_roundness)
+        self.max_residual = float(max_residual)
         self.max_offset = float(max_offset)
         self.min_contrast = float(min_contrast)
         self.adaptive_offset = float(adaptive_offset)
@@ -304,10 +329,12 @@ class RoundelDetector:
         y0: int,
     ) -> Detection | None:
         """Tests one ring candidate; its refined detection, or None."""
-        eo = _Ellipse.fit(outer_c)
-        ei = _Ellipse.fit(inner_c)
-        if not (eo.minor > 0.0 and ei.minor > 0.0):
+        fit_o = _Ellipse.of_contour(outer_c)
+        fit_i = _Ellipse.of_contour(inner_c)
+        if fit_o is None or fit_i is None:
             return None
+        eo, round_o = fit_o
+        ei, round_i = fit_i
         # Size and shape of the outer edge.
         if not self.min_outer_px <= 2.0 * eo.major <= self.max_outer_px:
             return None
@@ -318,9 +345,14 @@ class RoundelDetector:
         # The inner fit is coarse on small discs: allow a quantisation term.
         if abs(aspect_o - aspect_i) > 0.15 + 1.0 / ei.major:
             return None
-        round_o = _roundness(cv2.contourArea(outer_c), eo.area)
-        round_i = _roundness(cv2.contourArea(inner_c), ei.area)
         if round_o < self.min_roundness or round_i < self.min_roundness - 0.15 - 1.0 / ei.minor:
+            return None
+        # Distance of the outer contour's points from the ellipse, px (RMS).
+        pts = outer_c.reshape(-1, 2).astype(np.float32)
+        rho = np.sqrt(eo.rho2(pts[:, 0] - np.float32(eo.cx), pts[:, 1] - np.float32(eo.cy)))
+        residual = float(np.sqrt(np.mean(np.square(rho - 1.0)))) * math.sqrt(eo.a * eo.b)
+        # Digitisation alone leaves about 0.3 px.
+        if residual > self.max_residual + 0.02 * eo.major:
             return None
         offset = math.hypot(eo.cx - ei.cx, eo.cy - ei.cy)
         if offset > self.max_offset * eo.major + 0.5:
@@ -355,9 +387,9 @@ class RoundelDetector:
         core = rho_i < max(0.5, 1.0 - 1.5 / ei.minor)
         if not (margin.any() and ring.any() and core.any()):
             return None
-        outside = float(np.median(roi[margin]))
-        dark = float(np.percentile(roi[ring], 10.0))
-        inner = float(np.median(roi[core]))
+        outside = _quantile(roi[margin], 0.5)
+        dark = _quantile(roi[ring], 0.1)
+        inner = _quantile(roi[core], 0.5)
         if outside - dark < self.min_contrast or inner - dark < self.min_contrast:
             return None
         if abs(inner - outside) > 0.5 * (max(inner, outside) - dark):
@@ -397,7 +429,8 @@ class RoundelDetector:
         q_offset = math.exp(-0.5 * (math.hypot(co[0] - ci[0], co[1] - ci[1]) / (0.1 * eo.major + 0.5)) ** 2)
         q_aspect = math.exp(-0.5 * ((aspect_o - aspect_i) / (0.1 + 1.0 / ei.major)) ** 2)
         q_contrast = min(1.0, contrast / (3.0 * self.min_contrast))
-        quality = max(1e-6, q_ratio * q_offset * q_aspect * round_o * q_contrast)
+        q_shape = round_o * math.exp(-0.5 * (max(0.0, residual - 0.3) / 0.3) ** 2)
+        quality = max(1e-6, q_ratio * q_offset * q_aspect * q_shape * q_contrast)
         return Detection(
             center=(float(center[0]), float(center[1])),
             quality=float(quality),
@@ -406,11 +439,11 @@ class RoundelDetector:
         )
 
 
-def _roundness(contour_area: float, ellipse_area: float) -> float:
-    if contour_area <= 0.0 or ellipse_area <= 0.0:
-        return 0.0
-    r = contour_area / ellipse_area
-    return min(r, 1.0 / r)
+def _quantile(values: FloatArray, q: float) -> float:
+    """The ``q`` quantile of a non-empty 1-D array (lower of the two middle values; faster than
+    ``np.quantile`` on the few hundred values it gets)."""
+    k = int(q * (values.size - 1))
+    return float(np.partition(values, k)[k])
 
 
 def _check_point(p: tuple[float, float]) -> tuple[float, float]:
