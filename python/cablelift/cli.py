@@ -63,6 +63,12 @@ def _parser() -> argparse.ArgumentParser:
         choices=["truth", "estimated"],
         help="what the controllers read: the true state, or the robots' own estimates",
     )
+    run.add_argument(
+        "--measurement",
+        choices=["pixels", "images"],
+        help="camera measurements: the tag's projected pixel with noise (fast, in Rust), or "
+        "rendered images searched by the roundel detector (the perception path)",
+    )
     _add_set(run)
     run.set_defaults(handler=_run)
 
@@ -116,10 +122,12 @@ def _run(args: argparse.Namespace) -> int:
         overrides["seed"] = args.seed
     if args.state is not None:
         overrides["state"] = args.state
+    if args.measurement is not None:
+        overrides["measurement"] = args.measurement
     if overrides:
         config = config.with_overrides(overrides)
     print(f"{config.name}: {config.robots} robots, {config.get('trajectory.kind')} trajectory, "
-          f"state {config.get('state')}")
+          f"state {config.get('state')}, measurement {config.get('measurement')}")
     summary = fly(config)
     start, end = summary.window
     print(f"trajectory window {start:.2f}–{end:.2f} s, flight ended in phase '{summary.last_phase}'")

@@ -48,12 +48,56 @@ class FlightSummary:
         return self.simulated_s / self.wall_s if self.wall_s > 0 else float("inf")
 
 
+def _fly_images(config: Config) -> dict[str, Any]:
+    """An ``images``-mode flight: at every camera instant each robot's image is rendered from
+    the true poses and its tag found by the roundel detector; the pixel and the range read
+    from the tag's apparent size go back to the robot's agent."""
+    import numpy as np
+
+    from cablelift.vision import CameraModel, RoundelDetector, project_points, render_camera_image
+
+    robots = config.robots
+    cameras = [CameraModel.from_config(config, k) for k in range(robots)]
+    rho = np.array([config.get(f"team.robots[{k}].attach_point") for k in range(robots)])
+    lengths = [float(config.get(f"team.robots[{k}].cable_length")) for k in range(robots)]
+    diameter = float(config.get("payload.tag_diameter"))
+    detectors = [RoundelDetector(outer_diameter=diameter) for _ in range(robots)]
+    # Before the first detection, look where the cable hanging straight down would put the tag.
+    predicted: list[tuple[float, float] | None] = []
+    for k, cam in enumerate(cameras):
+        below = cam.R_body_camera.T @ (np.array([0.0, 0.0, -lengths[k]]) - cam.p_body_camera)
+        u, v = project_points(cam, below[None, :])[0]
+        predicted.append((float(u), float(v)) if np.isfinite(u) else None)
+    noise = float(config.get("noise.pixel"))
+    rng = np.random.default_rng(int(config.get("seed")))
+    flight = _native.Flight(config)
+    while exposures := flight.next_exposures():
+        for e in exposures:
+            k = int(e["robot"])
+            rendered = render_camera_image(
+                cameras[k], e["robot_position"], e["robot_R"], e["payload_position"],
+                e["payload_R"], rho, supersample=2, noise_sigma=4.0 * noise, rng=rng,
+            )
+            found = detectors[k].detect(rendered.image, predicted[k])
+            if found is None:
+                flight.deliver(k, float(e["time"]), None)
+                continue
+            # The ring's major semi-axis is not foreshortened by the tag's tilt.
+            range_m = cameras[k].fx * diameter / (2.0 * max(found.outer_axes))
+            flight.deliver(k, float(e["time"]), found.center, range_m)
+            predicted[k] = found.center
+    return flight.summary()
+
+
 def fly(config: Config) -> FlightSummary:
     """Flies the scenario (rest, take-off, calibration, lift, transfer, trajectory, landing) in
     Rust with the GIL released. With ``state = "estimated"`` (the default) every robot flies on
     its own sensors and the attach points the others send it; with ``"truth"`` its controllers
-    read the simulator's true state."""
-    data = _native.fly(config)
+    read the simulator's true state. With ``measurement = "images"`` every camera image is
+    rendered and its tag found by :class:`cablelift.vision.detector.RoundelDetector`, in
+    Python at the camera instants; with ``"pixels"`` (the default) the whole flight runs in
+    Rust."""
+    data = _fly_images(config) if config.get("measurement") == "images" else _native.fly(config)
     return FlightSummary(
         rmse=dict(zip(AXES, data["rmse"], strict=True)),
         saturated_fraction=data["saturated_fraction"],

@@ -52,3 +52,19 @@ def test_a_seed_changes_the_noise_and_repeats_exactly() -> None:
     c = cablelift.fly(base.with_overrides({"seed": 7})).metrics
     assert a["pose_estimation"] == b["pose_estimation"]
     assert a["pose_estimation"] != c["pose_estimation"]
+
+
+def test_a_flight_on_rendered_images_flies_like_one_on_pixels() -> None:
+    # Half a lap in images mode: every camera image rendered, every tag found by the roundel
+    # detector. Short, because rendering runs in Python; `cablelift run circle --measurement
+    # images` flies the whole circle.
+    config = cablelift.load_config("circle").with_overrides({"trajectory.periods": 0.5})
+    pixels = cablelift.fly(config).metrics
+    images = cablelift.fly(config.with_overrides({"measurement": "images"}))
+    assert images.last_phase == "done"
+    m = images.metrics
+    for axis in ("x", "y", "z"):
+        assert m["tracking"][axis]["rmse"] <= 0.02, axis
+        assert m["pose_estimation"][axis]["rmse"] <= 2 * pixels["pose_estimation"][axis]["rmse"] + 0.002
+    for mine in m["cable"]:
+        assert mine["angle"]["mean"] <= 0.005 and mine["rate"]["mean"] <= 0.05
