@@ -261,3 +261,17 @@ def test_bad_inputs_raise(change: dict[str, object], message: str) -> None:
     with pytest.raises(cablelift.InputError, match=message):
         render_camera_image(cam, **args)  # type: ignore[arg-type]
     assert issubclass(cablelift.InputError, ValueError)
+
+
+def test_the_vision_camera_is_the_scenarios_camera() -> None:
+    # A robot with a camera of its own: the vision model takes each robot's resolved camera,
+    # every field as the native one has it.
+    base = cablelift.load_config("circle")
+    own = dict(base.get("team.airframe.camera"), fx=300.0, lens="pinhole")
+    config = base.with_overrides({"team.robots[1].camera": own})
+    native = config.camera(1)
+    model = CameraModel.from_config(config, 1)
+    assert (model.fx, model.fy, model.cx, model.cy) == (300.0, native.fy, native.cx, native.cy)
+    assert model.lens == "pinhole" and (model.width, model.height) == (640, 480)
+    assert np.array_equal(model.R_body_camera, native.R_body_camera)
+    assert CameraModel.from_config(config, 0).lens == "fisheye"

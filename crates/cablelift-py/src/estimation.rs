@@ -165,6 +165,45 @@ impl Camera {
         })
     }
 
+    /// Focal lengths and principal point, px.
+    #[getter]
+    fn fx(&self) -> f64 {
+        self.camera.fx
+    }
+
+    #[getter]
+    fn fy(&self) -> f64 {
+        self.camera.fy
+    }
+
+    #[getter]
+    fn cx(&self) -> f64 {
+        self.camera.cx
+    }
+
+    #[getter]
+    fn cy(&self) -> f64 {
+        self.camera.cy
+    }
+
+    /// Fisheye coefficients k1…k4.
+    #[getter]
+    fn distortion(&self) -> (f64, f64, f64, f64) {
+        let [a, b, c, d] = self.camera.distortion;
+        (a, b, c, d)
+    }
+
+    /// Image size, px.
+    #[getter]
+    fn width(&self) -> u32 {
+        self.camera.width
+    }
+
+    #[getter]
+    fn height(&self) -> u32 {
+        self.camera.height
+    }
+
     #[getter]
     fn lens(&self) -> &'static str {
         match self.camera.lens {

@@ -130,16 +130,29 @@ class CameraModel:
         )
 
     @classmethod
+    def from_native(cls, camera: _native.Camera) -> CameraModel:
+        """The same camera as a native :class:`cablelift.Camera`."""
+        lens: Lens = "fisheye" if camera.lens == "fisheye" else "pinhole"
+        return cls(
+            fx=camera.fx,
+            fy=camera.fy,
+            cx=camera.cx,
+            cy=camera.cy,
+            lens=lens,
+            distortion=camera.distortion,
+            width=camera.width,
+            height=camera.height,
+            R_body_camera=np.asarray(camera.R_body_camera, dtype=np.float64),
+            p_body_camera=np.asarray(camera.p_body_camera, dtype=np.float64),
+        )
+
+    @classmethod
     def from_config(cls, config: _native.Config, k: int) -> CameraModel:
-        """Robot ``k``'s camera: its own ``team.robots[k].camera`` if the scenario gives one,
-        else the airframe's."""
+        """Robot ``k``'s camera as the scenario resolves it (the airframe's, with whatever
+        robot ``k``'s entry overrides)."""
         if not 0 <= k < config.robots:
             raise _native.InputError(f"robot index {k} out of range (the team has {config.robots})")
-        try:
-            spec = config.get(f"team.robots[{k}].camera")
-        except _native.InputError:
-            spec = config.get("team.airframe.camera")
-        return cls.from_dict(spec)
+        return cls.from_native(config.camera(k))
 
     def to_native(self) -> _native.Camera:
         """The same camera as the native :class:`cablelift.Camera`."""
