@@ -70,22 +70,41 @@ def _fly_images(config: Config) -> dict[str, Any]:
         predicted.append((float(u), float(v)) if np.isfinite(u) else None)
     noise = float(config.get("noise.pixel"))
     rng = np.random.default_rng(int(config.get("seed")))
+    size = [cam.fx * diameter / length for cam, length in zip(cameras, lengths, strict=True)]
     flight = _native.Flight(config)
     while exposures := flight.next_exposures():
         for e in exposures:
             k = int(e["robot"])
-            rendered = render_camera_image(
-                cameras[k], e["robot_position"], e["robot_R"], e["payload_position"],
-                e["payload_R"], rho, supersample=2, noise_sigma=4.0 * noise, rng=rng,
-            )
-            found = detectors[k].detect(rendered.image, predicted[k])
-            if found is None:
+
+            def look(roi: tuple[int, int, int, int] | None) -> tuple[float, float, float] | None:
+                rendered = render_camera_image(
+                    cameras[k], e["robot_position"], e["robot_R"], e["payload_position"],
+                    e["payload_R"], rho, supersample=2, noise_sigma=4.0 * noise, rng=rng, roi=roi,
+                )
+                found = detectors[k].detect(rendered.image)
+                if found is None:
+                    return None
+                u0, v0 = rendered.origin
+                return found.center[0] + u0, found.center[1] + v0, 2.0 * max(found.outer_axes)
+
+            # First the window around where the tag was (a fraction of a full frame to render),
+            # then the whole image.
+            hit = None
+            last = predicted[k]
+            if last is not None:
+                u, v = last
+                half = int(2.0 * size[k]) + 8
+                hit = look((int(u) - half, int(v) - half, 2 * half, 2 * half))
+            if hit is None:
+                hit = look(None)
+            if hit is None:
                 flight.deliver(k, float(e["time"]), None)
                 continue
-            # The ring's major semi-axis is not foreshortened by the tag's tilt.
-            range_m = cameras[k].fx * diameter / (2.0 * max(found.outer_axes))
-            flight.deliver(k, float(e["time"]), found.center, range_m)
-            predicted[k] = found.center
+            u, v, across = hit
+            # The ring's major axis is not foreshortened by the tag's tilt.
+            flight.deliver(k, float(e["time"]), (u, v), cameras[k].fx * diameter / across)
+            predicted[k] = (u, v)
+            size[k] = across
     return flight.summary()
 
 

@@ -275,3 +275,25 @@ def test_the_vision_camera_is_the_scenarios_camera() -> None:
     assert model.lens == "pinhole" and (model.width, model.height) == (640, 480)
     assert np.array_equal(model.R_body_camera, native.R_body_camera)
     assert CameraModel.from_config(config, 0).lens == "fisheye"
+
+
+def test_a_region_of_interest_is_the_same_pixels_as_the_full_image() -> None:
+    config = cablelift.load_config("circle")
+    cam = CameraModel.from_config(config, 0)
+    rho = np.array([config.get(f"team.robots[{k}].attach_point") for k in range(3)])
+    c, s = np.cos(0.2), np.sin(0.2)
+    robot_R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    robot = rho[0] + np.array([0.02, -0.03, 0.5])
+    full = render_camera_image(cam, robot, robot_R, np.zeros(3), np.eye(3), rho, supersample=2)
+    u, v = full.centers[0]
+    for roi in ((int(u) - 60, int(v) - 50, 120, 100), (-30, -20, 100, 90), (600, 440, 100, 100)):
+        part = render_camera_image(
+            cam, robot, robot_R, np.zeros(3), np.eye(3), rho, supersample=2, roi=roi
+        )
+        u0, v0 = part.origin
+        h, w = part.image.shape
+        assert (u0, v0) == (max(roi[0], 0), max(roi[1], 0))
+        assert np.array_equal(part.image, full.image[v0 : v0 + h, u0 : u0 + w]), roi
+        assert np.allclose(part.centers, full.centers, equal_nan=True)
+    with pytest.raises(cablelift.InputError, match="roi"):
+        render_camera_image(cam, robot, robot_R, np.zeros(3), np.eye(3), rho, roi=(700, 0, 10, 10))

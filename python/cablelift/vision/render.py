@@ -85,11 +85,14 @@ class RenderedImage:
     the camera model (no blur or noise; with ``motion``, the mid-exposure position), NaN for a
     centre behind the camera, beyond the lens's field or outside the image. ``visible``: (n,)
     whether each centre is in the image and the camera is on the tag's printed side.
+    ``origin``: the pixel of the full image at which ``image`` starts, (0, 0) unless a region
+    of interest was rendered; ``centers`` are in full-image pixels either way.
     """
 
     image: npt.NDArray[np.uint8]
     centers: F64
     visible: npt.NDArray[np.bool_]
+    origin: tuple[int, int] = (0, 0)
 
 
 STRIDE = 4  # px between the exactly cast rays of the floor's and the face's texture maps
@@ -171,14 +174,23 @@ def _coarse(key: tuple[Any, ...]) -> _Coarse:
     return out
 
 
-def _texture_map(coarse: _Coarse, H: F64, width: int, height: int) -> F32:
-    """Texture coordinates (H, W, 2) at every pixel: exact every STRIDE px, bilinear between
-    (the map is smooth away from the horizon; well below 0.05 px off at tag ranges)."""
-    rows, cols = coarse.ab.shape[:2]
-    m = cv2.perspectiveTransform(coarse.ab.reshape(-1, 1, 2), H).reshape(rows, cols, 2)
+def _texture_map(coarse: _Coarse, H: F64, window: tuple[int, int, int, int]) -> F32:
+    """Texture coordinates at every pixel of ``window`` (u0, v0, u1, v1): exact every STRIDE
+    px, bilinear between (the map is smooth away from the horizon; well below 0.05 px off at
+    tag ranges). Only the coarse cells around the window are resized: bilinear resizing by an
+    integer factor is the same on any block of whole cells, away from the block's edge."""
+    u0, v0, u1, v1 = window
     s = STRIDE
-    big = cv2.resize(m, (cols * s, rows * s), interpolation=cv2.INTER_LINEAR)
-    out: F32 = np.asarray(big, dtype=np.float32)[s : s + height, s : s + width]
+    # Pixel x sits at x + s in the resized coarse grid; take the cells around the window with
+    # one cell to spare on each side.
+    c0, r0 = max((u0 + s) // s - 1, 0), max((v0 + s) // s - 1, 0)
+    rows, cols = coarse.ab.shape[:2]
+    c1, r1 = min((u1 + s) // s + 2, cols), min((v1 + s) // s + 2, rows)
+    block = np.ascontiguousarray(coarse.ab[r0:r1, c0:c1])
+    m = cv2.perspectiveTransform(block.reshape(-1, 1, 2), H).reshape(r1 - r0, c1 - c0, 2)
+    big = cv2.resize(m, ((c1 - c0) * s, (r1 - r0) * s), interpolation=cv2.INTER_LINEAR)
+    x0, y0 = u0 + s - c0 * s, v0 + s - r0 * s
+    out: F32 = np.asarray(big, dtype=np.float32)[y0 : y0 + (v1 - v0), x0 : x0 + (u1 - u0)]
     return out
 
 
@@ -330,6 +342,7 @@ def render_camera_image(
     gradient: float | tuple[float, float] = 0.0,
     noise_sigma: float = 0.0,
     rng: np.random.Generator | None = None,
+    roi: tuple[int, int, int, int] | None = None,
 ) -> RenderedImage:
     """The image of ``camera`` on a robot at ``robot_position`` (m, world) with attitude
     ``robot_R`` (body to world), of a payload at ``payload_position`` with attitude
@@ -343,7 +356,9 @@ def render_camera_image(
     factor. ``gradient``: a linear illumination change, the fraction of brightness gained
     across the image's width (a float) or ``(across width, across height)``. ``noise_sigma``:
     Gaussian sensor noise, grey levels, drawn from ``rng`` (a fresh unseeded generator if
-    None). Raises :class:`cablelift.InputError` (a ``ValueError``) on a bad argument.
+    None). ``roi``: ``(u0, v0, width, height)`` px, render only that part of the image (cut
+    to the image; a tracking window costs a fraction of a full frame). Raises
+    :class:`cablelift.InputError` (a ``ValueError``) on a bad argument.
     """
     if not isinstance(camera, CameraModel):
         raise _native.InputError(
@@ -373,7 +388,21 @@ def render_camera_image(
 
     key = camera.key()
     coarse = _coarse(key)
-    width, height = camera.width, camera.height
+    if roi is None:
+        window = (0, 0, camera.width, camera.height)
+    else:
+        r = np.asarray(roi, dtype=np.float64).reshape(-1)
+        if r.shape != (4,) or not np.all(np.isfinite(r)) or r[2] < 1 or r[3] < 1:
+            raise _native.InputError(f"roi must be (u0, v0, width, height) px, got {roi!r}")
+        u0, v0 = int(max(r[0], 0)), int(max(r[1], 0))
+        u1 = int(min(r[0] + r[2], camera.width))
+        v1 = int(min(r[1] + r[3], camera.height))
+        if u0 >= u1 or v0 >= v1:
+            raise _native.InputError(f"roi {roi!r} lies outside the {camera.width}×{camera.height} image")
+        window = (u0, v0, u1, v1)
+    wu0, wv0, wu1, wv1 = window
+    width, height = wu1 - wu0, wv1 - wv0
+    crop = (slice(wv0, wv1), slice(wu0, wu1))
 
     # The floor, sampled once per pixel from its (bilinearly filtered) texture.
     if floor:
@@ -387,14 +416,14 @@ def render_camera_image(
              [0.0, 0.0, 1.0]]
         )
         H = _plane_homography(R_wc, p_wc, FLOOR_Z, T)
-        fmap = _texture_map(coarse, H, width, height)
+        fmap = _texture_map(coarse, H, window)
         img: F32 = np.asarray(
             cv2.remap(_floor_texture(), fmap, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_WRAP),
             dtype=np.float32,
         )
         sky = _misses(H, coarse)
         if sky is not None:
-            img[sky] = BACKGROUND
+            img[sky[crop]] = BACKGROUND
     else:
         img = np.full((height, width), BACKGROUND, dtype=np.float32)
 
@@ -411,14 +440,14 @@ def render_camera_image(
              [0.0, 0.0, 1.0]]
         )
         H = _plane_homography(R_lc, c_l, face_h, T)
-        pmap = _texture_map(coarse, H, width, height)
+        pmap = _texture_map(coarse, H, window)
         alpha = np.asarray(
             cv2.remap(tex, pmap, None, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0),
             dtype=np.float32,
         )
         behind = _misses(H, coarse)
         if behind is not None:
-            alpha[behind] = 0.0
+            alpha[behind[crop]] = 0.0
         shade = FACE if c_l[2] > face_h else UNDERSIDE
         # img += alpha (shade - img)
         tmp = np.subtract(np.float32(shade), img)
@@ -430,10 +459,10 @@ def render_camera_image(
     if np.any(facing):
         samples = _samples(key, ss)
         for k in np.flatnonzero(facing):
-            _draw_tag(img, samples, camera, ss, R_lc, c_l, rho[k])
+            _draw_tag(img, samples, camera, ss, R_lc, c_l, rho[k], (wu0, wv0))
 
     if coarse.invalid is not None:
-        img[coarse.invalid] = 0.0
+        img[coarse.invalid[crop]] = 0.0
 
     # Optics and sensor.
     if blur_sigma > 0.0:
@@ -444,6 +473,7 @@ def render_camera_image(
             img = np.asarray(cv2.filter2D(img, -1, kernel, borderType=cv2.BORDER_REFLECT), dtype=np.float32)
     if grad_x != 0.0 or grad_y != 0.0:
         rx, ry = _ramps(camera.height, camera.width)
+        rx, ry = rx[:, wu0:wu1], ry[wv0:wv1, :]
         img *= np.float32(gain) * (np.float32(1.0) + np.float32(grad_x) * rx + np.float32(grad_y) * ry)
     elif gain != 1.0:
         img *= gain
@@ -463,27 +493,37 @@ def render_camera_image(
         & (centers[:, 1] >= 0.0) & (centers[:, 1] < camera.height)
     )
     centers[~inside] = np.nan
-    return RenderedImage(image=image, centers=centers, visible=inside & facing)
+    return RenderedImage(image=image, centers=centers, visible=inside & facing, origin=(wu0, wv0))
 
 
 def _draw_tag(
-    img: F32, samples: _Grid, camera: CameraModel, ss: int, R_lc: F64, c_l: F64, rho: F64
+    img: F32,
+    samples: _Grid,
+    camera: CameraModel,
+    ss: int,
+    R_lc: F64,
+    c_l: F64,
+    rho: F64,
+    origin: tuple[int, int] = (0, 0),
 ) -> None:
-    """Draws the roundel at ``rho`` (in L; its plane z_L = rho_z) into ``img``: on the pixels
-    around its image, each pixel's ss × ss samples are shaded exactly and those on the
-    roundel replace their share of the pixel's value."""
+    """Draws the roundel at ``rho`` (in L; its plane z_L = rho_z) into ``img``, the part of
+    the image from pixel ``origin``: on the pixels around its image, each pixel's ss × ss
+    samples are shaded exactly and those on the roundel replace their share of the pixel's
+    value."""
+    ou, ov = origin
     height, width = img.shape
+    height, width = height + ov, width + ou
     angles = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
     r_m = 0.5 * MARGIN_DIAMETER
     outline = rho + r_m * np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
     uv = project_points(camera, (outline - c_l) @ R_lc)
     if np.all(np.isfinite(uv)):
-        u0 = max(int(np.floor(uv[:, 0].min())) - 2, 0)
+        u0 = max(int(np.floor(uv[:, 0].min())) - 2, ou)
         u1 = min(int(np.ceil(uv[:, 0].max())) + 3, width)
-        v0 = max(int(np.floor(uv[:, 1].min())) - 2, 0)
+        v0 = max(int(np.floor(uv[:, 1].min())) - 2, ov)
         v1 = min(int(np.ceil(uv[:, 1].max())) + 3, height)
     else:
-        u0, u1, v0, v1 = 0, width, 0, height  # the roundel reaches beyond the lens's field
+        u0, u1, v0, v1 = ou, width, ov, height  # the roundel reaches beyond the lens's field
     if u0 >= u1 or v0 >= v1:
         return
     T = np.array([[1.0, 0.0, -rho[0]], [0.0, 1.0, -rho[1]], [0.0, 0.0, 1.0]])
@@ -507,7 +547,7 @@ def _draw_tag(
     h, w = v1 - v0, u1 - u0
     cover = on_tag.reshape(h, ss, w, ss).mean(axis=(1, 3)).astype(np.float32)
     value = shade.reshape(h, ss, w, ss).mean(axis=(1, 3)).astype(np.float32)
-    sub = img[v0:v1, u0:u1]
+    sub = img[v0 - ov : v1 - ov, u0 - ou : u1 - ou]
     sub *= 1.0 - cover
     sub += value
 
