@@ -335,6 +335,7 @@ class Result:
     occluded_errors: list[float] = field(default_factory=list)
     distractors: dict[str, int] = field(default_factory=dict)
     false_detections: dict[str, int] = field(default_factory=dict)
+    false_sizes_px: list[float] = field(default_factory=list)  # outer diameters of false detections
     times_s: list[float] = field(default_factory=list)
 
     @property
@@ -378,8 +379,10 @@ def evaluate(samples: Iterator[Sample]) -> Result:
             res.off_axis.append(s.off_axis_deg)
         else:
             res.distractors[s.kind] = res.distractors.get(s.kind, 0) + 1
-            hit = det is not None or corrected.detect(s.image) is not None
-            res.false_detections[s.kind] = res.false_detections.get(s.kind, 0) + int(hit)
+            found = det if det is not None else corrected.detect(s.image)
+            res.false_detections[s.kind] = res.false_detections.get(s.kind, 0) + int(found is not None)
+            if found is not None:
+                res.false_sizes_px.append(2.0 * found.outer_axes[0])
     return res
 
 
@@ -418,7 +421,9 @@ def report(res: Result) -> str:
         cells.append(f"{lo:.0f}-{hi:.0f}°: {rms(ep[m]):.3f} / {rms(ec[m]):.3f} ({int(m.sum())})")
     lines.append("  by angle off the optical axis (fisheye): " + ", ".join(cells))
     kinds = ", ".join(f"{k} {res.false_detections.get(k, 0)}/{n}" for k, n in res.distractors.items())
-    lines.append(f"false detections on distractors: {res.false_total}/{sum(res.distractors.values())} (target 0): {kinds}")
+    sizes = ", ".join(f"{d:.1f}" for d in res.false_sizes_px)
+    lines.append(f"false detections on distractors: {res.false_total}/{sum(res.distractors.values())} (target 0): {kinds}"
+                 + (f"; their outer diameters, px: {sizes}" if sizes else ""))
     oe = np.asarray(res.occluded_errors)
     if oe.size:
         occ = (f"detected {oe.size}/{res.occluded}, error median {float(np.median(oe)):.3f} px, "
