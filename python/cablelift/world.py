@@ -61,7 +61,9 @@ def _fly_images(config: Config) -> dict[str, Any]:
     rho = np.array([config.get(f"team.robots[{k}].attach_point") for k in range(robots)])
     lengths = [float(config.get(f"team.robots[{k}].cable_length")) for k in range(robots)]
     diameter = float(config.get("payload.tag_diameter"))
-    detectors = [RoundelDetector(outer_diameter=diameter) for _ in range(robots)]
+    detectors = [
+        RoundelDetector(outer_diameter=diameter, correct_perspective=True) for _ in range(robots)
+    ]
     # Before the first detection, look where the cable hanging straight down would put the tag.
     predicted: list[tuple[float, float] | None] = []
     for k, cam in enumerate(cameras):
