@@ -347,10 +347,17 @@ class Result:
         return sum(self.false_detections.values())
 
 
-def evaluate(samples: Iterator[Sample]) -> Result:
-    """Runs the detector (full frame, no prediction) on every sample."""
-    plain = RoundelDetector(RING_OUTER_DIAMETER, RING_INNER_DIAMETER, correct_perspective=False)
-    corrected = RoundelDetector(RING_OUTER_DIAMETER, RING_INNER_DIAMETER, correct_perspective=True)
+def evaluate(samples: Iterator[Sample], min_outer_px: float = 12.0) -> Result:
+    """Runs the detector (full frame, no prediction) on every sample. ``min_outer_px``: the
+    smallest ring the detector accepts; 12 px is three quarters of the camera's smallest tag
+    (about 15.6 px at 1.2 m), small enough for every real tag and too large for the specks of
+    floor texture that pass every other test at 8–11 px."""
+    plain = RoundelDetector(
+        RING_OUTER_DIAMETER, RING_INNER_DIAMETER, correct_perspective=False, min_outer_px=min_outer_px
+    )
+    corrected = RoundelDetector(
+        RING_OUTER_DIAMETER, RING_INNER_DIAMETER, correct_perspective=True, min_outer_px=min_outer_px
+    )
     res = Result()
     for s in samples:
         t0 = time.perf_counter()
@@ -440,10 +447,12 @@ def main() -> None:
     parser.add_argument("--images", type=int, default=1000, help="tag images (10 %% of them occluded)")
     parser.add_argument("--distractors", type=int, default=None, help="distractor images (default images / 5)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--min-outer-px", type=float, default=12.0,
+                        help="smallest ring the detector accepts, px (default 12)")
     args = parser.parse_args()
     distractors = args.distractors if args.distractors is not None else max(len(DISTRACTOR_KINDS), args.images // 5)
     t0 = time.perf_counter()
-    res = evaluate(TestSet().samples(args.images, distractors, args.seed))
+    res = evaluate(TestSet().samples(args.images, distractors, args.seed), args.min_outer_px)
     print(f"test set: circle scenario, robot 0's camera, {args.images} tag images + {distractors} distractors, "
           f"seed {args.seed} ({time.perf_counter() - t0:.0f} s)")
     print(report(res))

@@ -61,8 +61,15 @@ def _fly_images(config: Config) -> dict[str, Any]:
     rho = np.array([config.get(f"team.robots[{k}].attach_point") for k in range(robots)])
     lengths = [float(config.get(f"team.robots[{k}].cable_length")) for k in range(robots)]
     diameter = float(config.get("payload.tag_diameter"))
+    # The smallest ring accepted: three quarters of the tag at 1.2 m, too large for specks of
+    # floor texture that pass every other test (benchmarks/vision_set.py).
     detectors = [
-        RoundelDetector(outer_diameter=diameter, correct_perspective=True) for _ in range(robots)
+        RoundelDetector(
+            outer_diameter=diameter,
+            correct_perspective=True,
+            min_outer_px=max(5.0, 0.75 * cam.fx * diameter / 1.2),
+        )
+        for cam in cameras
     ]
     # Before the first detection, look where the cable hanging straight down would put the tag.
     predicted: list[tuple[float, float] | None] = []
