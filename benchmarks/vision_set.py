@@ -367,8 +367,10 @@ def evaluate(samples: Iterator[Sample], min_outer_px: float = 12.0) -> Result:
             assert s.center is not None
             if s.kind == "occluded":
                 res.occluded += 1
-                if det is not None:
-                    res.occluded_errors.append(math.dist(det.center, s.center))
+                det_c = corrected.detect(s.image)
+                if det_c is not None:
+                    # With the perspective correction, as the flights use the detector.
+                    res.occluded_errors.append(math.dist(det_c.center, s.center))
                 continue
             res.visible += 1
             det_c = corrected.detect(s.image)
@@ -437,7 +439,7 @@ def report(res: Result) -> str:
                f"max {float(oe.max()):.3f} px, {int((oe > WRONG_PX).sum())} more than {WRONG_PX:g} px off")
     else:
         occ = f"detected 0/{res.occluded}"
-    lines.append(f"occluded tags (not counted above): {occ}")
+    lines.append(f"occluded tags (not counted above; corrected centres): {occ}")
     lines.append(f"detector, full frame 640x480: median {1e3 * float(np.median(res.times_s)):.3f} ms per image")
     return "\n".join(lines)
 
