@@ -10,8 +10,8 @@ use cablelift_core::estimation::{
     PayloadState, PoseMethod,
 };
 use cablelift_core::model::{load_scenario, CableFilter, PayloadFilter};
-use cablelift_core::sim::{Plant, Sensors};
-use cablelift_core::world::{FlightLog, World};
+
+use cablelift_core::world::AgentReplay;
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 
@@ -161,44 +161,14 @@ fn pose(c: &mut Criterion) {
 }
 
 fn agent(c: &mut Criterion) {
-    // Robot 1 of the default circle, 3 s into the trajectory, on its own estimates. Each step:
-    // its IMU reading (cable EKF predict), the other robots' fresh messages, every tenth step
-    // a camera detection exposed 32 ms before (25 Hz of 250 Hz, fused by replaying 8 steps),
-    // then the control step (payload ESKF predict, pose and velocity updates, payload and
-    // robot controllers, mixer).
+    // Robot 1 of the default circle, 3 s into the trajectory, on its own estimates
+    // (`AgentReplay`): its IMU reading (cable EKF predict), the other robots' messages, every
+    // tenth step a detection exposed 32 ms before, then the control step (payload ESKF
+    // predict, pose and velocity updates, payload and robot controllers, mixer).
     let s = load_scenario("circle").unwrap();
-    let mut world = World::new(&s).unwrap();
-    let mut log = FlightLog::default();
-    world.run_until(12.0, &mut log).unwrap();
-    let state = world.plant().state().clone();
-    let mut t = state.time;
-    let messages: Vec<_> = world.agents()[1..]
-        .iter()
-        .map(|a| a.clone().control(t, None).unwrap().1)
-        .collect();
-    let mut agent = world.agents()[0].clone();
-    let mut sensors: Sensors = world.sensors().clone();
-    let detection = sensors.camera(&state, 0).expect("the tag is in view");
-    let mut step = 0usize;
+    let mut replay = AgentReplay::in_flight(&s, 12.0).unwrap();
     c.bench_function("agent_step/budget_10us", |b| {
-        b.iter(|| {
-            t += 0.004;
-            step += 1;
-            let mut reading = sensors.imu(&state, 0);
-            reading.stamp = t;
-            agent.on_imu(&reading);
-            for m in &messages {
-                agent.on_message(&cablelift_core::agent::Message { stamp: t, ..*m });
-            }
-            if step.is_multiple_of(10) {
-                agent.on_detection(&cablelift_core::sim::Detection {
-                    // Exposed 32 ms ago: the camera's latency, as in flight.
-                    stamp: t - 0.032,
-                    ..detection
-                });
-            }
-            black_box(agent.control(t, None).unwrap())
-        })
+        b.iter(|| black_box(replay.step().unwrap()))
     });
 }
 

@@ -124,43 +124,13 @@ fn controller_calls_do_not_allocate() {
 #[test]
 fn an_agent_step_in_flight_does_not_allocate() {
     // Robot 1 of the default circle 3 s into its trajectory, on its own estimates: a second of
-    // IMU readings, messages, detections and control steps, counted.
-    use cablelift_core::world::{FlightLog, World};
+    // IMU readings, messages, late detections and control steps, counted.
     let s = cablelift_core::model::load_scenario("circle").unwrap();
-    let mut world = World::new(&s).unwrap();
-    let mut log = FlightLog::default();
-    world.run_until(12.0, &mut log).unwrap();
-    let state = world.plant().state().clone();
-    let mut t = state.time;
-    let messages: Vec<_> = world.agents()[1..]
-        .iter()
-        .map(|a| a.clone().control(t, None).unwrap().1)
-        .collect();
-    let mut agent = world.agents()[0].clone();
-    let mut sensors = world.sensors().clone();
-    let detection = sensors.camera(&state, 0).unwrap();
-    let mut step = |i: usize, t: f64| {
-        let mut reading = sensors.imu(&state, 0);
-        reading.stamp = t;
-        agent.on_imu(&reading);
-        for m in &messages {
-            agent.on_message(&cablelift_core::agent::Message { stamp: t, ..*m });
-        }
-        if i.is_multiple_of(10) {
-            agent.on_detection(&cablelift_core::sim::Detection {
-                // Exposed 32 ms ago: the camera's latency, as in flight.
-                stamp: t - 0.032,
-                ..detection
-            });
-        }
-        agent.control(t, None).unwrap()
-    };
-    t += 0.004;
-    step(0, t);
+    let mut replay = cablelift_core::world::AgentReplay::in_flight(&s, 12.0).unwrap();
+    replay.step().unwrap();
     let before = allocations();
-    for i in 1..=250 {
-        t += 0.004;
-        step(i, t);
+    for _ in 0..250 {
+        replay.step().unwrap();
     }
     let after = allocations();
     assert_eq!(
@@ -170,6 +140,6 @@ fn an_agent_step_in_flight_does_not_allocate() {
         after - before
     );
     // The steps did the work: the late detections were fused, not refused.
-    let counts = agent.detection_counts();
+    let counts = replay.agent().detection_counts();
     assert!(counts.applied >= 20, "{counts:?}");
 }

@@ -1,7 +1,7 @@
 //! `fly`: a whole flight in Rust, GIL released, its summary and the paper's statistics;
 //! `Flight`: the same flight driven from Python at its camera instants (`images` mode).
 
-use cablelift_core::world::{FlightLog, Metrics, Stats, World};
+use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Stats, World};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -183,10 +183,10 @@ fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
-/// Wall time of robot 1's whole on-board step (IMU reading, the others' messages, a detection
-/// exposed 32 ms before every tenth step, estimation and control) in flight, 3 s into the scenario's trajectory:
-/// seconds per step for each of `repeats` runs of `steps` steps, GIL released. The same step
-/// as `cargo bench --bench estimation`'s `agent_step`, for comparing with Python code.
+/// Wall time of robot 1's whole on-board step in flight, 3 s into the scenario's trajectory
+/// (`AgentReplay`: IMU reading, the others' messages, a detection exposed 32 ms before every
+/// tenth step, estimation and control): seconds per step for each of `repeats` runs of `steps`
+/// steps, GIL released. The same step as `cargo bench --bench estimation`'s `agent_step`.
 #[pyfunction]
 #[pyo3(signature = (config, steps = 2500, repeats = 5))]
 pub fn time_agent_step(
@@ -196,51 +196,18 @@ pub fn time_agent_step(
     repeats: usize,
 ) -> PyResult<Vec<f64>> {
     guard(py, || {
-        use cablelift_core::agent::Message;
-        use cablelift_core::sim::{Detection, Plant};
-        use cablelift_core::world::FlightLog;
         let scenario = config.get().scenario.clone();
-        let mut world = World::new(&scenario).py_err(py)?;
-        let window_start = scenario.phases.rest + 10.0;
-        let mut log = FlightLog::default();
-        world.run_until(window_start, &mut log).py_err(py)?;
-        let state = world.plant().state().clone();
-        let t0 = state.time;
-        let mut messages = Vec::new();
-        for agent in &world.agents()[1..] {
-            messages.push(agent.clone().control(t0, None).py_err(py)?.1);
-        }
-        let Some(detection) = world.sensors().clone().camera(&state, 0) else {
-            return Err(crate::errors::input_error(
-                py,
-                "robot 1 does not see its tag at the benchmark's instant".into(),
-            ));
-        };
+        let at = scenario.phases.rest + 10.0;
+        let replay = AgentReplay::in_flight(&scenario, at).py_err(py)?;
         let times = py.detach(|| -> cablelift_core::Result<Vec<f64>> {
             let mut out = Vec::with_capacity(repeats);
             for _ in 0..repeats {
-                let mut agent = world.agents()[0].clone();
-                let mut sensors = world.sensors().clone();
-                let mut t = t0;
+                let mut r = replay.clone();
                 let start = std::time::Instant::now();
-                for i in 0..steps {
-                    t += 0.004;
-                    let mut reading = sensors.imu(&state, 0);
-                    reading.stamp = t;
-                    agent.on_imu(&reading);
-                    for m in &messages {
-                        agent.on_message(&Message { stamp: t, ..*m });
-                    }
-                    if i.is_multiple_of(10) {
-                        agent.on_detection(&Detection {
-                            // Exposed 32 ms ago: the camera's latency, as in flight.
-                            stamp: t - 0.032,
-                            ..detection
-                        });
-                    }
-                    std::hint::black_box(agent.control(t, None)?);
+                for _ in 0..steps {
+                    std::hint::black_box(r.step()?);
                 }
-                out.push(start.elapsed().as_secs_f64() / steps as f64);
+                out.push(start.elapsed().as_secs_f64() / steps.max(1) as f64);
             }
             Ok(out)
         });

@@ -289,6 +289,12 @@ impl Agent {
         })
     }
 
+    /// The control rate, Hz.
+    #[must_use]
+    pub fn control_rate(&self) -> f64 {
+        1.0 / self.control_dt
+    }
+
     /// The controllers' options.
     #[must_use]
     pub fn options(&self) -> AgentOptions {

@@ -569,3 +569,75 @@ impl World {
         );
     }
 }
+
+/// One robot's on-board step replayed in flight, for timing and allocation checks: the agent of
+/// robot 1 taken `at` seconds into a flight of the scenario, fed each step its IMU reading at
+/// the frozen true state, the other robots' messages re-stamped, and every tenth step its
+/// camera detection exposed 32 ms before (the camera's latency: the EKF replays its history).
+#[derive(Debug, Clone)]
+pub struct AgentReplay {
+    agent: Agent,
+    sensors: Sensors,
+    state: crate::dynamics::TeamState,
+    messages: Vec<Message>,
+    detection: Detection,
+    time: f64,
+    steps: usize,
+}
+
+impl AgentReplay {
+    /// The replay from `at` s into `scenario`'s flight (`pixels` mode; robot 1 must see its
+    /// tag then).
+    pub fn in_flight(scenario: &Scenario, at: f64) -> Result<Self> {
+        let mut world = World::new(scenario)?;
+        world.run_until(at, &mut FlightLog::default())?;
+        let state = world.plant.state().clone();
+        let time = state.time;
+        let messages = world.agents[1..]
+            .iter()
+            .map(|a| a.clone().control(time, None).map(|(_, m)| m))
+            .collect::<Result<Vec<_>>>()?;
+        let mut sensors = world.sensors.clone();
+        let detection = sensors.camera(&state, 0).ok_or_else(|| {
+            Error::InvalidInput(format!(
+                "robot 1 does not see its tag {at} s into the flight"
+            ))
+        })?;
+        Ok(Self {
+            agent: world.agents[0].clone(),
+            sensors,
+            state,
+            messages,
+            detection,
+            time,
+            steps: 0,
+        })
+    }
+
+    /// One control period of the agent: returns its rotor speeds.
+    pub fn step(&mut self) -> Result<[f64; 4]> {
+        let period = 1.0 / self.agent.control_rate();
+        self.time += period;
+        self.steps += 1;
+        let t = self.time;
+        let mut reading = self.sensors.imu(&self.state, 0);
+        reading.stamp = t;
+        self.agent.on_imu(&reading);
+        for m in &self.messages {
+            self.agent.on_message(&Message { stamp: t, ..*m });
+        }
+        if self.steps.is_multiple_of(10) {
+            self.agent.on_detection(&Detection {
+                stamp: t - 0.032,
+                ..self.detection
+            });
+        }
+        Ok(self.agent.control(t, None)?.0)
+    }
+
+    /// The agent being replayed.
+    #[must_use]
+    pub fn agent(&self) -> &Agent {
+        &self.agent
+    }
+}
