@@ -24,8 +24,12 @@ and a real tag whose ring is cut by the image's border. Any detection on them is
 The detector runs on the full frame with no prediction, with ``correct_perspective`` off and
 on. Printed: the detection rate on fully visible tags (target ≥ 99.5 %), the RMS and 99th
 percentile of the centre error against the true projected centre (target RMS ≤ 0.15 px), the
-error by range and tilt, the false detections on distractors (target 0), the median time of a
-full-frame detection, and how the occluded tags fared.
+error by range and tilt, the false detections on distractors (target 0), how the occluded tags
+fared, and the median times of a full-frame detection (target ≤ 1 ms; over every image, over
+the images of a visible tag, and over the others, where the detector searches every level to
+the end) and of a detection in the tracking window predicted 3 px from the tag (target
+≤ 0.2 ms), all on one core (``cv2.setNumThreads(1)``), each the median of three calls on the
+same image.
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import cv2
@@ -336,7 +340,10 @@ class Result:
     distractors: dict[str, int] = field(default_factory=dict)
     false_detections: dict[str, int] = field(default_factory=dict)
     false_sizes_px: list[float] = field(default_factory=list)  # outer diameters of false detections
-    times_s: list[float] = field(default_factory=list)
+    times_s: list[float] = field(default_factory=list)  # full frame, every image
+    kinds: list[str] = field(default_factory=list)  # the kind of each image of times_s
+    times_tag_s: list[float] = field(default_factory=list)  # full frame, images of visible tags
+    times_window_s: list[float] = field(default_factory=list)  # tracking window, visible tags
 
     @property
     def detection_rate(self) -> float:
@@ -345,6 +352,17 @@ class Result:
     @property
     def false_total(self) -> int:
         return sum(self.false_detections.values())
+
+
+def _time(call: Callable[[], object], repeats: int = 3) -> float:
+    """Median wall time of ``repeats`` calls, s: the image is in the cache after the first,
+    as a frame just captured is, and a one-off hiccup of the machine does not count."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        call()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
 
 
 def evaluate(samples: Iterator[Sample], min_outer_px: float = 12.0) -> Result:
@@ -358,11 +376,14 @@ def evaluate(samples: Iterator[Sample], min_outer_px: float = 12.0) -> Result:
     corrected = RoundelDetector(
         RING_OUTER_DIAMETER, RING_INNER_DIAMETER, correct_perspective=True, min_outer_px=min_outer_px
     )
+    tracked = RoundelDetector(
+        RING_OUTER_DIAMETER, RING_INNER_DIAMETER, correct_perspective=True, min_outer_px=min_outer_px
+    )
     res = Result()
     for s in samples:
-        t0 = time.perf_counter()
         det = plain.detect(s.image)
-        res.times_s.append(time.perf_counter() - t0)
+        res.times_s.append(_time(lambda: plain.detect(s.image)))
+        res.kinds.append(s.kind)
         if s.kind in ("tag", "occluded"):
             assert s.center is not None
             if s.kind == "occluded":
@@ -373,9 +394,15 @@ def evaluate(samples: Iterator[Sample], min_outer_px: float = 12.0) -> Result:
                     res.occluded_errors.append(math.dist(det_c.center, s.center))
                 continue
             res.visible += 1
+            res.times_tag_s.append(res.times_s[-1])
             det_c = corrected.detect(s.image)
             if det is None or det_c is None:
                 continue
+            # Tracking: the window predicted 3 px away from the true centre, sized by the last
+            # detection, as a flight predicts it from the previous frame.
+            guess = (s.center[0] + 2.1, s.center[1] - 2.1)
+            size = 2.0 * det.outer_axes[0]
+            res.times_window_s.append(_time(lambda: tracked.detect(s.image, guess, predicted_size=size)))
             res.detected += 1
             e = math.dist(det.center, s.center)
             e_c = math.dist(det_c.center, s.center)
@@ -440,7 +467,16 @@ def report(res: Result) -> str:
     else:
         occ = f"detected 0/{res.occluded}"
     lines.append(f"occluded tags (not counted above; corrected centres): {occ}")
-    lines.append(f"detector, full frame 640x480: median {1e3 * float(np.median(res.times_s)):.3f} ms per image")
+    def median_ms(t: list[float]) -> str:
+        return f"{1e3 * float(np.median(t)):.3f}" if t else "nan"
+
+    no_find = [t for t, k in zip(res.times_s, res.kinds, strict=True) if k not in ("tag",)]
+    lines.append(
+        f"detector time, 640x480, median: full frame {median_ms(res.times_s)} ms over every image "
+        f"(target <= 1 ms); {median_ms(res.times_tag_s)} ms on images of a visible tag, "
+        f"{median_ms(no_find)} ms on the others (occluded tags and distractors, searched to the end); "
+        f"tracking window {median_ms(res.times_window_s)} ms (target <= 0.2 ms)"
+    )
     return "\n".join(lines)
 
 
@@ -452,6 +488,7 @@ def main() -> None:
     parser.add_argument("--min-outer-px", type=float, default=12.0,
                         help="smallest ring the detector accepts, px (default 12)")
     args = parser.parse_args()
+    cv2.setNumThreads(1)  # the detector's figures are for one core
     distractors = args.distractors if args.distractors is not None else max(len(DISTRACTOR_KINDS), args.images // 5)
     t0 = time.perf_counter()
     res = evaluate(TestSet().samples(args.images, distractors, args.seed), args.min_outer_px)

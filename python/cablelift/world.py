@@ -28,7 +28,9 @@ class FlightSummary:
     (``vx vy vz wx wy wz``), each ``{mean, rmse, std, max}`` of the absolute error; ``cable``,
     one entry per robot with ``angle`` (33) and ``rate`` (34) statistics and the cable filter's
     mean NEES; ``payload_nees`` (robot 1's payload filter) and ``window``. The estimates are
-    robot 1's, against the simulator's truth."""
+    robot 1's, against the simulator's truth. In ``images`` mode ``detection`` adds the camera
+    frames rendered, the tags detected, and the RMS and largest distance, px, of the detected
+    centres from the true projected ones."""
 
     rmse: dict[str, float]
     saturated_fraction: float
@@ -50,11 +52,24 @@ class FlightSummary:
 
 def _fly_images(config: Config) -> dict[str, Any]:
     """An ``images``-mode flight: at every camera instant each robot's image is rendered from
-    the true poses and its tag found by the roundel detector; the pixel and the range read
-    from the tag's apparent size go back to the robot's agent."""
-    import numpy as np
+    the true poses, with the camera's vibration on its mount, its lens's defocus, the blur of
+    the tag's motion over the exposure and the sensor's noise (``noise.camera_jitter``,
+    ``team.airframe.camera.defocus``, ``exposure``, ``noise.image``), and
+    its tag found by the roundel detector; the pixel and the range read from the tag's apparent
+    size go back to the robot's agent."""
+    import math
 
-    from cablelift.vision import CameraModel, RoundelDetector, project_points, render_camera_image
+    import cv2
+    import numpy as np
+    import numpy.typing as npt
+
+    from cablelift.vision import (
+        CameraModel,
+        RoundelDetector,
+        camera_pose_in_world,
+        project_points,
+        render_camera_image,
+    )
 
     robots = config.robots
     cameras = [CameraModel.from_config(config, k) for k in range(robots)]
@@ -77,23 +92,52 @@ def _fly_images(config: Config) -> dict[str, Any]:
         below = cam.R_body_camera.T @ (np.array([0.0, 0.0, -lengths[k]]) - cam.p_body_camera)
         u, v = project_points(cam, below[None, :])[0]
         predicted.append((float(u), float(v)) if np.isfinite(u) else None)
-    noise = float(config.get("noise.pixel"))
+    noise = float(config.get("noise.image"))
+    jitter = float(config.get("noise.camera_jitter"))
+    natives = [config.camera(k) for k in range(robots)]
+    defocus = [c.defocus for c in natives]
+    exposure = [c.exposure for c in natives]
+    # Each robot's tag's true pixel and time at its previous exposure, for the motion blur.
+    previous: list[tuple[float, npt.NDArray[np.float64]] | None] = [None] * robots
     rng = np.random.default_rng(int(config.get("seed")))
     size = [cam.fx * diameter / length for cam, length in zip(cameras, lengths, strict=True)]
+    frames = 0
+    errors: list[float] = []  # detected against true projected centre, px
     flight = _native.Flight(config)
     while exposures := flight.next_exposures():
         for e in exposures:
             k = int(e["robot"])
+            t = float(e["time"])
+            # The tag's motion in the image over the exposure, from its true pixel now and at
+            # the previous frame (the relative motion changes little in one frame).
+            R_wc, p_wc = camera_pose_in_world(cameras[k], e["robot_position"], e["robot_R"])
+            tag_w = np.asarray(e["payload_position"]) + np.asarray(e["payload_R"]) @ rho[k]
+            now = project_points(cameras[k], ((tag_w - p_wc) @ R_wc)[None, :])[0]
+            motion = None
+            before = previous[k]
+            if before is not None and np.isfinite(now).all() and np.isfinite(before[1]).all():
+                motion = (now - before[1]) * (exposure[k] / (t - before[0]))
+            previous[k] = (t, now)
+            frames += 1
+            # The camera's vibration on its mount: the image is taken with the body turned by
+            # a small random rotation that no attitude estimate sees.
+            robot_R = np.asarray(e["robot_R"], dtype=np.float64)
+            if jitter > 0.0:
+                shake, _ = cv2.Rodrigues(rng.normal(0.0, jitter, 3))
+                robot_R = robot_R @ shake
 
             def look(roi: tuple[int, int, int, int] | None) -> tuple[float, float, float] | None:
                 rendered = render_camera_image(
-                    cameras[k], e["robot_position"], e["robot_R"], e["payload_position"],
-                    e["payload_R"], rho, supersample=2, noise_sigma=4.0 * noise, rng=rng, roi=roi,
+                    cameras[k], e["robot_position"], robot_R, e["payload_position"],
+                    e["payload_R"], rho, supersample=2, blur_sigma=defocus[k], motion=motion,
+                    noise_sigma=noise, rng=rng, roi=roi,
                 )
-                found = detectors[k].detect(rendered.image)
+                u0, v0 = rendered.origin
+                # In a window, the detector's tracking search about the window's centre.
+                guess = None if roi is None else (0.5 * roi[2], 0.5 * roi[3])
+                found = detectors[k].detect(rendered.image, guess, predicted_size=size[k])
                 if found is None:
                     return None
-                u0, v0 = rendered.origin
                 return found.center[0] + u0, found.center[1] + v0, 2.0 * max(found.outer_axes)
 
             # First the window around where the tag was (a fraction of a full frame to render),
@@ -107,14 +151,24 @@ def _fly_images(config: Config) -> dict[str, Any]:
             if hit is None:
                 hit = look(None)
             if hit is None:
-                flight.deliver(k, float(e["time"]), None)
+                flight.deliver(k, t, None)
                 continue
             u, v, across = hit
+            if np.isfinite(now).all():
+                errors.append(math.hypot(u - now[0], v - now[1]))
             # The ring's major axis is not foreshortened by the tag's tilt.
-            flight.deliver(k, float(e["time"]), (u, v), cameras[k].fx * diameter / across)
+            flight.deliver(k, t, (u, v), cameras[k].fx * diameter / across)
             predicted[k] = (u, v)
             size[k] = across
-    return flight.summary()
+    data = flight.summary()
+    off = np.asarray(errors, dtype=np.float64)
+    data["metrics"]["detection"] = {
+        "frames": frames,
+        "detected": int(off.size),
+        "error_rms_px": float(np.sqrt(np.mean(off * off))) if off.size else float("nan"),
+        "error_max_px": float(off.max()) if off.size else float("nan"),
+    }
+    return data
 
 
 def fly(config: Config) -> FlightSummary:

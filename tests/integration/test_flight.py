@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 import cablelift
@@ -68,3 +70,13 @@ def test_a_flight_on_rendered_images_flies_like_one_on_pixels() -> None:
         assert m["pose_estimation"][axis]["rmse"] <= 2 * pixels["pose_estimation"][axis]["rmse"] + 0.002
     for mine in m["cable"]:
         assert mine["angle"]["mean"] <= 0.005 and mine["rate"]["mean"] <= 0.05
+    # Every frame's tag found; the detected centres off the true ones by the camera's jitter on
+    # its mount (about each tilt axis σ = f × jitter px), the detector adding hardly anything.
+    d = m["detection"]
+    assert d["detected"] == d["frames"] > 0
+    camera = config.camera(0)
+    expected = math.sqrt(2.0) * camera.fx * float(config.get("noise.camera_jitter"))
+    assert 0.8 * expected <= d["error_rms_px"] <= 1.2 * expected
+    # Without the jitter, only the detector's own error is left (0.04 px on the vision set).
+    still = cablelift.fly(config.with_overrides({"measurement": "images", "noise.camera_jitter": 0.0}))
+    assert still.metrics["detection"]["error_rms_px"] <= 0.15

@@ -162,6 +162,11 @@ REFUSALS = [
     ("trajectory.radius", "wide", ConfigError, "trajectory.radius", "expected f64"),
     ("trajectory.radus", 0.7, ConfigError, "trajectory.radus", "unknown field"),
     ("network.loss", 1.0, ModelError, "network.loss", "[0, 1)"),
+    ("team.airframe.camera.exposure", 0.04, ModelError, "team.airframe.camera.exposure",
+     "does not fit in one frame"),
+    ("team.airframe.camera.defocus", -0.5, ModelError, "team.airframe.camera.defocus", "0"),
+    ("noise.camera_jitter", -1e-3, ModelError, "noise.camera_jitter", "0"),
+    ("noise.image", math.nan, ConfigError, "noise.image", "finite"),
 ]
 
 

@@ -1,6 +1,6 @@
 """The roundel detector on a small rendered test set (``benchmarks/vision_set.py``'s generator).
 
-A smoke test with loose bounds: 60 tag images (range 0.3–1.2 m, tilt up to 40°, blur, motion,
+60 tag images (range 0.3–1.2 m, tilt up to 40°, blur, motion,
 noise, gain, gradient, some occluded) and 20 distractor images. The full figures against the
 vision requirement (detection ≥ 99.5 %, centre RMS ≤ 0.15 px, no false detection, by range
 and tilt) come from running ``python benchmarks/vision_set.py --images 1000``.
@@ -42,7 +42,12 @@ def test_the_set_has_visible_occluded_and_every_kind_of_distractor(vision_set: M
 
 
 def test_detects_fully_visible_tags(result: Any) -> None:
-    assert result.detection_rate >= 0.95
+    assert result.detection_rate >= 0.97  # at most one miss in this sample
+
+
+def test_an_occluded_tag_is_either_missed_or_found_at_its_centre(vision_set: ModuleType, result: Any) -> None:
+    assert result.occluded > 0
+    assert all(e <= vision_set.WRONG_PX for e in result.occluded_errors), result.occluded_errors
 
 
 def test_no_false_detection_on_distractors(result: Any) -> None:
@@ -50,7 +55,7 @@ def test_no_false_detection_on_distractors(result: Any) -> None:
 
 
 def test_centre_error_is_small(vision_set: ModuleType, result: Any) -> None:
-    assert vision_set.rms(result.errors_corrected) <= 0.5
+    assert vision_set.rms(result.errors_corrected) <= 0.15
     assert vision_set.rms(result.errors_plain) <= 1.0  # the perspective offset is not corrected
     assert np.isfinite(result.errors_plain).all()
 

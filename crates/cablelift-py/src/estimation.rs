@@ -148,6 +148,8 @@ impl Camera {
                     rate: 0.0,
                     latency: 0.0,
                     max_view_angle: std::f64::consts::FRAC_PI_2,
+                    exposure: 0.0,
+                    defocus: 0.0,
                 },
             })
         })
@@ -202,6 +204,17 @@ impl Camera {
     #[getter]
     fn height(&self) -> u32 {
         self.camera.height
+    }
+
+    /// Exposure time, s, and defocus blur σ, px, of the rendered images in `images` mode.
+    #[getter]
+    fn exposure(&self) -> f64 {
+        self.camera.exposure
+    }
+
+    #[getter]
+    fn defocus(&self) -> f64 {
+        self.camera.defocus
     }
 
     #[getter]

@@ -2,10 +2,19 @@
 
 Pipeline, all on OpenCV primitives and whole-array NumPy operations:
 
-1. Segmentation. The full frame is thresholded with ``cv2.adaptiveThreshold`` (local mean over
-   a block wide enough to cover the thickest ring allowed by ``max_outer_px``); a search window
-   around a predicted position is thresholded with Otsu's method, the window being local enough
-   for one global threshold.
+1. Segmentation. A pixel is dark when it is darker than ``dark_ratio`` times the brightest
+   pixel within reach of it (``cv2.dilate`` with a square wide enough to reach from the middle
+   of the thickest ring allowed by ``max_outer_px`` to its white disc or margin) and darker than
+   it by ``2 * min_contrast`` grey levels, both on a 3 x 3 box-filtered image. The test is a
+   ratio, so it does not depend on gain or a smooth illumination gradient, and it passes over
+   floors and textures of moderate contrast, which a threshold on the local mean cuts into
+   thousands of specks. The full frame is first searched at half resolution
+   (``cv2.pyrDown``; rings over 96 px at quarter resolution); each ring found there is
+   confirmed at full resolution in a window around it, and only when none is the
+   full-resolution frame is searched, for the small rings that the pyramid's smoothing can
+   close up. A search window around a
+   predicted position is thresholded with Otsu's method, the window being local enough for one
+   global threshold.
 2. Candidates. ``cv2.findContours(RETR_CCOMP)`` gives the dark regions and their holes. A ring is
    a dark region with exactly one hole of significant area (specks of noise are ignored) that
    does not touch the border of the searched region.
@@ -15,7 +24,9 @@ Pipeline, all on OpenCV primitives and whole-array NumPy operations:
    than ``min_aspect``, roundness (contour area over ellipse area, and the RMS distance of the
    outer contour's points from its ellipse), concentricity of the two ellipses, and similar
    aspect ratios of the two (under perspective both projections of concentric circles have the
-   same shape to first order).
+   same shape to first order). Occlusion: no point of either contour may lie farther than
+   ``max_edge_deviation`` from its ellipse; an occluder over the margin and ring, or reaching
+   into the inner disc, notches one of the edges even when it hardly changes the RMS.
 4. Photometry. The white level ``W`` is the median of a margin annulus just outside the outer
    edge, the dark level ``B`` a low percentile of the ring pixels, the inner level the median of
    the core of the inner disc. Ring and disc must differ from each other and the ring from the
@@ -36,7 +47,8 @@ Pipeline, all on OpenCV primitives and whole-array NumPy operations:
    ``correct_perspective=True`` that estimate is returned; otherwise the centre is the outer
    ellipse's centre ``c_o``. The correction amplifies the noise of ``c_i - c_o`` by
    ``r_o**2 / (r_o**2 - r_i**2)`` (1.36 for the default tag), and it assumes a pinhole image:
-   on a fisheye image it must be applied after undistortion to be exact.
+   on a fisheye image it is exact to first order in the tag's size, the lens being locally
+   affine across a tag (0.04 px RMS on ``benchmarks/vision_set.py``'s fisheye images).
 
 Coordinates follow OpenCV: the centre of pixel ``(row v, column u)`` is at ``(u, v)``.
 """
@@ -45,6 +57,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 import cv2
@@ -159,12 +172,18 @@ class RoundelDetector:
         semi-major axis (plus half a pixel for quantisation).
     min_contrast:
         Least grey-level difference between ring and inner disc and between ring and margin.
-    adaptive_offset:
-        Offset ``C`` of the adaptive threshold: a pixel is dark when it is darker than the local
-        mean by more than this.
+    dark_ratio:
+        Segmentation of a full frame: a pixel is dark below this fraction of the brightest
+        pixel near it (a roundel's ring is below a third of its margin, a floor's checker
+        rarely below two thirds of its light squares).
+    max_edge_deviation:
+        Largest distance, px, of any point of the outer or of the inner contour from its
+        ellipse, plus 1 % of that ellipse's semi-major axis. An occluder that reaches the ring
+        or the inner disc notches one of the two edges and fails it.
     correct_perspective:
-        Return the first-order perspective-corrected centre (see the module docstring) instead
-        of the outer ellipse's centre.
+        Return the first-order perspective-corrected centre (see the module docstring; on by
+        default) instead of the outer ellipse's centre, which is off the projected centre by
+        up to 1.5 px for a near, tilted tag.
 
     ``detect`` remembers the last detection's outer diameter to size its tracking window.
     """
@@ -183,8 +202,9 @@ class RoundelDetector:
         max_residual: float = 0.6,
         max_offset: float = 0.15,
         min_contrast: float = 20.0,
-        adaptive_offset: float = 8.0,
-        correct_perspective: bool = False,
+        dark_ratio: float = 0.5,
+        max_edge_deviation: float = 1.0,
+        correct_perspective: bool = True,
     ) -> None:
         if not (math.isfinite(outer_diameter) and math.isfinite(inner_diameter)):
             raise InputError("roundel diameters must be finite")
@@ -210,8 +230,10 @@ class RoundelDetector:
             raise InputError(f"max_offset must be positive, got {max_offset}")
         if not min_contrast > 0.0:
             raise InputError(f"min_contrast must be positive, got {min_contrast}")
-        if not adaptive_offset >= 0.0:
-            raise InputError(f"adaptive_offset must be non-negative, got {adaptive_offset}")
+        if not 0.0 < dark_ratio < 1.0:
+            raise InputError(f"dark_ratio must be in (0, 1), got {dark_ratio}")
+        if not max_edge_deviation > 0.0:
+            raise InputError(f"max_edge_deviation must be positive, got {max_edge_deviation}")
         self.outer_diameter = float(outer_diameter)
         self.inner_diameter = float(inner_diameter)
         self.ratio = self.inner_diameter / self.outer_diameter
@@ -224,12 +246,26 @@ class RoundelDetector:
         self.max_residual = float(max_residual)
         self.max_offset = float(max_offset)
         self.min_contrast = float(min_contrast)
-        self.adaptive_offset = float(adaptive_offset)
+        self.dark_ratio = float(dark_ratio)
+        self.max_edge_deviation = float(max_edge_deviation)
         self.correct_perspective = bool(correct_perspective)
-        # Adaptive-threshold block: at least twice the thickest ring, so that the middle of the
-        # ring is darker than its local mean.
-        thickness = 0.5 * (1.0 - self.ratio) * self.max_outer_px
-        self._block = 2 * int(math.ceil(thickness)) + 1
+        # The full-resolution search is for the small rings the pyramid's smoothing can close
+        # up (up to 48 px across; larger ones it finds): its local maximum must reach from the
+        # middle of such a ring to its white, plus the blur.
+        reach = 0.25 * (1.0 - self.ratio) * min(self.max_outer_px, 48.0) + 3.0
+        self._kernel_full = cv2.getStructuringElement(cv2.MORPH_RECT, (2 * math.ceil(reach) + 1,) * 2)
+        # The pyramid's levels: (scale, neighbourhood, smallest and largest bounding-box side
+        # in the level's pixels). Half resolution takes rings up to 96 px across, quarter
+        # resolution the larger ones, from 80 px.
+        self._levels: list[tuple[int, MatLike, float, float]] = []
+        for scale, lo_px, hi_px in ((2, self.min_outer_px, 96.0), (4, 80.0, self.max_outer_px)):
+            lo_px, hi_px = max(lo_px, self.min_outer_px), min(hi_px, self.max_outer_px)
+            if lo_px > hi_px:
+                continue
+            r = 0.25 * (1.0 - self.ratio) * hi_px / scale + 2.0
+            kernel = cv2.getStructuringElement(cv2.MORPH_RECT, (2 * math.ceil(r) + 1,) * 2)
+            self._levels.append((scale, kernel, 0.8 * lo_px / scale, hi_px / scale + 2.0))
+        self._floor = min(255, int(round(2.0 * self.min_contrast)))
         # Factor of the perspective correction, r_o^2 / (r_o^2 - r_i^2).
         self._persp = 1.0 / (1.0 - self.ratio * self.ratio)
         self._last_outer_px: float | None = None
@@ -267,20 +303,89 @@ class RoundelDetector:
                 _, binary = cv2.threshold(roi, 0, 255, cv2.THRESH_BINARY_INV | cv2.THRESH_OTSU)
                 found = self._search(img, binary, x0, y0)
         if found is None:
-            binary = cv2.adaptiveThreshold(
-                img,
-                255,
-                cv2.ADAPTIVE_THRESH_MEAN_C,
-                cv2.THRESH_BINARY_INV,
-                self._block,
-                self.adaptive_offset,
-            )
-            found = self._search(img, binary, 0, 0)
+            found = self._search_pyramid(img)
+        if found is None:
+            found = self._search(img, self._segment_full(cv2.blur(img, (3, 3))), 0, 0)
         if found is not None:
             self._last_outer_px = 2.0 * found.outer_axes[0]
         return found
 
     # ----------------------------------------------------------------------------------------
+    def _segment(self, img: MatLike, kernel: MatLike) -> MatLike:
+        """The pyramid's segmentation: 255 where ``img`` is below ``dark_ratio`` of, and
+        ``2 * min_contrast`` below, the brightest pixel within ``kernel``; 0 elsewhere."""
+        bright = cv2.dilate(img, kernel)
+        # img < ratio * bright, as img / ratio < bright (saturating at 255, never below).
+        by_ratio = cv2.compare(cv2.convertScaleAbs(img, alpha=1.0 / self.dark_ratio), bright, cv2.CMP_LT)
+        by_level = cv2.compare(cv2.add(img, self._floor), bright, cv2.CMP_LT)
+        return cv2.bitwise_and(by_ratio, by_level)
+
+    def _segment_full(self, img: MatLike) -> MatLike:
+        """The full-resolution segmentation: 255 where ``img`` is below the midpoint of the
+        darkest and the brightest pixel near it (Bernsen's local threshold), that
+        neighbourhood's darkest pixel being below ``dark_ratio`` of its brightest and
+        ``2 * min_contrast`` below it. Slower than :meth:`_segment` and more inclusive: a
+        small ring of grey ink, blurred, has no pixel below half its white, but its middle is
+        still below the midpoint."""
+        kernel = self._kernel_full
+        bright = cv2.dilate(img, kernel)
+        darkest = cv2.erode(img, kernel)
+        below_mid = cv2.compare(img, cv2.addWeighted(bright, 0.5, darkest, 0.5, 0.0), cv2.CMP_LT)
+        by_ratio = cv2.compare(cv2.convertScaleAbs(darkest, alpha=1.0 / self.dark_ratio), bright, cv2.CMP_LT)
+        by_level = cv2.compare(cv2.add(darkest, self._floor), bright, cv2.CMP_LT)
+        return cv2.bitwise_and(below_mid, cv2.bitwise_and(by_ratio, by_level))
+
+    def _search_pyramid(self, img: GrayImage) -> Detection | None:
+        """Rings found at half resolution, each confirmed in a full-resolution window; if none
+        is, the largest rings at quarter resolution. Each level searches a fixed range of ring
+        sizes with a small neighbourhood for its local maximum, which keeps it cheap."""
+        h, w = img.shape
+        if min(h, w) < 32:
+            return None
+        best: Detection | None = None
+        level: MatLike = img
+        for scale, kernel, lo, hi in self._levels:
+            # The Gaussian pyramid: its 5 x 5 smoothing keeps the noise from breaking the
+            # floor into specks with holes, which a 2 x 2 box average does not.
+            level = cv2.pyrDown(level)
+            if min(level.shape) < 8:
+                break
+            binary = self._segment(level, kernel)
+            contours, hierarchy = cv2.findContours(binary, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+            if hierarchy is None:
+                continue
+            hier = hierarchy[0]
+            for i in np.flatnonzero((hier[:, 3] < 0) & (hier[:, 2] >= 0)):
+                x, y, bw, bh = cv2.boundingRect(contours[int(i)])
+                side = max(bw, bh)
+                if not lo <= side <= hi:
+                    continue
+                # A ring's largest hole spans about `ratio` of it, near its middle (loosely:
+                # the disc is a few pixels wide at this scale).
+                hx, hy, hw, hh = max(
+                    (cv2.boundingRect(contours[j]) for j in _children(hier, int(i))),
+                    key=lambda r: r[2] * r[3],
+                )
+                if not 0.5 * self.ratio * side - 1.5 <= max(hw, hh) <= 0.85 * side:
+                    continue
+                reach = 0.2 * side + 1.0
+                if abs(2 * hx + hw - 2 * x - bw) > 2 * reach or abs(2 * hy + hh - 2 * y - bh) > 2 * reach:
+                    continue
+                cu, cv = int(scale * (x + 0.5 * bw)), int(scale * (y + 0.5 * bh))
+                half = int(0.8 * scale * side) + 6
+                x0, x1 = max(0, cu - half), min(w, cu + half + 1)
+                y0, y1 = max(0, cv - half), min(h, cv + half + 1)
+                _, window = cv2.threshold(
+                    img[y0:y1, x0:x1], 0, 255, cv2.THRESH_BINARY_INV | cv2.THRESH_OTSU
+                )
+                det = self._search(img, window, x0, y0)
+                if det is not None and (best is None or det.quality > best.quality):
+                    best = det
+            if best is not None:
+                # A coarser level would only see this ring again, merged with its surround.
+                break
+        return best
+
     def _search(self, img: GrayImage, binary: MatLike, x0: int, y0: int) -> Detection | None:
         """Best candidate among the dark regions of ``binary`` (a region of ``img`` at x0, y0)."""
         contours, hierarchy = cv2.findContours(binary, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_NONE)
@@ -350,9 +455,19 @@ class RoundelDetector:
         # Distance of the outer contour's points from the ellipse, px (RMS).
         pts = outer_c.reshape(-1, 2).astype(np.float32)
         rho = np.sqrt(eo.rho2(pts[:, 0] - np.float32(eo.cx), pts[:, 1] - np.float32(eo.cy)))
-        residual = float(np.sqrt(np.mean(np.square(rho - 1.0)))) * math.sqrt(eo.a * eo.b)
+        dev = rho - np.float32(1.0)
+        residual = math.sqrt(float(np.dot(dev, dev)) / dev.size) * math.sqrt(eo.a * eo.b)
         # Digitisation alone leaves about 0.3 px.
         if residual > self.max_residual + 0.02 * eo.major:
+            return None
+        # A notch in either edge (an occluder over the margin or into the inner disc) moves a
+        # few of its points well off the ellipse, though it hardly changes the RMS: test the
+        # largest distance too. Digitisation alone leaves at most about 0.85 px.
+        pts_i = inner_c.reshape(-1, 2).astype(np.float32)
+        rho_pts_i = np.sqrt(ei.rho2(pts_i[:, 0] - np.float32(ei.cx), pts_i[:, 1] - np.float32(ei.cy)))
+        dev_o = float(np.abs(dev).max()) * math.sqrt(eo.a * eo.b)
+        dev_i = float(np.abs(rho_pts_i - 1.0).max()) * math.sqrt(ei.a * ei.b)
+        if dev_o > self.max_edge_deviation + 0.01 * eo.major or dev_i > self.max_edge_deviation + 0.01 * ei.major:
             return None
         offset = math.hypot(eo.cx - ei.cx, eo.cy - ei.cy)
         if offset > self.max_offset * eo.major + 0.5:
@@ -373,18 +488,19 @@ class RoundelDetector:
         roi = img[ry0:ry1, rx0:rx1].astype(np.float32)
         dx = (np.arange(rx0, rx1, dtype=np.float32) - np.float32(cx))[None, :]
         dy = (np.arange(ry0, ry1, dtype=np.float32) - np.float32(cy))[:, None]
-        rho_o = np.sqrt(eo.rho2(dx, dy))
-        dxi = dx + np.float32(cx - ei.cx)
-        dyi = dy + np.float32(cy - ei.cy)
-        rho_i = np.sqrt(ei.rho2(dxi, dyi))
+        # Squared normalised radii about each ellipse (1 on it).
+        rho2_o = eo.rho2(dx, dy)
+        rho2_i = ei.rho2(dx + np.float32(cx - ei.cx), dy + np.float32(cy - ei.cy))
 
         # Photometry: margin (white), ring (dark), inner disc core (white).
         edge = 2.5 / eo.minor  # ~2.5 px beyond the binarised edge, past the blur
-        margin = (rho_o > 1.0 + edge) & (rho_o < 1.0 + edge + max(0.12, 1.5 / eo.minor))
+        width = max(0.12, 1.5 / eo.minor)
+        margin = (rho2_o > (1.0 + edge) ** 2) & (rho2_o < (1.0 + edge + width) ** 2)
         r_m = ei.major / eo.major
         ring_mid = 0.5 * (1.0 + 1.0 / r_m)  # middle of the ring in inner-radius units
-        ring = np.abs(rho_o - 0.5 * (1.0 + r_m)) < 0.25 * (1.0 - r_m)  # its central half
-        core = rho_i < max(0.5, 1.0 - 1.5 / ei.minor)
+        mid, half = 0.5 * (1.0 + r_m), 0.25 * (1.0 - r_m)
+        ring = (rho2_o > (mid - half) ** 2) & (rho2_o < (mid + half) ** 2)  # its central half
+        core = rho2_i < max(0.5, 1.0 - 1.5 / ei.minor) ** 2
         if not (margin.any() and ring.any() and core.any()):
             return None
         outside = _quantile(roi[margin], 0.5)
@@ -401,10 +517,10 @@ class RoundelDetector:
 
         # Grey-level moments of the filled outer and inner ellipses.
         d = (np.float32(white) - roi) * np.float32(1.0 / contrast)
-        hmask = rho_i < ring_mid
-        omask = rho_o < 1.0 + edge
-        f_in = np.where(hmask, 1.0 - d, 0.0).astype(np.float32)
-        f_out = np.where(hmask, 1.0, np.where(omask, d, 0.0)).astype(np.float32)
+        hmask = rho2_i < ring_mid**2
+        f_in = (np.float32(1.0) - d) * hmask
+        f_out = d * (rho2_o < (1.0 + edge) ** 2)
+        f_out[hmask] = 1.0
         m_in = cv2.moments(f_in)
         m_out = cv2.moments(f_out)
         if m_in["m00"] <= 0.0 or m_out["m00"] <= m_in["m00"]:
@@ -437,6 +553,14 @@ class RoundelDetector:
             outer_axes=(eo.major, eo.minor),
             inner_axes=(ei.major, ei.minor),
         )
+
+
+def _children(hier: npt.NDArray[np.int32], i: int) -> Iterator[int]:
+    """Indices of contour ``i``'s holes in a ``RETR_CCOMP`` hierarchy."""
+    j = int(hier[i, 2])
+    while j >= 0:
+        yield j
+        j = int(hier[j, 0])
 
 
 def _quantile(values: FloatArray, q: float) -> float:

@@ -496,6 +496,11 @@ def render_camera_image(
     return RenderedImage(image=image, centers=centers, visible=inside & facing, origin=(wu0, wv0))
 
 
+_POLYGON16 = np.stack(
+    [np.cos(np.arange(16) * np.pi / 8.0), np.sin(np.arange(16) * np.pi / 8.0), np.zeros(16)], axis=1
+)
+
+
 def _draw_tag(
     img: F32,
     samples: _Grid,
@@ -513,9 +518,11 @@ def _draw_tag(
     ou, ov = origin
     height, width = img.shape
     height, width = height + ov, width + ou
-    angles = np.linspace(0.0, 2.0 * np.pi, 48, endpoint=False)
     r_m = 0.5 * MARGIN_DIAMETER
-    outline = rho + r_m * np.stack([np.cos(angles), np.sin(angles), np.zeros_like(angles)], axis=1)
+    # A 16-gon around the margin (vertices at r / cos(pi / 16)) contains it, and so does its
+    # image while in front of the camera (away from the fisheye's rim the lens is locally
+    # affine: 2 px of padding cover the rest).
+    outline = rho + (r_m / math.cos(math.pi / 16.0)) * _POLYGON16
     uv = project_points(camera, (outline - c_l) @ R_lc)
     if np.all(np.isfinite(uv)):
         u0 = max(int(np.floor(uv[:, 0].min())) - 2, ou)
@@ -543,10 +550,11 @@ def _draw_tag(
     ro = 0.5 * RING_OUTER_DIAMETER
     ri = 0.5 * RING_INNER_DIAMETER
     black = (r2 <= ro * ro) & (r2 >= ri * ri)
-    shade = np.where(on_tag, np.where(black, BLACK, WHITE), 0.0)
+    shade = np.where(on_tag, np.where(black, np.float32(BLACK), np.float32(WHITE)), np.float32(0.0))
     h, w = v1 - v0, u1 - u0
-    cover = on_tag.reshape(h, ss, w, ss).mean(axis=(1, 3)).astype(np.float32)
-    value = shade.reshape(h, ss, w, ss).mean(axis=(1, 3)).astype(np.float32)
+    # Means over each pixel's ss × ss samples: INTER_AREA by a whole factor is exactly that.
+    cover = cv2.resize(on_tag.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+    value = cv2.resize(shade.astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
     sub = img[v0 - ov : v1 - ov, u0 - ou : u1 - ou]
     sub *= 1.0 - cover
     sub += value

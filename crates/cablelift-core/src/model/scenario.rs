@@ -348,6 +348,19 @@ impl Checker<'_> {
                 format!("must lie in (0, π/2] rad, got {}", spec.max_view_angle),
             ));
         }
+        self.at_least(&format!("{key}.defocus"), spec.defocus, 0.0)?;
+        self.at_least(&format!("{key}.exposure"), spec.exposure, 0.0)?;
+        if spec.exposure >= 1.0 / spec.rate {
+            return Err(self.model(
+                &format!("{key}.exposure"),
+                format!(
+                    "{} s does not fit in one frame at {} Hz ({} s)",
+                    spec.exposure,
+                    spec.rate,
+                    1.0 / spec.rate
+                ),
+            ));
+        }
         let rows = spec.rotation_body_camera;
         let rotation = rotation_from_matrix(&Matrix3::from_fn(|i, j| rows[i][j]))
             .map_err(|e| self.model(&format!("{key}.R_body_camera"), e.to_string()))?;
@@ -365,6 +378,8 @@ impl Checker<'_> {
             rate: spec.rate,
             latency: spec.latency,
             max_view_angle: spec.max_view_angle,
+            exposure: spec.exposure,
+            defocus: spec.defocus,
         })
     }
 
@@ -412,6 +427,8 @@ impl Checker<'_> {
             ("gyro", noise.gyro),
             ("rotor_speed", noise.rotor_speed),
             ("pixel", noise.pixel),
+            ("image", noise.image),
+            ("camera_jitter", noise.camera_jitter),
             ("clock_offset", noise.clock_offset),
         ] {
             self.at_least(&format!("noise.{name}"), v, 0.0)?;

@@ -267,6 +267,20 @@ pub struct CameraSpec {
     /// Largest angle between the optical ray and the tag's normal at which the tag is still
     /// detected, rad (grazing views are dropped).
     pub max_view_angle: f64,
+    /// Exposure time, s: in `images` mode the image is blurred by the tag's motion over it.
+    #[serde(default = "default_exposure")]
+    pub exposure: f64,
+    /// Defocus blur of the lens in `images` mode, Gaussian σ in px.
+    #[serde(default = "default_defocus")]
+    pub defocus: f64,
+}
+
+fn default_exposure() -> f64 {
+    0.004
+}
+
+fn default_defocus() -> f64 {
+    0.5
 }
 
 /// Sensor noise. Standard deviations (1σ) unless a field says otherwise.
@@ -293,8 +307,24 @@ pub struct Noise {
     pub rotor_speed: f64,
     /// Tag pixel noise in `pixels` mode, px.
     pub pixel: f64,
+    /// Sensor noise of the rendered images in `images` mode, grey levels (of 255).
+    #[serde(default = "default_image_noise")]
+    pub image: f64,
+    /// In `images` mode, the camera's attitude jitter on its mount at each exposure, about
+    /// each axis of the body, rad: vibration the robot's attitude estimate does not see.
+    /// (`pixels` mode's `pixel` noise stands for it and the detector's error together.)
+    #[serde(default = "default_camera_jitter")]
+    pub camera_jitter: f64,
     /// Largest clock offset between robots, s (each robot's offset is drawn uniformly within ±).
     pub clock_offset: f64,
+}
+
+fn default_camera_jitter() -> f64 {
+    0.0017
+}
+
+fn default_image_noise() -> f64 {
+    2.0
 }
 
 fn default_drift_scale() -> f64 {

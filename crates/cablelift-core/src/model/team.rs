@@ -44,6 +44,10 @@ pub struct Camera {
     pub latency: f64,
     /// Largest ray-to-tag-normal angle still detected, rad.
     pub max_view_angle: f64,
+    /// Exposure time, s (`images` mode's motion blur).
+    pub exposure: f64,
+    /// Defocus blur σ, px (`images` mode).
+    pub defocus: f64,
 }
 
 /// One robot with its cable.
