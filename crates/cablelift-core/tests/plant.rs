@@ -138,6 +138,8 @@ fn at_step(dt: f64) -> Scenario {
         ("rates.control", &rate),
         ("rates.imu", &rate),
         ("team.airframe.camera.rate", &rate),
+        // A frame of one step holds no 4 ms exposure (it only blurs rendered images).
+        ("team.airframe.camera.exposure", "0.0"),
     ])
 }
 
