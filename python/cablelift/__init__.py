@@ -19,7 +19,8 @@ from cablelift._native import (
     builtin_scenarios,
     load_config,
 )
-from cablelift import control, dynamics, estimation
+from cablelift import control, dynamics, estimation, metrics, sweep
+from cablelift.experiment import Experiment, Result
 from cablelift.sim import SimState, Simulator
 from cablelift.world import FlightSummary, fly
 
@@ -28,10 +29,12 @@ __all__ = [
     "Camera",
     "Config",
     "ConfigError",
+    "Experiment",
     "FlightSummary",
     "InputError",
     "InternalError",
     "ModelError",
+    "Result",
     "SimState",
     "SimulationError",
     "Simulator",
@@ -43,4 +46,6 @@ __all__ = [
     "estimation",
     "fly",
     "load_config",
+    "metrics",
+    "sweep",
 ]

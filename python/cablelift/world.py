@@ -4,6 +4,7 @@ the statistics of the paper's Tables II–V."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 from cablelift import _native
@@ -50,7 +51,40 @@ class FlightSummary:
         return self.simulated_s / self.wall_s if self.wall_s > 0 else float("inf")
 
 
-def _fly_images(config: Config) -> dict[str, Any]:
+#: Called with the plant's time (s) as a flight goes on.
+ProgressCallback = Callable[[float], None]
+#: Called in ``images`` mode with robot index, exposure time (s), the rendered image (or window
+#: of it) and its origin (u0, v0) in the full image.
+FrameCallback = Callable[[int, float, Any, tuple[int, int]], None]
+
+
+def drive(
+    config: Config,
+    *,
+    progress: ProgressCallback | None = None,
+    on_frame: FrameCallback | None = None,
+    chunk_s: float = 1.0,
+) -> tuple[_native.Flight, dict[str, Any]]:
+    """Flies ``config``'s whole flight and returns the finished native flight (its ``log()``)
+    and its summary. In ``pixels`` mode the flight runs in Rust, ``chunk_s`` simulated seconds
+    per call with the GIL released, and ``progress`` gets the time after each; in ``images``
+    mode every camera frame is rendered and detected here (see :func:`fly`)."""
+    flight = _native.Flight(config)
+    if config.get("measurement") == "images":
+        return flight, _fly_images(config, flight, progress, on_frame)
+    while not flight.done:
+        flight.advance(flight.time + chunk_s)
+        if progress is not None:
+            progress(flight.time)
+    return flight, flight.summary()
+
+
+def _fly_images(
+    config: Config,
+    flight: _native.Flight,
+    progress: ProgressCallback | None = None,
+    on_frame: FrameCallback | None = None,
+) -> dict[str, Any]:
     """An ``images``-mode flight: at every camera instant each robot's image is rendered from
     the true poses, with the camera's vibration on its mount, its lens's defocus, the blur of
     the tag's motion over the exposure and the sensor's noise (``noise.camera_jitter``,
@@ -103,8 +137,9 @@ def _fly_images(config: Config) -> dict[str, Any]:
     size = [cam.fx * diameter / length for cam, length in zip(cameras, lengths, strict=True)]
     frames = 0
     errors: list[float] = []  # detected against true projected centre, px
-    flight = _native.Flight(config)
     while exposures := flight.next_exposures():
+        if progress is not None:
+            progress(float(exposures[0]["time"]))
         for e in exposures:
             k = int(e["robot"])
             t = float(e["time"])
@@ -133,6 +168,8 @@ def _fly_images(config: Config) -> dict[str, Any]:
                     noise_sigma=noise, rng=rng, roi=roi,
                 )
                 u0, v0 = rendered.origin
+                if on_frame is not None:
+                    on_frame(k, t, rendered.image, (u0, v0))
                 # In a window, the detector's tracking search about the window's centre.
                 guess = None if roi is None else (0.5 * roi[2], 0.5 * roi[3])
                 found = detectors[k].detect(rendered.image, guess, predicted_size=size[k])
@@ -179,7 +216,10 @@ def fly(config: Config) -> FlightSummary:
     rendered and its tag found by :class:`cablelift.vision.detector.RoundelDetector`, in
     Python at the camera instants; with ``"pixels"`` (the default) the whole flight runs in
     Rust."""
-    data = _fly_images(config) if config.get("measurement") == "images" else _native.fly(config)
+    if config.get("measurement") == "images":
+        data = _fly_images(config, _native.Flight(config))
+    else:
+        data = _native.fly(config)
     return FlightSummary(
         rmse=dict(zip(AXES, data["rmse"], strict=True)),
         saturated_fraction=data["saturated_fraction"],

@@ -1,7 +1,10 @@
 //! `fly`: a whole flight in Rust, GIL released, its summary and the paper's statistics;
 //! `Flight`: the same flight driven from Python at its camera instants (`images` mode).
 
+use cablelift_core::sim::Plant;
 use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Stats, World};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
@@ -125,12 +128,218 @@ impl Flight {
         self.world.done()
     }
 
+    /// The plant's time, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.world.plant().state().time
+    }
+
+    /// In `pixels` mode: flies on until the plant's time reaches `until` (s) or the flight
+    /// ends, GIL released. (`images` mode flies with `next_exposures` and `deliver`.)
+    fn advance(&mut self, py: Python<'_>, until: f64) -> PyResult<()> {
+        guard(py, || {
+            if !until.is_finite() {
+                return Err(crate::errors::input_error(
+                    py,
+                    format!("advance needs a finite time, got {until}"),
+                ));
+            }
+            let (world, log) = (&mut self.world, &mut self.log);
+            py.detach(|| world.run_until(until, log)).py_err(py)
+        })
+    }
+
+    /// The log so far, one row per control step, as numpy arrays (the arrays of the run
+    /// folder's `log.npz`; per-robot arrays have shape (N, n, …)).
+    fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || log_arrays(py, &self.log))
+    }
+
     /// The flight's summary, as `fly` returns it (the flight need not be over).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(py, || {
             summary(py, &self.log, self.start.elapsed().as_secs_f64())
         })
     }
+}
+
+/// `rows` of `width` numbers each as a numpy array of shape (rows, width).
+fn table<'py>(py: Python<'py>, width: usize, flat: Vec<f64>) -> PyResult<Bound<'py, PyAny>> {
+    let rows = flat.len() / width;
+    Ok(PyArray1::from_vec(py, flat)
+        .reshape([rows, width])?
+        .into_any())
+}
+
+/// Per-robot rows: shape (rows, robots, width), or (rows, robots) for width 1.
+fn per_robot<'py>(
+    py: Python<'py>,
+    robots: usize,
+    width: usize,
+    flat: Vec<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let rows = flat.len() / (robots * width).max(1);
+    let array = PyArray1::from_vec(py, flat);
+    Ok(if width == 1 {
+        array.reshape([rows, robots])?.into_any()
+    } else {
+        array.reshape([rows, robots, width])?.into_any()
+    })
+}
+
+fn wxyz(q: &nalgebra::UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+/// The log's arrays by their `log.npz` names.
+fn log_arrays<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = log.time.len();
+    let robots = log.cable_direction.first().map_or(0, Vec::len);
+    let v3 = |rows: &[Vector3<f64>]| {
+        rows.iter()
+            .flat_map(|v| [v.x, v.y, v.z])
+            .collect::<Vec<_>>()
+    };
+    let per3 = |rows: &[Vec<Vector3<f64>>]| {
+        rows.iter()
+            .flat_map(|r| r.iter().flat_map(|v| [v.x, v.y, v.z]))
+            .collect::<Vec<_>>()
+    };
+    d.set_item("t", PyArray1::from_slice(py, &log.time))?;
+    let phases: Vec<String> = log
+        .phase
+        .iter()
+        .map(|p| p.map_or_else(String::new, |p| format!("{p:?}").to_lowercase()))
+        .collect();
+    d.set_item("phase", phases)?;
+    d.set_item("payload_position", table(py, 3, v3(&log.payload_position))?)?;
+    d.set_item(
+        "payload_quaternion_wxyz",
+        table(py, 4, log.payload_attitude.iter().flat_map(wxyz).collect())?,
+    )?;
+    d.set_item("payload_velocity", table(py, 3, v3(&log.payload_velocity))?)?;
+    d.set_item(
+        "payload_angular_velocity",
+        table(py, 3, v3(&log.payload_angular_velocity))?,
+    )?;
+    d.set_item(
+        "payload_position_des",
+        table(py, 3, v3(&log.payload_position_des))?,
+    )?;
+    d.set_item(
+        "payload_velocity_des",
+        table(py, 3, v3(&log.payload_velocity_des))?,
+    )?;
+    d.set_item(
+        "payload_quaternion_wxyz_des",
+        table(
+            py,
+            4,
+            log.payload_attitude_des.iter().flat_map(wxyz).collect(),
+        )?,
+    )?;
+    let est = |f: &dyn Fn(&cablelift_core::estimation::PayloadState) -> Vec<f64>, width: usize| {
+        log.est_payload
+            .iter()
+            .flat_map(|e| e.as_ref().map_or_else(|| vec![f64::NAN; width], f))
+            .collect::<Vec<f64>>()
+    };
+    d.set_item(
+        "est_payload_position",
+        table(py, 3, est(&|e| e.position.as_slice().to_vec(), 3))?,
+    )?;
+    d.set_item(
+        "est_payload_quaternion_wxyz",
+        table(py, 4, est(&|e| wxyz(&e.attitude).to_vec(), 4))?,
+    )?;
+    d.set_item(
+        "est_payload_velocity",
+        table(py, 3, est(&|e| e.velocity.as_slice().to_vec(), 3))?,
+    )?;
+    d.set_item(
+        "est_payload_angular_velocity",
+        table(py, 3, est(&|e| e.angular_velocity.as_slice().to_vec(), 3))?,
+    )?;
+    d.set_item(
+        "est_payload_nees",
+        PyArray1::from_vec(
+            py,
+            log.payload_nees
+                .iter()
+                .map(|v| v.unwrap_or(f64::NAN))
+                .collect(),
+        ),
+    )?;
+    d.set_item(
+        "est_payload_std",
+        table(
+            py,
+            12,
+            log.est_payload_std
+                .iter()
+                .flat_map(|s| s.unwrap_or([f64::NAN; 12]))
+                .collect(),
+        )?,
+    )?;
+    d.set_item(
+        "cable_direction",
+        per_robot(py, robots, 3, per3(&log.cable_direction))?,
+    )?;
+    d.set_item(
+        "cable_rate",
+        per_robot(py, robots, 3, per3(&log.cable_rate))?,
+    )?;
+    d.set_item(
+        "est_cable_direction",
+        per_robot(py, robots, 3, per3(&log.est_cable_direction))?,
+    )?;
+    d.set_item(
+        "est_cable_rate",
+        per_robot(py, robots, 3, per3(&log.est_cable_rate))?,
+    )?;
+    d.set_item(
+        "est_cable_nees",
+        per_robot(
+            py,
+            robots,
+            1,
+            log.cable_nees.iter().flatten().copied().collect(),
+        )?,
+    )?;
+    d.set_item(
+        "robot_position",
+        per_robot(py, robots, 3, per3(&log.robot_position))?,
+    )?;
+    d.set_item(
+        "cable_tension",
+        per_robot(
+            py,
+            robots,
+            1,
+            log.cable_tension.iter().flatten().copied().collect(),
+        )?,
+    )?;
+    d.set_item(
+        "rotor_speed",
+        per_robot(
+            py,
+            robots,
+            4,
+            log.rotor_speed
+                .iter()
+                .flatten()
+                .flatten()
+                .copied()
+                .collect(),
+        )?,
+    )?;
+    let taut: Vec<bool> = log.cable_taut.iter().flatten().copied().collect();
+    d.set_item(
+        "cable_taut",
+        PyArray1::from_vec(py, taut).reshape([n, robots])?,
+    )?;
+    Ok(d)
 }
 
 fn stats<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {

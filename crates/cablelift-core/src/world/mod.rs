@@ -56,6 +56,9 @@ pub struct FlightLog {
     pub cable_nees: Vec<Vec<f64>>,
     /// NEES of robot 1's payload ESKF (12 degrees of freedom), once it runs.
     pub payload_nees: Vec<Option<f64>>,
+    /// Standard deviations of robot 1's payload ESKF, `[δx, δΘ, δv, δΩ]` (m, rad, m/s, rad/s),
+    /// once it runs.
+    pub est_payload_std: Vec<Option<[f64; 12]>>,
     /// Per robot: position (m), cable tension (N), rotor speeds (rad/s), whether taut.
     pub robot_position: Vec<Vec<Vector3<f64>>>,
     pub cable_tension: Vec<Vec<f64>>,
@@ -375,7 +378,8 @@ impl World {
                 "measurement = \"images\": fly with next_exposures and deliver".into(),
             ));
         }
-        while self.plant.state().time < t && !self.agents.iter().all(|a| a.phase() == Phase::Done) {
+        while self.plant.state().time < t && !self.done() {
+            self.check_time_limit()?;
             self.tick(log)?;
         }
         Ok(())
@@ -510,6 +514,10 @@ impl World {
             .push(lead.payload_filter().map(|f| *f.state()));
         log.payload_nees
             .push(lead.payload_filter().map(|f| f.nees(&truth)));
+        log.est_payload_std.push(lead.payload_filter().map(|f| {
+            let p = f.covariance();
+            std::array::from_fn(|i| p[(i, i)].max(0.0).sqrt())
+        }));
         let cables: Vec<_> = (0..self.agents.len()).map(|k| self.true_cable(k)).collect();
         log.cable_nees.push(
             self.agents

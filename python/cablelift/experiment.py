@@ -1,0 +1,229 @@
+"""Experiments: one flight of a scenario, its metrics, its log and its run folder.
+
+    result = cablelift.Experiment(cablelift.load_config("circle")).run()
+    result.metrics["tracking"]["x"]["rmse"]
+    result.save("runs/circle")          # metrics.json, log.npz, report.md, plots/, recording.rrd
+
+The flight runs in Rust (in ``pixels`` mode a simulated second per call, GIL released; in
+``images`` mode Python renders and detects at the camera instants). The metrics come from the
+logged arrays by :func:`cablelift.metrics.compute`, so ``log.npz`` alone gives them back.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from cablelift import metrics as _metrics
+from cablelift._native import Config, InputError
+from cablelift.world import drive
+
+__all__ = ["Experiment", "Frame", "Result", "RunFolderError", "json_safe", "load_log", "nominal_duration"]
+
+#: Robot 1's camera frames kept for the recording in ``images`` mode, per simulated second.
+RECORDED_FRAMES_PER_S = 5.0
+
+
+class RunFolderError(InputError):
+    """The run folder cannot be written (it exists and is not empty, or is not a folder)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Frame:
+    """One rendered camera image kept for the recording: robot index, exposure time (s), the
+    image (or the window of it that was rendered) and its origin (u0, v0) in the full image."""
+
+    robot: int
+    time: float
+    image: npt.NDArray[np.uint8]
+    origin: tuple[int, int]
+
+
+@dataclasses.dataclass(frozen=True)
+class Result:
+    """A flown experiment. ``metrics`` has the layout of ``metrics.json``, ``log`` the arrays
+    of ``log.npz`` (one row per control step), ``frames`` the camera images kept for the
+    recording (``images`` mode), ``summary`` the flight's safety margins (see
+    :class:`cablelift.FlightSummary`)."""
+
+    config: Config
+    metrics: dict[str, Any]
+    log: dict[str, Any]
+    summary: dict[str, Any]
+    frames: tuple[Frame, ...] = ()
+
+    def save(self, directory: str | os.PathLike[str], *, force: bool = False,
+             recording: bool = True, plots: bool = True) -> Path:
+        """Writes the run folder: ``metrics.json``, ``log.npz``, ``report.md``, ``plots/*.png``
+        and ``recording.rrd``. A folder that exists and is not empty is refused unless
+        ``force``. Every file is written beside its final name and renamed into place, and
+        ``metrics.json`` last: an interrupted save leaves no half-written file and no
+        ``metrics.json`` that does not match the rest."""
+        from cablelift import report, viz
+
+        out = Path(directory)
+        if out.exists() and not out.is_dir():
+            raise RunFolderError(f"{out} exists and is not a folder")
+        if out.is_dir() and any(out.iterdir()):
+            if not force:
+                raise RunFolderError(
+                    f"{out} exists and is not empty; choose another folder or pass force=True "
+                    "(--force on the command line) to overwrite its run"
+                )
+            # The old metrics first: from here on the folder holds no finished run.
+            (out / "metrics.json").unlink(missing_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
+        with _atomic(out / "log.npz") as tmp, tmp.open("wb") as f:
+            np.savez_compressed(f, **_npz_arrays(self.log))
+        if plots:
+            plot_dir = out / "plots"
+            plot_dir.mkdir(exist_ok=True)
+            for name, figure in viz.figures(self):
+                with _atomic(plot_dir / f"{name}.png") as tmp:
+                    figure.savefig(tmp, format="png", dpi=120)
+                viz.close(figure)
+        if recording:
+            with _atomic(out / "recording.rrd") as tmp:
+                viz.record(self, tmp)
+        with _atomic(out / "report.md") as tmp:
+            tmp.write_text(report.markdown(self), encoding="utf-8")
+        with _atomic(out / "metrics.json") as tmp:
+            tmp.write_text(json.dumps(json_safe(self.metrics), indent=2) + "\n", encoding="utf-8")
+        return out
+
+
+class Experiment:
+    """One flight of ``config``'s scenario (``config.get("measurement")``: ``pixels`` or
+    ``images``; ``state``: ``estimated`` or ``truth``)."""
+
+    def __init__(self, config: Config) -> None:
+        if not isinstance(config, Config):
+            raise InputError(f"Experiment needs a cablelift.Config, got {type(config).__name__}")
+        self.config = config
+
+    def run(self, progress: bool | None = None) -> Result:
+        """Flies the whole flight. ``progress``: a progress bar on stderr (``None``: only when
+        stderr is a terminal)."""
+        show = sys.stderr.isatty() if progress is None else bool(progress)
+        frames: list[Frame] = []
+        last_kept = [-math.inf]
+
+        def keep(robot: int, t: float, image: npt.NDArray[np.uint8], origin: tuple[int, int]) -> None:
+            if robot == 0 and t - last_kept[0] >= 1.0 / RECORDED_FRAMES_PER_S - 1e-9:
+                last_kept[0] = t
+                frames.append(Frame(robot, t, image.copy(), origin))
+
+        start = time.perf_counter()
+        with _progress_bar(show, nominal_duration(self.config), self.config.name) as update:
+            flight, summary = drive(self.config, progress=update, on_frame=keep)
+        wall = time.perf_counter() - start
+        log = flight.log()
+        log["phase"] = np.asarray(log["phase"], dtype=np.str_)
+        m = _metrics.compute(log)
+        if "detection" in summary["metrics"]:
+            m["detection"] = summary["metrics"]["detection"]
+        simulated = float(log["t"][-1]) if len(log["t"]) else 0.0
+        m["timing"] = {
+            "wall_s": wall,
+            "simulated_s": simulated,
+            "realtime_factor": simulated / wall if wall > 0 else math.inf,
+        }
+        m["scenario"] = self.config.name
+        m["seed"] = int(self.config.get("seed"))
+        m["robots"] = int(self.config.robots)
+        m["measurement"] = str(self.config.get("measurement"))
+        m["state"] = str(self.config.get("state"))
+        return Result(self.config, m, log, summary, tuple(frames))
+
+
+def nominal_duration(config: Config) -> float:
+    """The flight's length as planned, s (the take-off's end depends on when the cables come
+    taut, so this is an estimate): rest, the climb of ``start_slack`` at ``takeoff_speed``
+    after its 1 s ramp, calibration, lift, transfer, the trajectory, landing and 1 s to
+    settle."""
+    phases = config.get("phases")
+    trajectory = config.get("trajectory")
+    if "duration" in trajectory:
+        flown = float(trajectory["duration"])
+    else:
+        flown = float(trajectory.get("period", 0.0)) * float(trajectory.get("periods", 1.0))
+    climb = 1.0 + float(phases["start_slack"]) / max(float(phases["takeoff_speed"]), 1e-9)
+    landing = float(phases["landing"]) + 1.0 if phases.get("land", True) else 0.0
+    return (float(phases["rest"]) + climb + float(phases["calibration"]) + float(phases["lift"])
+            + float(phases["transfer"]) + flown + landing)
+
+
+@contextlib.contextmanager
+def _progress_bar(show: bool, total: float, name: str) -> Iterator[Callable[[float], None] | None]:
+    if not show:
+        yield None
+        return
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(total, 1), desc=f"{name}", unit="sim s", file=sys.stderr,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s "
+                          "[{elapsed}<{remaining}]")
+    done = [0.0]
+
+    def update(t: float) -> None:
+        step = min(t, total) - done[0]
+        if step > 0:
+            bar.update(step)
+            done[0] += step
+
+    try:
+        yield update
+    finally:
+        bar.close()
+
+
+@contextlib.contextmanager
+def _atomic(path: Path) -> Iterator[Path]:
+    """A temporary path beside ``path``, renamed to it when the block succeeds and removed
+    when it does not."""
+    fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    os.close(fd)
+    tmp = Path(name)
+    # mkstemp makes the file private; a run folder's files get the usual permissions.
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def _npz_arrays(log: dict[str, Any]) -> dict[str, Any]:
+    return {name: np.asarray(value) for name, value in log.items()}
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` with NaN and infinities as ``None`` (JSON has no such numbers)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    return value
+
+
+def load_log(directory: str | os.PathLike[str]) -> dict[str, Any]:
+    """The arrays of a run folder's ``log.npz``."""
+    with np.load(Path(directory) / "log.npz") as data:
+        return {name: data[name] for name in data.files}

@@ -1,0 +1,160 @@
+"""``report.md``: a run's Tables II–V laid out like the paper's, beside the paper's numbers.
+
+Each table gives this run's value and the paper's for the same trajectory (the real flights'
+Vicon-measured errors); the smaller of the two is in bold. Scenarios the paper did not fly get
+this run's column alone.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from cablelift import paper
+from cablelift.metrics import AXES, VELOCITY_AXES
+
+if TYPE_CHECKING:
+    from cablelift.experiment import Result
+
+__all__ = ["markdown", "tables"]
+
+_UNITS = {"x": "m", "y": "m", "z": "m", "roll": "rad", "pitch": "rad", "yaw": "rad",
+          "vx": "m/s", "vy": "m/s", "vz": "m/s", "wx": "rad/s", "wy": "rad/s", "wz": "rad/s"}
+
+
+def _pair(mine: float, theirs: float | None) -> tuple[str, str]:
+    """This run's and the paper's value as cells, the smaller in bold."""
+    a = f"{mine:.4f}"
+    if theirs is None:
+        return a, "–"
+    b = f"{theirs:.4f}"
+    if mine < theirs:
+        a = f"**{a}**"
+    elif theirs < mine:
+        b = f"**{b}**"
+    return a, b
+
+
+def _row(cells: list[str]) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def tables(metrics: dict[str, Any], trajectory: str) -> str:
+    """Tables II–V of ``metrics`` (the layout of ``metrics.json``) as Markdown, beside the
+    paper's figures for ``trajectory`` (its kind: ``circle``, ``lissajous``, …)."""
+    lines: list[str] = []
+    flown = trajectory in paper.TRACKING
+    note = ("the paper's figures are its real flights (Vicon); the smaller of each pair is in bold"
+            if flown else f"the paper did not fly a {trajectory} trajectory: this run's figures alone")
+    lines += [f"_{note}._", ""]
+
+    track = paper.TRACKING.get(trajectory, {})
+    lines += ["### Table II — payload tracking error", "",
+              _row(["axis", "mean (run)", "mean (paper)", "RMSE (run)", "RMSE (paper)"]),
+              _row(["---"] * 5)]
+    for a in AXES:
+        ref = track.get(a)
+        m1, p1 = _pair(metrics["tracking"][a]["mean"], ref[0] if ref else None)
+        m2, p2 = _pair(metrics["tracking"][a]["rmse"], ref[1] if ref else None)
+        lines.append(_row([f"{a} ({_UNITS[a]})", m1, p1, m2, p2]))
+
+    cable = paper.CABLE.get(trajectory, [])
+    lines += ["", "### Table III — cable estimation error (e_angle (33), e_ξ̇ (34))", "",
+              _row(["robot", "e_angle mean (rad)", "paper", "e_angle std", "paper",
+                    "e_ξ̇ mean (1/s)", "paper", "e_ξ̇ std", "paper"]),
+              _row(["---"] * 9)]
+    for k, c in enumerate(metrics["cable"]):
+        ref4 = cable[k] if k < len(cable) else None
+        cells = [str(c["robot"])]
+        for i, (q, stat) in enumerate((("angle", "mean"), ("angle", "std"), ("rate", "mean"), ("rate", "std"))):
+            cells += list(_pair(c[q][stat], ref4[i] if ref4 else None))
+        lines.append(_row(cells))
+
+    pose = paper.POSE_RMSE.get(trajectory, {})
+    lines += ["", "### Table IV — payload pose estimation RMSE", "",
+              _row(["axis", "run", "paper"]), _row(["---"] * 3)]
+    for a in AXES:
+        lines.append(_row([f"{a} ({_UNITS[a]})", *_pair(metrics["pose_estimation"][a]["rmse"], pose.get(a))]))
+
+    velocity = paper.VELOCITY_RMSE.get(trajectory, {})
+    lines += ["", "### Table V — payload velocity estimation RMSE", "",
+              _row(["axis", "run", "paper"]), _row(["---"] * 3)]
+    for a in VELOCITY_AXES:
+        lines.append(_row([f"{a} ({_UNITS[a]})",
+                           *_pair(metrics["velocity_estimation"][a]["rmse"], velocity.get(a))]))
+    if trajectory in paper.TRACKING and trajectory not in paper.VELOCITY_RMSE:
+        lines += ["", "_The paper gives Table V for the circle only._"]
+    return "\n".join(lines)
+
+
+def _parameters(result: Result) -> list[str]:
+    c = result.config
+    t = c.get("trajectory")
+    shape = ", ".join(f"{k} {v}" for k, v in t.items() if k not in ("kind", "attitude"))
+    lengths = ", ".join(f"{v:.2f}" for v in c.cable_lengths)
+    return [
+        _row(["parameter", "value"]), _row(["---", "---"]),
+        _row(["scenario", f"{c.name} ({c.origin})"]),
+        _row(["robots", f"{c.robots}, {', '.join(f'{m:.3f}' for m in c.robot_masses)} kg"]),
+        _row(["payload", f"{c.payload_mass:.3f} kg"]),
+        _row(["cable lengths", f"{lengths} m"]),
+        _row(["trajectory", f"{t['kind']}: {shape}"]),
+        _row(["state / measurement", f"{c.get('state')} / {c.get('measurement')}"]),
+        _row(["seed", str(c.seed)]),
+        _row(["rates", f"physics {c.get('rates.physics'):g} Hz, control {c.get('rates.control'):g} Hz, "
+                       f"camera {c.get('team.airframe.camera.rate'):g} Hz"]),
+        _row(["tag pixel noise", f"{c.get('noise.pixel')} px (pixels mode)"]),
+        _row(["VIO drift", f"{100 * c.get('noise.vio_drift_per_distance'):.2f} % of distance"]),
+        _row(["network", f"latency {c.get('network.latency')} s, loss {c.get('network.loss')}"]),
+    ]
+
+
+def markdown(result: Result) -> str:
+    """The whole ``report.md`` of a run."""
+    m = result.metrics
+    c = result.config
+    trajectory = str(c.get("trajectory.kind"))
+    timing = m["timing"]
+    window = m["window"]
+    lines = [
+        f"# {c.name}: {c.description}",
+        "",
+        f"{c.robots} robots, {trajectory} trajectory, state `{c.get('state')}`, measurement "
+        f"`{c.get('measurement')}`, seed {c.seed}. Errors over the trajectory window "
+        f"{window['start_s']:.2f}–{window['end_s']:.2f} s ({m['samples']} control steps); "
+        "estimates are robot 1's.",
+        "",
+        "## Tables II–V",
+        "",
+        tables(m, trajectory),
+        "",
+        "## Consistency",
+        "",
+        f"Payload ESKF NEES {m['payload_nees']:.2f} (12 dof); cable EKFs "
+        + ", ".join(f"{x['nees']:.2f}" for x in m["cable"]) + " (4 dof).",
+    ]
+    if "detection" in m:
+        d = m["detection"]
+        lines += ["", f"Tag detection: {d['detected']} of {d['frames']} camera frames, centre "
+                      f"error against the true projection RMS {d['error_rms_px']:.3f} px, "
+                      f"largest {d['error_max_px']:.3f} px."]
+    s = result.summary
+    lines += [
+        "",
+        "## Flight",
+        "",
+        f"Ended in phase `{s['last_phase']}`; cables taut throughout the window: "
+        f"{'yes' if s['all_taut'] else 'no'}; largest cable angle {s['max_cable_angle']:.3f} rad; "
+        f"rotors at their limit {100 * s['saturated_fraction']:.2f} % of the window; closest robots "
+        f"{s['min_robot_distance']:.3f} m; lowest landing gear {s['min_gear_clearance']:.3f} m.",
+        "",
+        "## Parameters",
+        "",
+        *_parameters(result),
+        "",
+        "## Timing",
+        "",
+        f"Simulated {timing['simulated_s']:.1f} s in {timing['wall_s']:.2f} s of wall time: "
+        f"{timing['realtime_factor']:.1f}× real time.",
+        "",
+    ]
+    return "\n".join(lines)
