@@ -1,0 +1,73 @@
+"""The experiment scripts of examples/ run, in their shortened form, and leave their files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = Path(__file__).parents[2] / "examples"
+
+
+def _run(script: str, *args: str) -> subprocess.CompletedProcess[str]:
+    done = subprocess.run([sys.executable, str(EXAMPLES / script), "--quick", *args],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return done
+
+
+def test_reproduce_tables(tmp_path: Path) -> None:
+    done = _run("reproduce_tables.py", "--out", str(tmp_path))
+    text = (tmp_path / "tables.md").read_text()
+    for title in ("Table II", "Table III", "Table IV", "Table V", "circle", "lissajous"):
+        assert title in text
+    assert "0.1115" in text  # the paper's circle x tracking RMSE, beside ours
+    for flight in ("circle", "lissajous"):
+        assert (tmp_path / flight / "metrics.json").exists()
+    assert "mean ± std over 2 seeds (0 failed)" in done.stdout
+
+
+@pytest.mark.parametrize("quantity", ["pixel", "vio_drift"])
+def test_noise_sweep(tmp_path: Path, quantity: str) -> None:
+    _run("noise_sweep.py", "--quantity", quantity, "--out", str(tmp_path))
+    data = json.loads((tmp_path / "noise_sweep.json").read_text())
+    assert len(data["rows"]) == 2 and all(r["failed"] == 0 for r in data["rows"])
+    assert (tmp_path / "noise_sweep.png").read_bytes()[:4] == b"\x89PNG"
+    if quantity == "pixel":
+        # More pixel noise, a larger cable angle error.
+        a, b = (r["cable.1.angle.mean"]["mean"] for r in data["rows"])
+        assert b > a
+
+
+def test_five_robots(tmp_path: Path) -> None:
+    done = _run("five_robots.py", "--out", str(tmp_path / "five"))
+    m = json.loads((tmp_path / "five" / "metrics.json").read_text())
+    assert m["robots"] == 5 and len(m["cable"]) == 5
+    assert "ended in 'done'" in done.stdout
+    assert m["tracking"]["x"]["rmse"] < 0.05
+
+
+@pytest.mark.parametrize("n", [3, 4, 5, 8])
+def test_the_plate_inertia_of_a_regular_polygon(n: int) -> None:
+    import math
+
+    sys.path.insert(0, str(EXAMPLES))
+    try:
+        from five_robots import plate_inertia
+    finally:
+        sys.path.pop(0)
+    radius, mass = 0.3, 0.7
+    corners = [(radius * math.cos(2 * math.pi * k / n + 0.3) + 0.1, radius * math.sin(2 * math.pi * k / n + 0.3))
+               for k in range(n)]
+    centroid, inertia = plate_inertia(corners, mass)
+    # About its centre a regular n-gon of circumradius R has J = m R² (1 + 2 cos²(π/n)) / 6, half
+    # of it about any axis in the plane, and no product of inertia.
+    polar = mass * radius**2 * (1 + 2 * math.cos(math.pi / n) ** 2) / 6
+    assert centroid == pytest.approx([0.1, 0.0], abs=1e-12)
+    assert inertia[2, 2] == pytest.approx(polar, rel=1e-12)
+    assert inertia[0, 0] == pytest.approx(polar / 2, rel=1e-12)
+    assert inertia[1, 1] == pytest.approx(polar / 2, rel=1e-12)
+    assert abs(inertia[0, 1]) < 1e-12
