@@ -69,11 +69,14 @@ def test_run_on_estimates_prints_the_papers_tables(capsys: pytest.CaptureFixture
     assert main(["run", "circle", "--state", "estimated"]) == 0
     out = capsys.readouterr().out
     assert "state estimated" in out and "flight ended in phase 'done'" in out
-    # "pose estimation RMSE:  x 0.0015 (0.0198)  y …": every entry beats the paper's.
-    line = next(l for l in out.splitlines() if l.startswith("pose estimation RMSE:"))
-    words = line.split(":", 1)[1].split()
-    pairs = {words[i]: (float(words[i + 1]), float(words[i + 2].strip("()")))
-             for i in range(0, len(words), 3)}
+    # Table IV's rows, "| x (m) | **0.0039** | 0.0198 |": every entry beats the paper's, and
+    # the bold marks the run's.
+    table = out.split("Table IV")[1].split("Table V")[0]
+    rows = [line.strip("| ").split(" | ") for line in table.splitlines() if line.startswith("| ")][2:]
+    pairs = {r[0].split()[0]: (float(r[1].strip("*")), float(r[2].strip("*")), r[1].startswith("**"))
+             for r in rows}
     assert set(pairs) == {"x", "y", "z", "roll", "pitch", "yaw"}
-    assert all(mine <= theirs for mine, theirs in pairs.values()), pairs
-    assert out.count("NEES") == 4 and out.count("(4 dof)") == 3
+    assert all(mine < theirs and bold for mine, theirs, bold in pairs.values()), pairs
+    assert "NEES" in out and out.count("(4 dof)") == 1 and "(12 dof)" in out
+    for title in ("Table II", "Table III", "Table V"):
+        assert title in out
