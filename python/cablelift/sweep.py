@@ -178,7 +178,11 @@ def _run_ray(toml: str, origin: str, seeds: list[int], address: str | None, show
     except ImportError as error:
         raise InputError('executor "ray" needs Ray: pip install "cablelift[ray]"') from error
     if not ray.is_initialized():
-        ray.init(address=address)
+        try:
+            ray.init(address=address)
+        except (ConnectionError, RuntimeError, ValueError) as error:
+            where = address if address is not None else "a new local instance"
+            raise InputError(f"cannot start or reach the Ray cluster at {where}: {error}") from error
     remote = ray.remote(_fly_one)
     pending = [remote.remote(toml, origin, s) for s in seeds]
     tick = _bar(show, len(seeds))
