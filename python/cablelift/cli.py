@@ -41,8 +41,9 @@ run folder (--out DIR):
   plots/*.png    the paper's Fig. 5–7, tensions, rotor speeds, estimation error with ±3σ
   recording.rrd  a Rerun recording: `rerun DIR/recording.rrd` to view it
 
-exit status: 0 on success, 2 on a bad scenario, bad arguments or a folder that would be
-overwritten, 130 when interrupted (Ctrl-C: no half-written metrics.json is left).
+exit status: 0 on success, 1 when runs of a sweep failed (they are listed), 2 on a bad
+scenario, bad arguments or a folder that would be overwritten, 130 when interrupted (Ctrl-C:
+no half-written metrics.json is left).
 """
 
 

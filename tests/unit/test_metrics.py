@@ -86,22 +86,13 @@ def test_euler_angles_of_random_rotations() -> None:
     rng = np.random.default_rng(3)
     for _ in range(200):
         r, p, y = rng.uniform(-math.pi, math.pi), rng.uniform(-1.5, 1.5), rng.uniform(-math.pi, math.pi)
-        qx = np.array([math.cos(r / 2), math.sin(r / 2), 0, 0])
-        qy = np.array([math.cos(p / 2), 0, math.sin(p / 2), 0])
-        qz = np.array([math.cos(y / 2), 0, 0, math.sin(y / 2)])
-        q = _mul(_mul(qz, qy), qx)  # R = R_z(y) R_y(p) R_x(r)
+        # The quaternion of R = R_z(y) R_y(p) R_x(r), in closed form from the half angles.
+        cr, sr = math.cos(r / 2), math.sin(r / 2)
+        cp, sp = math.cos(p / 2), math.sin(p / 2)
+        cy, sy = math.cos(y / 2), math.sin(y / 2)
+        q = [cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy]
         np.testing.assert_allclose(euler_rpy(q), [r, p, y], atol=1e-9)
-
-
-def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    w1, x1, y1, z1 = a
-    w2, x2, y2, z2 = b
-    return np.array([
-        w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
-        w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-        w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-        w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
-    ])
 
 
 def _flatten(d: Any, prefix: str = "") -> dict[str, float]:
