@@ -4,10 +4,11 @@
 
 Flies the scenario with ``measurement = "pixels"`` and with ``"images"`` on the same seeds and
 prints, for every entry of the paper's Tables II–V (tracking mean and RMSE, cable angle and
-rate mean and std per robot, pose RMSE, velocity RMSE), the mean over the seeds in each mode,
-their ratio (target within 20 %), the spread of the pixels runs across seeds (an entry whose
-spread is as large as 20 % cannot be compared closer than that), and whether the images run
-still beats the paper. Then the tag detector's error in the images runs and their speed
+rate mean and std per robot, pose RMSE, velocity RMSE), the mean over the seeds in each mode
+with its spread across seeds (std / mean: an entry whose spread is large cannot be compared
+closely on a few seeds), the ratio of the means (target within 20 %), the median of the
+per-seed ratios (a seed gives both modes the same VIO, gyro and network noise), and whether
+the images runs still beat the paper. Then the tag detector's error in the images runs and their speed
 against real time (target ≥ 5×).
 """
 
@@ -81,13 +82,18 @@ def main() -> None:
                 detection.append(summary.metrics["detection"])
     reference = paper_entries(args.scenario)
     print(f"{args.scenario}, seeds 0..{args.seeds - 1}: mean over seeds of each entry")
-    print(f"{'entry':30s} {'pixels':>9s} {'(spread)':>9s} {'images':>9s} {'ratio':>6s} {'paper':>9s}")
+    print(f"{'entry':30s} {'pixels':>9s} {'(spread)':>9s} {'images':>9s} {'(spread)':>9s} {'ratio':>6s} "
+          f"{'paired':>6s} {'paper':>9s}")
     off = beaten = compared = 0
     for name in runs["pixels"][0]:
         p = np.array([r[name] for r in runs["pixels"]])
         i = np.array([r[name] for r in runs["images"]])
         ratio = float(i.mean() / p.mean()) if p.mean() != 0.0 else float("nan")
         spread = float(p.std(ddof=1) / p.mean()) if args.seeds > 1 and p.mean() != 0.0 else float("nan")
+        spread_i = float(i.std(ddof=1) / i.mean()) if args.seeds > 1 and i.mean() != 0.0 else float("nan")
+        # The same seed gives both modes the same VIO, gyro and network noise: the median of
+        # the per-seed ratios compares them pair by pair.
+        paired = float(np.median(i / p)) if bool((p > 0).all()) else float("nan")
         flag = "" if abs(ratio - 1.0) <= 0.2 else " >20%"
         off += bool(flag)
         ref = reference.get(name)
@@ -98,7 +104,8 @@ def main() -> None:
             beaten += better
             mark = " (beaten)" if better else " (NOT beaten)"
         paper_text = f"{ref:9.4f}" if ref is not None else f"{'-':>9s}"
-        print(f"{name:30s} {p.mean():9.4f} {spread:9.2f} {i.mean():9.4f} {ratio:6.2f} {paper_text}{mark}{flag}")
+        print(f"{name:30s} {p.mean():9.4f} {spread:9.2f} {i.mean():9.4f} {spread_i:9.2f} {ratio:6.2f} "
+              f"{paired:6.2f} {paper_text}{mark}{flag}")
     print(f"entries more than 20 % from the pixels runs: {off} of {len(runs['pixels'][0])}")
     print(f"images runs beat the paper on {beaten} of its {compared} entries")
     rms = [d["error_rms_px"] for d in detection]

@@ -117,3 +117,29 @@ fn clocks_are_offset_within_the_bound_and_seeds_repeat() {
     let mut z = Sensors::new(&other, &state);
     assert_ne!(x.imu(&state, 0), z.imu(&state, 0));
 }
+
+#[test]
+fn the_camera_draws_from_a_stream_of_its_own() {
+    // Two runs of one seed, one with ten times the pixel noise and one whose camera is never
+    // read (as in `images` mode): every IMU and VIO reading is the same in all three.
+    let (s, state) = hover();
+    let noisy = common::circle(&[("noise.pixel", "5.0")]);
+    let mut a = Sensors::new(&s, &state);
+    let mut b = Sensors::new(&noisy, &state);
+    let mut c = Sensors::new(&s, &state);
+    let mut moved = 0.0f64;
+    for step in 0..200 {
+        for k in 0..3 {
+            let (ra, rb, rc) = (a.imu(&state, k), b.imu(&state, k), c.imu(&state, k));
+            assert_eq!(ra, rb, "step {step}, robot {k}");
+            assert_eq!(ra, rc, "step {step}, robot {k}");
+            if step % 10 == 0 {
+                let (da, db) = (a.camera(&state, k), b.camera(&state, k));
+                let (da, db) = (da.expect("in view"), db.expect("in view"));
+                moved = moved.max((da.pixel[0] - db.pixel[0]).abs());
+            }
+        }
+    }
+    // The pixels themselves differ, by the noise.
+    assert!(moved > 1.0, "{moved}");
+}

@@ -15,8 +15,11 @@
 //!   image or seen more obliquely than `max_view_angle`.
 //!
 //! Every robot's clock is offset from true time by a constant drawn within ±`clock_offset`;
-//! readings carry the robot's own time stamps. All noise comes from one stream of the run's
-//! seeded generator, so a seed gives the same readings bit for bit.
+//! readings carry the robot's own time stamps. All noise comes from the run's seeded generator,
+//! so a seed gives the same readings bit for bit: the tag camera's from a stream of its own,
+//! everything else from another. A `pixels` and an `images` run of one seed (which draws no
+//! pixel noise here), or runs with other pixel noise, therefore share the VIO, gyro and rotor
+//! noise, and compare pair by pair.
 
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
@@ -74,6 +77,9 @@ pub struct Sensors {
     vio: Vec<Vio>,
     clock: Vec<f64>,
     rng: Xoshiro256PlusPlus,
+    /// The tag camera's own stream (pixel and range noise), so that `pixels` and `images`
+    /// runs of a seed, or runs with other pixel noise, share every other sensor's noise.
+    camera_rng: Xoshiro256PlusPlus,
 }
 
 impl Sensors {
@@ -84,6 +90,9 @@ impl Sensors {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(scenario.seed);
         rng.jump();
         rng.jump();
+        // A long jump (2¹⁹² draws) ahead: disjoint from every stream a few jumps apart.
+        let mut camera_rng = rng.clone();
+        camera_rng.long_jump();
         let offset = scenario.noise.clock_offset;
         let clock = state
             .robots
@@ -117,6 +126,7 @@ impl Sensors {
                 .collect(),
             clock,
             rng,
+            camera_rng,
         }
     }
 
@@ -189,11 +199,12 @@ impl Sensors {
         let diameter = camera.fx * self.tag_diameter / range;
         let range_sigma = range * std::f64::consts::SQRT_2 * self.noise.pixel / diameter;
         let sigma = self.noise.pixel;
+        let mut camera_normal = || -> f64 { self.camera_rng.sample(StandardNormal) };
         let pixel = [
-            exact[0] + sigma * self.normal(),
-            exact[1] + sigma * self.normal(),
+            exact[0] + sigma * camera_normal(),
+            exact[1] + sigma * camera_normal(),
         ];
-        let range = range + range_sigma * self.normal();
+        let range = range + range_sigma * camera_normal();
         let camera = &self.cameras[k];
         let inside = (0.0..f64::from(camera.width)).contains(&pixel[0])
             && (0.0..f64::from(camera.height)).contains(&pixel[1]);
