@@ -8,59 +8,19 @@ rate mean and std per robot, pose RMSE, velocity RMSE), the mean over the seeds 
 with its spread across seeds (std / mean: an entry whose spread is large cannot be compared
 closely on a few seeds), the ratio of the means (target within 20 %), the median of the
 per-seed ratios (a seed gives both modes the same VIO, gyro and network noise), and whether
-the images runs still beat the paper. Then the tag detector's error in the images runs and their speed
-against real time (target ≥ 5×).
+the images runs still beat the paper. Then the tag detector's error in the images runs and
+their speed against real time (target ≥ 5×).
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
-from typing import Any
 
 import numpy as np
 
 import cablelift
-from cablelift import paper
-
-AXES = ("x", "y", "z", "roll", "pitch", "yaw")
-VELOCITY = ("vx", "vy", "vz", "wx", "wy", "wz")
-
-
-def entries(metrics: dict[str, Any]) -> dict[str, float]:
-    """The Tables II–V entries of one flight's metrics, by name."""
-    out: dict[str, float] = {}
-    for ax in AXES:
-        out[f"II tracking {ax} mean"] = metrics["tracking"][ax]["mean"]
-        out[f"II tracking {ax} rmse"] = metrics["tracking"][ax]["rmse"]
-    for cable in metrics["cable"]:
-        k = cable["robot"]
-        for quantity in ("angle", "rate"):
-            for stat in ("mean", "std"):
-                out[f"III cable {k} {quantity} {stat}"] = cable[quantity][stat]
-    for ax in AXES:
-        out[f"IV pose {ax} rmse"] = metrics["pose_estimation"][ax]["rmse"]
-    for ax in VELOCITY:
-        out[f"V velocity {ax} rmse"] = metrics["velocity_estimation"][ax]["rmse"]
-    return out
-
-
-def paper_entries(scenario: str) -> dict[str, float]:
-    """The paper's value of each entry that it reports for ``scenario``."""
-    out: dict[str, float] = {}
-    for ax, (mean, rmse) in paper.TRACKING.get(scenario, {}).items():
-        out[f"II tracking {ax} mean"] = mean
-        out[f"II tracking {ax} rmse"] = rmse
-    for k, (a_mean, a_std, r_mean, r_std) in enumerate(paper.CABLE.get(scenario, []), start=1):
-        out[f"III cable {k} angle mean"] = a_mean
-        out[f"III cable {k} angle std"] = a_std
-        out[f"III cable {k} rate mean"] = r_mean
-        out[f"III cable {k} rate std"] = r_std
-    for ax, v in paper.POSE_RMSE.get(scenario, {}).items():
-        out[f"IV pose {ax} rmse"] = v
-    for ax, v in paper.VELOCITY_RMSE.get(scenario, {}).items():
-        out[f"V velocity {ax} rmse"] = v
-    return out
+from cablelift import paper, sweep
 
 
 def main() -> None:
@@ -69,6 +29,9 @@ def main() -> None:
     parser.add_argument("--scenario", default="circle")
     args = parser.parse_args()
     base = cablelift.load_config(args.scenario)
+    reference = paper.entries(str(base.get("trajectory.kind")))
+    if not reference:
+        parser.error(f"the paper did not fly {args.scenario}'s trajectory: nothing to compare with")
     runs: dict[str, list[dict[str, float]]] = {"pixels": [], "images": []}
     speed: list[float] = []
     detection: list[dict[str, float]] = []
@@ -76,16 +39,15 @@ def main() -> None:
         for mode in ("pixels", "images"):
             config = base.with_assignments([f"seed={seed}", f'measurement="{mode}"'])
             summary = cablelift.fly(config)
-            runs[mode].append(entries(summary.metrics))
+            runs[mode].append(sweep.entries(summary.metrics))
             if mode == "images":
                 speed.append(summary.realtime_factor)
                 detection.append(summary.metrics["detection"])
-    reference = paper_entries(args.scenario)
     print(f"{args.scenario}, seeds 0..{args.seeds - 1}: mean over seeds of each entry")
     print(f"{'entry':30s} {'pixels':>9s} {'(spread)':>9s} {'images':>9s} {'(spread)':>9s} {'ratio':>6s} "
           f"{'paired':>6s} {'paper':>9s}")
-    off = beaten = compared = 0
-    for name in runs["pixels"][0]:
+    off = beaten = 0
+    for name, ref in reference.items():
         p = np.array([r[name] for r in runs["pixels"]])
         i = np.array([r[name] for r in runs["images"]])
         ratio = float(i.mean() / p.mean()) if p.mean() != 0.0 else float("nan")
@@ -96,24 +58,18 @@ def main() -> None:
         paired = float(np.median(i / p)) if bool((p > 0).all()) else float("nan")
         flag = "" if abs(ratio - 1.0) <= 0.2 else " >20%"
         off += bool(flag)
-        ref = reference.get(name)
-        mark = ""
-        if ref is not None:
-            compared += 1
-            better = float(i.mean()) < ref
-            beaten += better
-            mark = " (beaten)" if better else " (NOT beaten)"
-        paper_text = f"{ref:9.4f}" if ref is not None else f"{'-':>9s}"
+        better = float(i.mean()) < ref
+        beaten += better
         print(f"{name:30s} {p.mean():9.4f} {spread:9.2f} {i.mean():9.4f} {spread_i:9.2f} {ratio:6.2f} "
-              f"{paired:6.2f} {paper_text}{mark}{flag}")
-    print(f"entries more than 20 % from the pixels runs: {off} of {len(runs['pixels'][0])}")
-    print(f"images runs beat the paper on {beaten} of its {compared} entries")
+              f"{paired:6.2f} {ref:9.4f}{' (beaten)' if better else ' (NOT beaten)'}{flag}")
+    print(f"entries more than 20 % from the pixels runs: {off} of {len(reference)}")
+    print(f"images runs beat the paper on {beaten} of its {len(reference)} entries")
     rms = [d["error_rms_px"] for d in detection]
+    pixel = float(base.get("noise.pixel"))
     print(
         f"tag detection in the images runs: {sum(int(d['detected']) for d in detection)} of "
         f"{sum(int(d['frames']) for d in detection)} frames, error against the true projected centre "
-        f"RMS {statistics.mean(rms):.3f} px (pixels mode: {float(base.get('noise.pixel')) * np.sqrt(2):.3f} px, "
-        f"{float(base.get('noise.pixel'))} px per axis)"
+        f"RMS {statistics.mean(rms):.3f} px (pixels mode: {pixel * np.sqrt(2):.3f} px, {pixel} px per axis)"
     )
     print(f"images runs: median {statistics.median(speed):.1f}x real time (slowest {min(speed):.1f}x; target >= 5x)")
 

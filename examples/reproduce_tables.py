@@ -38,31 +38,27 @@ def cell(summary: dict[str, dict[str, float]], key: str, reference: float | None
 
 def tables(name: str, result: sweep.SweepResult, kind: str) -> str:
     s = result.summary
+    ref = paper.entries(kind)
     ok = len(result.runs) - len(result.failures)
+
+    def c(key: str) -> str:
+        return cell(s, key, ref.get(key))
+
     lines = [f"## {name}: mean ± std over {ok} seeds ({len(result.failures)} failed), paper beside", ""]
-    track = paper.TRACKING.get(kind, {})
     lines += ["Table II, tracking error", "", "| axis | mean | paper | RMSE | paper |", "|---|---|---|---|---|"]
-    for a in AXES:
-        ref = track.get(a)
-        lines.append(f"| {a} | {cell(s, f'tracking.{a}.mean', ref[0] if ref else None)} | "
-                     f"{cell(s, f'tracking.{a}.rmse', ref[1] if ref else None)} |")
-    cables = paper.CABLE.get(kind, [])
+    lines += [f"| {a} | {c(f'tracking.{a}.mean')} | {c(f'tracking.{a}.rmse')} |" for a in AXES]
     lines += ["", "Table III, cable estimation error", "",
               "| robot | e_angle mean | paper | e_angle std | paper | e_ξ̇ mean | paper | e_ξ̇ std | paper |",
               "|---|---|---|---|---|---|---|---|---|"]
     k = 1
     while f"cable.{k}.angle.mean" in s:
-        ref4 = cables[k - 1] if k - 1 < len(cables) else None
-        cells = [cell(s, f"cable.{k}.{q}.{st}", ref4[i] if ref4 else None)
-                 for i, (q, st) in enumerate((("angle", "mean"), ("angle", "std"), ("rate", "mean"), ("rate", "std")))]
+        cells = [c(f"cable.{k}.{q}") for q in ("angle.mean", "angle.std", "rate.mean", "rate.std")]
         lines.append(f"| {k} | " + " | ".join(cells) + " |")
         k += 1
-    pose = paper.POSE_RMSE.get(kind, {})
     lines += ["", "Table IV, pose estimation RMSE", "", "| axis | RMSE | paper |", "|---|---|---|"]
-    lines += [f"| {a} | {cell(s, f'pose_estimation.{a}.rmse', pose.get(a))} |" for a in AXES]
-    velocity = paper.VELOCITY_RMSE.get(kind, {})
+    lines += [f"| {a} | {c(f'pose_estimation.{a}.rmse')} |" for a in AXES]
     lines += ["", "Table V, velocity estimation RMSE", "", "| axis | RMSE | paper |", "|---|---|---|"]
-    lines += [f"| {a} | {cell(s, f'velocity_estimation.{a}.rmse', velocity.get(a))} |" for a in VELOCITY]
+    lines += [f"| {a} | {c(f'velocity_estimation.{a}.rmse')} |" for a in VELOCITY]
     return "\n".join(lines) + "\n"
 
 

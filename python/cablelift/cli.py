@@ -11,7 +11,7 @@ from pathlib import Path
 
 from cablelift import report
 from cablelift._native import CableliftError, Config, __version__, builtin_scenarios, load_config
-from cablelift.experiment import Experiment, RunFolderError, json_safe
+from cablelift.experiment import Experiment, check_run_folder, json_safe
 from cablelift.metrics import AXES
 
 DESCRIPTION = """\
@@ -193,13 +193,8 @@ def _configured(args: argparse.Namespace) -> Config:
 
 def _check_out(out: str | None, force: bool) -> None:
     """Refuses a non-empty output folder before a long run, not after it."""
-    if out is None:
-        return
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise RunFolderError(f"{path} exists and is not a folder")
-    if path.is_dir() and any(path.iterdir()) and not force:
-        raise RunFolderError(f"{path} exists and is not empty; choose another folder or add --force")
+    if out is not None:
+        check_run_folder(out, force)
 
 
 def _run(args: argparse.Namespace) -> int:

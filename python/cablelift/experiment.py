@@ -30,7 +30,8 @@ from cablelift import metrics as _metrics
 from cablelift._native import Config, InputError
 from cablelift.world import drive
 
-__all__ = ["Experiment", "Frame", "Result", "RunFolderError", "json_safe", "load_log", "nominal_duration"]
+__all__ = ["Experiment", "Frame", "Result", "RunFolderError", "check_run_folder", "json_safe", "load_log",
+           "nominal_duration"]
 
 #: Robot 1's camera frames kept for the recording in ``images`` mode, per simulated second.
 RECORDED_FRAMES_PER_S = 5.0
@@ -74,19 +75,14 @@ class Result:
         from cablelift import report, viz
 
         out = Path(directory)
-        if out.exists() and not out.is_dir():
-            raise RunFolderError(f"{out} exists and is not a folder")
-        if out.is_dir() and any(out.iterdir()):
-            if not force:
-                raise RunFolderError(
-                    f"{out} exists and is not empty; choose another folder or pass force=True "
-                    "(--force on the command line) to overwrite its run"
-                )
-            # The old metrics first: from here on the folder holds no finished run.
-            (out / "metrics.json").unlink(missing_ok=True)
+        check_run_folder(out, force)
+        # The old metrics first: from here on the folder holds no finished run.
+        (out / "metrics.json").unlink(missing_ok=True)
         out.mkdir(parents=True, exist_ok=True)
+        # Typed loosely: numpy's stubs read the keyword arrays as its `allow_pickle` flag.
+        arrays: dict[str, Any] = {name: np.asarray(v) for name, v in self.log.items()}
         with _atomic(out / "log.npz") as tmp, tmp.open("wb") as f:
-            np.savez_compressed(f, **_npz_arrays(self.log))
+            np.savez_compressed(f, **arrays)
         if plots:
             plot_dir = out / "plots"
             plot_dir.mkdir(exist_ok=True)
@@ -148,6 +144,19 @@ class Experiment:
         return Result(self.config, m, log, summary, tuple(frames))
 
 
+def check_run_folder(directory: str | os.PathLike[str], force: bool = False) -> None:
+    """Refuses ``directory`` for a run folder when it is not a folder, or holds files and
+    ``force`` is not given (:class:`RunFolderError`). A missing folder is fine."""
+    out = Path(directory)
+    if out.exists() and not out.is_dir():
+        raise RunFolderError(f"{out} exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise RunFolderError(
+            f"{out} exists and is not empty; choose another folder or pass force=True "
+            "(--force on the command line) to overwrite it"
+        )
+
+
 def nominal_duration(config: Config) -> float:
     """The flight's length as planned, s (the take-off's end depends on when the cables come
     taut, so this is an estimate): rest, the climb of ``start_slack`` at ``takeoff_speed``
@@ -206,10 +215,6 @@ def _atomic(path: Path) -> Iterator[Path]:
     finally:
         if tmp.exists():
             tmp.unlink()
-
-
-def _npz_arrays(log: dict[str, Any]) -> dict[str, Any]:
-    return {name: np.asarray(value) for name, value in log.items()}
 
 
 def json_safe(value: Any) -> Any:

@@ -44,3 +44,24 @@ VELOCITY_RMSE: Final[dict[str, dict[str, float]]] = {
     "circle": {"vx": 0.09398, "vy": 0.07586, "vz": 0.02898,
                "wx": 0.1580, "wy": 0.1201, "wz": 0.2005},
 }
+
+
+def entries(trajectory: str) -> dict[str, float]:
+    """Every figure the paper gives for a ``trajectory`` (``circle``, ``lissajous``), named as
+    :func:`cablelift.sweep.entries` names a run's: ``tracking.x.mean``, ``tracking.x.rmse``,
+    ``cable.1.angle.mean``, ``cable.1.rate.std``, ``pose_estimation.x.rmse``,
+    ``velocity_estimation.vx.rmse``, …; empty for a trajectory it did not fly."""
+    out: dict[str, float] = {}
+    for axis, (mean, rmse) in TRACKING.get(trajectory, {}).items():
+        out[f"tracking.{axis}.mean"] = mean
+        out[f"tracking.{axis}.rmse"] = rmse
+    for k, (a_mean, a_std, r_mean, r_std) in enumerate(CABLE.get(trajectory, []), start=1):
+        out[f"cable.{k}.angle.mean"] = a_mean
+        out[f"cable.{k}.angle.std"] = a_std
+        out[f"cable.{k}.rate.mean"] = r_mean
+        out[f"cable.{k}.rate.std"] = r_std
+    for axis, value in POSE_RMSE.get(trajectory, {}).items():
+        out[f"pose_estimation.{axis}.rmse"] = value
+    for axis, value in VELOCITY_RMSE.get(trajectory, {}).items():
+        out[f"velocity_estimation.{axis}.rmse"] = value
+    return out

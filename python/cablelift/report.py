@@ -41,47 +41,42 @@ def _row(cells: list[str]) -> str:
 def tables(metrics: dict[str, Any], trajectory: str) -> str:
     """Tables II–V of ``metrics`` (the layout of ``metrics.json``) as Markdown, beside the
     paper's figures for ``trajectory`` (its kind: ``circle``, ``lissajous``, …)."""
+    ref = paper.entries(trajectory)
     lines: list[str] = []
-    flown = trajectory in paper.TRACKING
     note = ("the paper's figures are its real flights (Vicon); the smaller of each pair is in bold"
-            if flown else f"the paper did not fly a {trajectory} trajectory: this run's figures alone")
+            if ref else f"the paper did not fly a {trajectory} trajectory: this run's figures alone")
     lines += [f"_{note}._", ""]
 
-    track = paper.TRACKING.get(trajectory, {})
     lines += ["### Table II — payload tracking error", "",
               _row(["axis", "mean (run)", "mean (paper)", "RMSE (run)", "RMSE (paper)"]),
               _row(["---"] * 5)]
     for a in AXES:
-        ref = track.get(a)
-        m1, p1 = _pair(metrics["tracking"][a]["mean"], ref[0] if ref else None)
-        m2, p2 = _pair(metrics["tracking"][a]["rmse"], ref[1] if ref else None)
-        lines.append(_row([f"{a} ({_UNITS[a]})", m1, p1, m2, p2]))
+        t = metrics["tracking"][a]
+        cells = [*_pair(t["mean"], ref.get(f"tracking.{a}.mean")), *_pair(t["rmse"], ref.get(f"tracking.{a}.rmse"))]
+        lines.append(_row([f"{a} ({_UNITS[a]})", *cells]))
 
-    cable = paper.CABLE.get(trajectory, [])
     lines += ["", "### Table III — cable estimation error (e_angle (33), e_ξ̇ (34))", "",
               _row(["robot", "e_angle mean (rad)", "paper", "e_angle std", "paper",
                     "e_ξ̇ mean (1/s)", "paper", "e_ξ̇ std", "paper"]),
               _row(["---"] * 9)]
-    for k, c in enumerate(metrics["cable"]):
-        ref4 = cable[k] if k < len(cable) else None
+    for c in metrics["cable"]:
         cells = [str(c["robot"])]
-        for i, (q, stat) in enumerate((("angle", "mean"), ("angle", "std"), ("rate", "mean"), ("rate", "std"))):
-            cells += list(_pair(c[q][stat], ref4[i] if ref4 else None))
+        for q, stat in (("angle", "mean"), ("angle", "std"), ("rate", "mean"), ("rate", "std")):
+            cells += list(_pair(c[q][stat], ref.get(f"cable.{c['robot']}.{q}.{stat}")))
         lines.append(_row(cells))
 
-    pose = paper.POSE_RMSE.get(trajectory, {})
     lines += ["", "### Table IV — payload pose estimation RMSE", "",
               _row(["axis", "run", "paper"]), _row(["---"] * 3)]
     for a in AXES:
-        lines.append(_row([f"{a} ({_UNITS[a]})", *_pair(metrics["pose_estimation"][a]["rmse"], pose.get(a))]))
+        value = metrics["pose_estimation"][a]["rmse"]
+        lines.append(_row([f"{a} ({_UNITS[a]})", *_pair(value, ref.get(f"pose_estimation.{a}.rmse"))]))
 
-    velocity = paper.VELOCITY_RMSE.get(trajectory, {})
     lines += ["", "### Table V — payload velocity estimation RMSE", "",
               _row(["axis", "run", "paper"]), _row(["---"] * 3)]
     for a in VELOCITY_AXES:
-        lines.append(_row([f"{a} ({_UNITS[a]})",
-                           *_pair(metrics["velocity_estimation"][a]["rmse"], velocity.get(a))]))
-    if trajectory in paper.TRACKING and trajectory not in paper.VELOCITY_RMSE:
+        value = metrics["velocity_estimation"][a]["rmse"]
+        lines.append(_row([f"{a} ({_UNITS[a]})", *_pair(value, ref.get(f"velocity_estimation.{a}.rmse"))]))
+    if ref and "velocity_estimation.vx.rmse" not in ref:
         lines += ["", "_The paper gives Table V for the circle only._"]
     return "\n".join(lines)
 

@@ -17,6 +17,8 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
 
+from cablelift.sim import _rotate as rotate
+
 if TYPE_CHECKING:
     from cablelift.experiment import Result
 
@@ -188,13 +190,15 @@ def record(result: Result, path: str | Path) -> None:
             static=True)
     t = np.asarray(log["t"])
     step = max(1, int(round(1.0 / (RECORDING_RATE * float(np.median(np.diff(t)))))) if len(t) > 1 else 1)
+    # The attach points in the world at every row: x_L + R_L ρ_k.
+    q_all = np.asarray(log["payload_quaternion_wxyz"])
+    attach_all = log["payload_position"][:, None, :] + rotate(q_all[:, None, :], rho[None, :, :])
     for i in range(0, len(t), step):
         rec.set_time("time", duration=float(t[i]))
-        x, q = log["payload_position"][i], log["payload_quaternion_wxyz"][i]
+        x, q = log["payload_position"][i], q_all[i]
         rec.log("world/payload", rr.Transform3D(translation=x, quaternion=rr.Quaternion(xyzw=_to_xyzw(q))))
         robots = log["robot_position"][i]
-        R = _rotation(q)
-        attach = x + rho @ R.T
+        attach = attach_all[i]
         rec.log("world/robots", rr.Points3D(robots, radii=0.05, colors=[(30, 30, 30)]))
         taut = np.asarray(log["cable_taut"][i], dtype=bool)
         colors = [(30, 160, 60) if taut[k] else (220, 60, 60) for k in range(n)]
@@ -209,12 +213,3 @@ def record(result: Result, path: str | Path) -> None:
         rec.log(f"camera/robot_{frame.robot + 1}", rr.Image(frame.image))
     rec.flush()
     rec.disconnect()
-
-
-def _rotation(q_wxyz: F64) -> F64:
-    w, x, y, z = (float(v) for v in q_wxyz)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])

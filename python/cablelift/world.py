@@ -216,10 +216,7 @@ def fly(config: Config) -> FlightSummary:
     rendered and its tag found by :class:`cablelift.vision.detector.RoundelDetector`, in
     Python at the camera instants; with ``"pixels"`` (the default) the whole flight runs in
     Rust."""
-    if config.get("measurement") == "images":
-        data = _fly_images(config, _native.Flight(config))
-    else:
-        data = _native.fly(config)
+    _, data = drive(config)
     return FlightSummary(
         rmse=dict(zip(AXES, data["rmse"], strict=True)),
         saturated_fraction=data["saturated_fraction"],

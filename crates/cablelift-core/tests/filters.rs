@@ -24,6 +24,25 @@ fn normal3(rng: &mut Xoshiro256PlusPlus, sigma: f64) -> Vector3<f64> {
 }
 
 /// The input at step `i`: a swinging thrust and a slowly turning attitude.
+/// Of NEES sums over `runs` runs at each settled step: the mean NEES per run and step, and
+/// the share of steps whose run average lies in the 95 % χ² band of a `runs`-run average.
+fn nees_summary(name: &str, settled: &[f64], runs: usize, dof: usize) -> (f64, f64) {
+    let r = runs as f64;
+    let low = chi_square_quantile(dof * runs, 0.025) / r;
+    let high = chi_square_quantile(dof * runs, 0.975) / r;
+    let inside = settled
+        .iter()
+        .filter(|&&s| (low..=high).contains(&(s / r)))
+        .count() as f64
+        / settled.len() as f64;
+    let mean = settled.iter().sum::<f64>() / (settled.len() as f64 * r);
+    eprintln!(
+        "{name}: mean NEES {mean:.3} ({dof} dof), {:.1} % of steps in [{low:.2}, {high:.2}]",
+        100.0 * inside
+    );
+    (mean, inside)
+}
+
 fn input(i: usize) -> CableInput {
     let t = i as f64 * IMU_DT;
     CableInput {
@@ -139,19 +158,7 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
             total[i] += ekf.nees(&truth.xi, &truth.v);
         }
     }
-    let low = chi_square_quantile(4 * runs as usize, 0.025) / runs as f64;
-    let high = chi_square_quantile(4 * runs as usize, 0.975) / runs as f64;
-    let settled = &total[250..];
-    let inside = settled
-        .iter()
-        .filter(|&&s| (low..=high).contains(&(s / runs as f64)))
-        .count() as f64
-        / settled.len() as f64;
-    let mean = settled.iter().sum::<f64>() / (settled.len() * runs as usize) as f64;
-    eprintln!(
-        "cable EKF: mean NEES {mean:.3} (4 dof), {:.1} % of steps in [{low:.2}, {high:.2}]",
-        100.0 * inside
-    );
+    let (mean, inside) = nees_summary("cable EKF", &total[250..], runs as usize, 4);
     assert!((3.6..=4.4).contains(&mean), "mean NEES {mean}");
     assert!(inside >= 0.85, "{inside}");
 }
@@ -307,19 +314,7 @@ fn the_payload_eskf_is_consistent_on_its_own_model() {
             total[i] += eskf.nees(&truth);
         }
     }
-    let low = chi_square_quantile(12 * runs as usize, 0.025) / runs as f64;
-    let high = chi_square_quantile(12 * runs as usize, 0.975) / runs as f64;
-    let settled = &total[250..];
-    let inside = settled
-        .iter()
-        .filter(|&&s| (low..=high).contains(&(s / runs as f64)))
-        .count() as f64
-        / settled.len() as f64;
-    let mean = settled.iter().sum::<f64>() / (settled.len() * runs as usize) as f64;
-    eprintln!(
-        "payload ESKF: mean NEES {mean:.3} (12 dof), {:.1} % of steps in [{low:.2}, {high:.2}]",
-        100.0 * inside
-    );
+    let (mean, inside) = nees_summary("payload ESKF", &total[250..], runs as usize, 12);
     assert!((11.0..=13.0).contains(&mean), "mean NEES {mean}");
     assert!(inside >= 0.85, "{inside}");
 }

@@ -23,7 +23,8 @@ impl Config {
         Ok(Self { document, scenario })
     }
 
-    fn robot_index(&self, py: Python<'_>, k: isize) -> PyResult<usize> {
+    /// Robot `k` of the team, or an `InputError` saying which indices exist.
+    pub(crate) fn robot_index(&self, py: Python<'_>, k: isize) -> PyResult<usize> {
         let n = self.scenario.team.len();
         usize::try_from(k).ok().filter(|&k| k < n).ok_or_else(|| {
             input_error(

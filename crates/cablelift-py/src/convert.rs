@@ -1,6 +1,6 @@
 //! Conversions between Python objects, TOML values and numpy arrays.
 
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{Matrix3, SMatrix, Vector3};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -111,13 +111,21 @@ pub fn vector3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyArray1<f6
     PyArray1::from_slice(py, v.as_slice())
 }
 
-/// A 3×3 matrix as a row-major numpy array of shape (3, 3): element [i, j] is row i, column j
+/// A matrix as a row-major numpy array of its shape: element [i, j] is row i, column j
 /// (nalgebra stores columns first; indices, not memory, are carried over).
-pub fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let row_major: Vec<f64> = (0..3)
-        .flat_map(|i| (0..3).map(move |j| m[(i, j)]))
+pub fn matrix_array<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    m: &SMatrix<f64, R, C>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let row_major: Vec<f64> = (0..R)
+        .flat_map(|i| (0..C).map(move |j| m[(i, j)]))
         .collect();
-    PyArray1::from_vec(py, row_major).reshape([3, 3])
+    PyArray1::from_vec(py, row_major).reshape([R, C])
+}
+
+/// A 3×3 matrix as a numpy array of shape (3, 3) (see [`matrix_array`]).
+pub fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    matrix_array(py, m)
 }
 
 /// Rows of 3-vectors as a numpy array of shape (n, 3).

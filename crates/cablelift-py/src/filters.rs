@@ -8,11 +8,11 @@ use cablelift_core::estimation::{
 use cablelift_core::math::{quaternion_from_wxyz, rotation_from_matrix};
 use cablelift_core::model::{CableFilter, PayloadFilter};
 use nalgebra::{DMatrix, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::vector3;
+use crate::convert::{matrix_array, vector3};
 use crate::errors::{guard, input_error};
 
 type ArrayArg<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
@@ -203,30 +203,6 @@ fn quaternion_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<Unit
         .map_err(|e| input_error(py, format!("{name}: {e}")))
 }
 
-/// A matrix as a numpy array of its shape, element [i, j] being row i, column j.
-fn matrix_array<'py, const R: usize, const C: usize>(
-    py: Python<'py>,
-    m: &SMatrix<f64, R, C>,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let row_major: Vec<f64> = (0..R)
-        .flat_map(|i| (0..C).map(move |j| m[(i, j)]))
-        .collect();
-    PyArray1::from_vec(py, row_major).reshape([R, C])
-}
-
-fn robot_index(py: Python<'_>, config: &Config, k: isize) -> PyResult<usize> {
-    let n = config.scenario.team.len();
-    usize::try_from(k).ok().filter(|&k| k < n).ok_or_else(|| {
-        input_error(
-            py,
-            format!(
-                "robot index {k} out of range: the team has {n} robots, numbered 0 to {}",
-                n - 1
-            ),
-        )
-    })
-}
-
 /// The cable EKF (27)–(30) of one robot: the direction ξ of its cable (unit, from the robot
 /// to the attach point, in I) and its rate ξ̇, driven at the IMU rate by the thrust and the
 /// attach point's acceleration, corrected by the attach point the robot's camera sees in its
@@ -315,7 +291,7 @@ impl CableEkf {
     fn for_robot(py: Python<'_>, config: &Bound<'_, Config>, k: isize) -> PyResult<Self> {
         guard(py, || {
             let config = config.get();
-            let robot = &config.scenario.team.robots[robot_index(py, config, k)?];
+            let robot = &config.scenario.team.robots[config.robot_index(py, k)?];
             Self::build(
                 py,
                 robot.mass,

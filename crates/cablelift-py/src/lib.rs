@@ -30,7 +30,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::Simulator>()?;
     m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
-    m.add_function(wrap_pyfunction!(world::fly, m)?)?;
     m.add_function(wrap_pyfunction!(world::time_agent_step, m)?)?;
     m.add_class::<world::Flight>()?;
     m.add_class::<estimation::Camera>()?;

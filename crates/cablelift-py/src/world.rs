@@ -1,5 +1,6 @@
-//! `fly`: a whole flight in Rust, GIL released, its summary and the paper's statistics;
-//! `Flight`: the same flight driven from Python at its camera instants (`images` mode).
+//! `Flight`: a whole flight driven from Python (`cablelift.world.drive`), a stretch at a time
+//! with the GIL released in `pixels` mode, at its camera instants in `images` mode; its
+//! summary with the paper's statistics, and its log.
 
 use cablelift_core::sim::Plant;
 use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Stats, World};
@@ -9,20 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::config::Config;
-use crate::convert::{matrix3, vector3};
+use crate::convert::{matrix3, rows3, vector3};
 use crate::errors::{guard, IntoPyResult};
-
-/// Flies the scenario's whole flight and returns its summary (native part of `cablelift.fly`).
-#[pyfunction]
-pub fn fly<'py>(py: Python<'py>, config: &Bound<'py, Config>) -> PyResult<Bound<'py, PyDict>> {
-    guard(py, || {
-        let scenario = config.get().scenario.clone();
-        let mut world = World::new(&scenario).py_err(py)?;
-        let start = std::time::Instant::now();
-        let log = py.detach(|| world.run()).py_err(py)?;
-        summary(py, &log, start.elapsed().as_secs_f64())
-    })
-}
 
 /// The summary of a flown log, `wall` s after it started.
 fn summary<'py>(py: Python<'py>, log: &FlightLog, wall: f64) -> PyResult<Bound<'py, PyDict>> {
@@ -196,11 +185,6 @@ fn log_arrays<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDi
     let d = PyDict::new(py);
     let n = log.time.len();
     let robots = log.cable_direction.first().map_or(0, Vec::len);
-    let v3 = |rows: &[Vector3<f64>]| {
-        rows.iter()
-            .flat_map(|v| [v.x, v.y, v.z])
-            .collect::<Vec<_>>()
-    };
     let per3 = |rows: &[Vec<Vector3<f64>>]| {
         rows.iter()
             .flat_map(|r| r.iter().flat_map(|v| [v.x, v.y, v.z]))
@@ -213,23 +197,29 @@ fn log_arrays<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDi
         .map(|p| p.map_or_else(String::new, |p| format!("{p:?}").to_lowercase()))
         .collect();
     d.set_item("phase", phases)?;
-    d.set_item("payload_position", table(py, 3, v3(&log.payload_position))?)?;
+    d.set_item(
+        "payload_position",
+        rows3(py, log.payload_position.iter().copied())?,
+    )?;
     d.set_item(
         "payload_quaternion_wxyz",
         table(py, 4, log.payload_attitude.iter().flat_map(wxyz).collect())?,
     )?;
-    d.set_item("payload_velocity", table(py, 3, v3(&log.payload_velocity))?)?;
+    d.set_item(
+        "payload_velocity",
+        rows3(py, log.payload_velocity.iter().copied())?,
+    )?;
     d.set_item(
         "payload_angular_velocity",
-        table(py, 3, v3(&log.payload_angular_velocity))?,
+        rows3(py, log.payload_angular_velocity.iter().copied())?,
     )?;
     d.set_item(
         "payload_position_des",
-        table(py, 3, v3(&log.payload_position_des))?,
+        rows3(py, log.payload_position_des.iter().copied())?,
     )?;
     d.set_item(
         "payload_velocity_des",
-        table(py, 3, v3(&log.payload_velocity_des))?,
+        rows3(py, log.payload_velocity_des.iter().copied())?,
     )?;
     d.set_item(
         "payload_quaternion_wxyz_des",

@@ -314,10 +314,14 @@ class RoundelDetector:
     def _segment(self, img: MatLike, kernel: MatLike) -> MatLike:
         """The pyramid's segmentation: 255 where ``img`` is below ``dark_ratio`` of, and
         ``2 * min_contrast`` below, the brightest pixel within ``kernel``; 0 elsewhere."""
-        bright = cv2.dilate(img, kernel)
-        # img < ratio * bright, as img / ratio < bright (saturating at 255, never below).
-        by_ratio = cv2.compare(cv2.convertScaleAbs(img, alpha=1.0 / self.dark_ratio), bright, cv2.CMP_LT)
-        by_level = cv2.compare(cv2.add(img, self._floor), bright, cv2.CMP_LT)
+        return self._darker(img, cv2.dilate(img, kernel))
+
+    def _darker(self, x: MatLike, bright: MatLike) -> MatLike:
+        """255 where ``x`` is below ``dark_ratio`` of ``bright`` and ``2 * min_contrast``
+        below it."""
+        # x < ratio * bright, as x / ratio < bright (saturating at 255, never below).
+        by_ratio = cv2.compare(cv2.convertScaleAbs(x, alpha=1.0 / self.dark_ratio), bright, cv2.CMP_LT)
+        by_level = cv2.compare(cv2.add(x, self._floor), bright, cv2.CMP_LT)
         return cv2.bitwise_and(by_ratio, by_level)
 
     def _segment_full(self, img: MatLike) -> MatLike:
@@ -331,9 +335,7 @@ class RoundelDetector:
         bright = cv2.dilate(img, kernel)
         darkest = cv2.erode(img, kernel)
         below_mid = cv2.compare(img, cv2.addWeighted(bright, 0.5, darkest, 0.5, 0.0), cv2.CMP_LT)
-        by_ratio = cv2.compare(cv2.convertScaleAbs(darkest, alpha=1.0 / self.dark_ratio), bright, cv2.CMP_LT)
-        by_level = cv2.compare(cv2.add(darkest, self._floor), bright, cv2.CMP_LT)
-        return cv2.bitwise_and(below_mid, cv2.bitwise_and(by_ratio, by_level))
+        return cv2.bitwise_and(below_mid, self._darker(darkest, bright))
 
     def _search_pyramid(self, img: GrayImage) -> Detection | None:
         """Rings found at half resolution, each confirmed in a full-resolution window; if none
