@@ -27,12 +27,12 @@ fn input(t: f64) -> CableInput {
 fn cable(c: &mut Criterion) {
     let mut group = c.benchmark_group("cable_ekf");
     let dt = 0.004;
-    let mut ekf = CableEkf::new(0.25, 0.5, &CableFilter::default(), dt);
+    let mut ekf = CableEkf::new(0.25, 0.5, &CableFilter::default(), dt).unwrap();
     let mut t = 0.0;
     let mut past = ekf.clone();
     for i in 0..100 {
         t += dt;
-        ekf.predict(t, &input(t));
+        ekf.predict(t, &input(t)).unwrap();
         if i == 91 {
             past = ekf.clone();
         }
@@ -41,7 +41,7 @@ fn cable(c: &mut Criterion) {
     group.bench_function("predict/budget_1us", |b| {
         b.iter(|| {
             t += dt;
-            ekf.predict(black_box(t), &input(t));
+            ekf.predict(black_box(t), &input(t)).unwrap();
         })
     });
     // A detection of position and rate (the 6-dim (30)) 1 mm off the estimate, on time and
@@ -62,8 +62,8 @@ fn cable(c: &mut Criterion) {
     };
     let on_time = detection(&base);
     let late = detection(&past);
-    assert!(base.clone().update(&on_time).applied());
-    assert!(base.clone().update(&late).applied());
+    assert!(base.clone().update(&on_time).unwrap().applied());
+    assert!(base.clone().update(&late).unwrap().applied());
     group.bench_function("update/budget_1us", |b| {
         b.iter_batched_ref(
             || base.clone(),
@@ -94,14 +94,15 @@ fn payload(c: &mut Criterion) {
         &state,
         [0.005, 0.01, 0.01, 0.02],
         &PayloadFilter::default(),
-    );
+    )
+    .unwrap();
     let growth = Matrix6::identity() * 1e-6;
     let accel = (Vector3::new(-0.6, 0.0, 0.0), Vector3::zeros());
     let mut t = 0.0;
     group.bench_function("predict/budget_1us", |b| {
         b.iter(|| {
             t += 0.004;
-            eskf.predict(black_box(t), &accel, &growth);
+            eskf.predict(black_box(t), &accel, &growth).unwrap();
         })
     });
     let cov = Matrix6::identity() * 1e-5;
@@ -111,10 +112,12 @@ fn payload(c: &mut Criterion) {
     assert!(base
         .clone()
         .update(&(z.position + offset), &z.attitude, &cov)
+        .unwrap()
         .applied());
     assert!(base
         .clone()
         .update_velocity(&(z.velocity + offset), &z.angular_velocity, &cov)
+        .unwrap()
         .applied());
     group.bench_function("update_pose/budget_2us", |b| {
         b.iter_batched_ref(

@@ -29,6 +29,14 @@ pub enum Error {
         quantity: &'static str,
         time: f64,
     },
+    /// A filter's state or covariance stopped being finite, or left the domain where its
+    /// numbers mean anything, in one step; the filter was left as it was before that step.
+    #[error("the {filter} diverged at t = {time:.4} s: {reason}")]
+    Diverged {
+        filter: &'static str,
+        reason: String,
+        time: f64,
+    },
     /// The constraint solver found no tensions and contact forces for a step (dependent
     /// constraints, or a problem beyond its pivot budget); the state was restored.
     #[error("the constraint solver failed at t = {time:.4} s: {reason}")]

@@ -175,8 +175,8 @@ fn an_agent_flying_on_estimates_ignores_any_truth_offered() {
     let mut sensors = cablelift_core::sim::Sensors::new(&s, world.plant().state());
     for i in 0..1000 {
         let reading = sensors.imu(world.plant().state(), 0);
-        plain.on_imu(&reading);
-        offered.on_imu(&reading);
+        plain.on_imu(&reading).unwrap();
+        offered.on_imu(&reading).unwrap();
         let t = i as f64 * 0.004;
         let a = plain.control(t, None).unwrap();
         let b = offered.control(t, Some(&lie)).unwrap();

@@ -114,7 +114,7 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
             xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
             v: Vector3::zeros(),
         };
-        let mut ekf = CableEkf::new(MASS, LENGTH, &filter_tuning(q), IMU_DT);
+        let mut ekf = CableEkf::new(MASS, LENGTH, &filter_tuning(q), IMU_DT).unwrap();
         // Start from the truth perturbed by the initial uncertainty it is told.
         let tuning = filter_tuning(q);
         let start = Rotation3::new(
@@ -127,13 +127,14 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
             &Vector3::zeros(),
             tuning.initial_direction,
             tuning.initial_rate,
-        );
+        )
+        .unwrap();
         let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
         for i in 0..steps {
             let u = input(i);
             truth.advance(&u, q, &mut rng);
             let t = (i + 1) as f64 * IMU_DT;
-            ekf.predict(t, &input(i + 1));
+            ekf.predict(t, &input(i + 1)).unwrap();
             if (i + 1) % FRAME_STEPS == 0 {
                 pending.push((
                     i + 1 + LATENCY_STEPS,
@@ -142,7 +143,7 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
             }
             pending.retain(|(due, m)| {
                 if *due == i + 1 {
-                    let o = ekf.update(m);
+                    let o = ekf.update(m).unwrap();
                     assert!(
                         o.applied(),
                         "{o:?} at step {i} seed {seed}: truth {} est {} P {}",
@@ -173,23 +174,23 @@ fn a_late_detection_lands_where_it_belongs() {
         v: Vector3::new(0.02, -0.01, 0.0),
     };
     let tuning = filter_tuning(1.0);
-    let mut on_time = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT);
+    let mut on_time = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
     let mut late = on_time.clone();
     let mut pending = Vec::new();
     // Frames for 2 s, then 0.1 s more so that the last one is delivered too.
     for i in 0..525 {
         truth.advance(&input(i), 1.0, &mut rng);
         let t = (i + 1) as f64 * IMU_DT;
-        on_time.predict(t, &input(i + 1));
-        late.predict(t, &input(i + 1));
+        on_time.predict(t, &input(i + 1)).unwrap();
+        late.predict(t, &input(i + 1)).unwrap();
         if (i + 1) % FRAME_STEPS == 0 && i < 500 {
             let m = measurement(&truth, &input(i + 1), t, &mut rng);
-            assert!(on_time.update(&m).applied());
+            assert!(on_time.update(&m).unwrap().applied());
             pending.push((i + 1 + LATENCY_STEPS, m));
         }
         pending.retain(|(due, m)| {
             if *due == i + 1 {
-                assert!(late.update(m).applied());
+                assert!(late.update(m).unwrap().applied());
                 false
             } else {
                 true
@@ -220,14 +221,15 @@ fn a_detection_older_than_the_history_is_refused_and_an_outlier_gated() {
         xi: Vector3::new(0.05, 0.0, -1.0).normalize(),
         v: Vector3::zeros(),
     };
-    let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT);
+    let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
     for i in 0..250 {
         truth.advance(&input(i), 1.0, &mut rng);
         let t = (i + 1) as f64 * IMU_DT;
-        ekf.predict(t, &input(i + 1));
+        ekf.predict(t, &input(i + 1)).unwrap();
         if (i + 1) % FRAME_STEPS == 0 {
             assert!(ekf
                 .update(&measurement(&truth, &input(i + 1), t, &mut rng))
+                .unwrap()
                 .applied());
         }
     }
@@ -236,7 +238,7 @@ fn a_detection_older_than_the_history_is_refused_and_an_outlier_gated() {
         stamp: ekf.time() - 0.5,
         ..measurement(&truth, &input(250), ekf.time(), &mut rng)
     };
-    assert_eq!(ekf.update(&old), Update::TooOld);
+    assert_eq!(ekf.update(&old).unwrap(), Update::TooOld);
     // A detection 0.2 rad off the cable (a reflection, another robot's tag).
     let u = input(250);
     let off = Rotation3::new(Vector3::new(0.2, 0.0, 0.0)) * truth.xi;
@@ -246,7 +248,7 @@ fn a_detection_older_than_the_history_is_refused_and_an_outlier_gated() {
         position_covariance: Matrix3::identity() * PIXEL_SIGMA.powi(2),
         rate: None,
     };
-    let outcome = ekf.update(&wrong);
+    let outcome = ekf.update(&wrong).unwrap();
     assert!(
         matches!(outcome, Update::Rejected { nis } if nis > chi_square_quantile(3, 0.999)),
         "{outcome:?}"
@@ -290,7 +292,7 @@ fn the_payload_eskf_is_consistent_on_its_own_model() {
             velocity: truth.velocity + normal3(&mut rng, 0.01),
             angular_velocity: truth.angular_velocity + normal3(&mut rng, 0.02),
         };
-        let mut eskf = PayloadEskf::new(0.0, &start, [0.005, 0.01, 0.01, 0.02], &filter);
+        let mut eskf = PayloadEskf::new(0.0, &start, [0.005, 0.01, 0.01, 0.02], &filter).unwrap();
         let none = (Vector3::zeros(), Vector3::zeros());
         for i in 0..steps {
             // Truth: fine substeps of white (angular) acceleration.
@@ -305,11 +307,11 @@ fn the_payload_eskf_is_consistent_on_its_own_model() {
                 truth.angular_velocity += alpha * h;
             }
             let t = (i + 1) as f64 * dt;
-            eskf.predict(t, &none, &Matrix6::zeros());
+            eskf.predict(t, &none, &Matrix6::zeros()).unwrap();
             let z_x = truth.position + normal3(&mut rng, sigma[0]);
             let z_q =
                 truth.attitude * UnitQuaternion::from_scaled_axis(normal3(&mut rng, sigma[1]));
-            let o = eskf.update(&z_x, &z_q, &cov);
+            let o = eskf.update(&z_x, &z_q, &cov).unwrap();
             assert!(o.applied(), "{o:?} at step {i}");
             total[i] += eskf.nees(&truth);
         }
@@ -330,13 +332,15 @@ fn the_eskf_keeps_the_uncertainty_of_a_drifting_measurement() {
         velocity: Vector3::zeros(),
         angular_velocity: Vector3::zeros(),
     };
-    let mut eskf = PayloadEskf::new(0.0, &state, [0.001, 0.001, 0.001, 0.001], &filter);
+    let mut eskf = PayloadEskf::new(0.0, &state, [0.001, 0.001, 0.001, 0.001], &filter).unwrap();
     let growth = Matrix6::identity() * 1e-4; // (1 cm)² per second
     let cov = Matrix6::identity() * 1e-6;
     let none = (Vector3::zeros(), Vector3::zeros());
     for i in 0..2500 {
-        eskf.predict((i + 1) as f64 * 0.004, &none, &growth);
-        eskf.update(&Vector3::zeros(), &UnitQuaternion::identity(), &cov);
+        eskf.predict((i + 1) as f64 * 0.004, &none, &growth)
+            .unwrap();
+        eskf.update(&Vector3::zeros(), &UnitQuaternion::identity(), &cov)
+            .unwrap();
     }
     // After 10 s the bias alone has σ² = 1e-3 m². The filter separates some of it by its
     // roughness (a random walk, against a smooth payload), but the position's variance must

@@ -7,7 +7,9 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
-use crate::convert::{dict_to_table, from_toml, matrix3, rows3, table_to_dict, to_toml, vector3};
+use crate::convert::{
+    dict_to_table, from_toml, matrix3, rows3, table_to_dict, to_toml, vector3, Arg,
+};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 /// The immutable parameters of one run, validated.
@@ -24,7 +26,7 @@ impl Config {
     }
 
     /// Robot `k` of the team, or an `InputError` saying which indices exist.
-    pub(crate) fn robot_index(&self, py: Python<'_>, k: isize) -> PyResult<usize> {
+    pub(crate) fn robot_index(&self, py: Python<'_>, k: i64) -> PyResult<usize> {
         let n = self.scenario.team.len();
         usize::try_from(k).ok().filter(|&k| k < n).ok_or_else(|| {
             input_error(
@@ -50,7 +52,7 @@ impl Config {
 
     /// A built-in scenario by name, or a scenario file by path.
     #[staticmethod]
-    fn load(py: Python<'_>, path_or_name: PathBuf) -> PyResult<Self> {
+    fn load(py: Python<'_>, path_or_name: Arg<PathBuf>) -> PyResult<Self> {
         guard(py, || {
             let text = path_or_name.to_string_lossy();
             Self::from_document(py, ScenarioDocument::load(&text).py_err(py)?)
@@ -59,8 +61,9 @@ impl Config {
 
     /// A scenario from TOML text; `origin` names it in error messages.
     #[staticmethod]
-    #[pyo3(signature = (text, origin = "<string>"))]
-    fn from_toml(py: Python<'_>, text: &str, origin: &str) -> PyResult<Self> {
+    #[pyo3(signature = (text, origin = Arg("<string>")))]
+    fn from_toml(py: Python<'_>, text: Arg<&str>, origin: Arg<&str>) -> PyResult<Self> {
+        let (text, origin) = (text.0, origin.0);
         guard(py, || {
             Self::from_document(
                 py,
@@ -71,17 +74,22 @@ impl Config {
 
     /// A scenario from a dict shaped like the TOML file (it may say `extends`).
     #[staticmethod]
-    #[pyo3(signature = (data, origin = "<dict>"))]
-    fn from_dict(py: Python<'_>, data: &Bound<'_, PyDict>, origin: &str) -> PyResult<Self> {
+    #[pyo3(signature = (data, origin = Arg("<dict>")))]
+    fn from_dict(
+        py: Python<'_>,
+        data: Arg<Bound<'_, PyDict>>,
+        origin: Arg<&str>,
+    ) -> PyResult<Self> {
+        let origin = origin.0;
         guard(py, || {
-            let table = dict_to_table(data, origin, "")?;
+            let table = dict_to_table(&data, origin, "")?;
             Self::from_document(py, ScenarioDocument::from_table(table, origin).py_err(py)?)
         })
     }
 
     /// A copy with keys replaced: `{"team.robots[2].mass": 0.3, "trajectory.radius": 0.8}`.
     /// `[*]` sets every element: `{"team.robots[*].cable_length": 1.0}`.
-    fn with_overrides(&self, py: Python<'_>, overrides: &Bound<'_, PyDict>) -> PyResult<Self> {
+    fn with_overrides(&self, py: Python<'_>, overrides: Arg<Bound<'_, PyDict>>) -> PyResult<Self> {
         guard(py, || {
             let mut document = self.document.clone();
             for (key, value) in overrides.iter() {
@@ -98,10 +106,10 @@ impl Config {
 
     /// A copy with `key=value` assignments as written on a command line (`--set`): the value
     /// is TOML (`0.3`, `[1, 2, 3]`, `true`) or a bare word (`lissajous`).
-    fn with_assignments(&self, py: Python<'_>, assignments: Vec<String>) -> PyResult<Self> {
+    fn with_assignments(&self, py: Python<'_>, assignments: Arg<Vec<String>>) -> PyResult<Self> {
         guard(py, || {
             let mut document = self.document.clone();
-            for assignment in &assignments {
+            for assignment in assignments.iter() {
                 let Some((key, value)) = assignment.split_once('=') else {
                     return Err(input_error(py, format!("`{assignment}` is not an assignment: write key=value, e.g. payload.mass=0.3")));
                 };
@@ -112,7 +120,8 @@ impl Config {
     }
 
     /// The value at a key path, e.g. `config.get("team.robots[2].cable_length")`.
-    fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    fn get<'py>(&self, py: Python<'py>, key: Arg<&str>) -> PyResult<Bound<'py, PyAny>> {
+        let key = key.0;
         guard(py, || {
             let value = self.document.get(key).py_err(py)?;
             from_toml(py, &value)
@@ -209,10 +218,10 @@ impl Config {
     fn camera_rotation<'py>(
         &self,
         py: Python<'py>,
-        k: isize,
+        k: Arg<i64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(py, || {
-            let camera = &self.scenario.team.robots[self.robot_index(py, k)?].camera;
+            let camera = &self.scenario.team.robots[self.robot_index(py, k.0)?].camera;
             matrix3(py, camera.rotation_body_camera.matrix())
         })
     }
@@ -221,18 +230,18 @@ impl Config {
     fn camera_position<'py>(
         &self,
         py: Python<'py>,
-        k: isize,
+        k: Arg<i64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         guard(py, || {
-            let camera = &self.scenario.team.robots[self.robot_index(py, k)?].camera;
+            let camera = &self.scenario.team.robots[self.robot_index(py, k.0)?].camera;
             Ok(vector3(py, &camera.position_body_camera))
         })
     }
 
     /// Robot k's tag camera, as the scenario gives it.
-    fn camera(&self, py: Python<'_>, k: isize) -> PyResult<crate::estimation::Camera> {
+    fn camera(&self, py: Python<'_>, k: Arg<i64>) -> PyResult<crate::estimation::Camera> {
         guard(py, || {
-            let k = self.robot_index(py, k)?;
+            let k = self.robot_index(py, k.0)?;
             crate::estimation::camera_of(self, k)
                 .ok_or_else(|| input_error(py, format!("no robot {k}")))
         })
@@ -268,7 +277,7 @@ impl Config {
 
 /// A built-in scenario or a scenario file (`extends` resolved, validated).
 #[pyfunction]
-pub fn load_config(py: Python<'_>, path_or_name: PathBuf) -> PyResult<Config> {
+pub fn load_config(py: Python<'_>, path_or_name: Arg<PathBuf>) -> PyResult<Config> {
     Config::load(py, path_or_name)
 }
 
@@ -280,8 +289,8 @@ pub fn builtin_scenarios() -> Vec<&'static str> {
 
 /// The TOML text of a built-in scenario, comments included.
 #[pyfunction]
-pub fn builtin_scenario_text(py: Python<'_>, name: &str) -> PyResult<&'static str> {
-    guard(py, || builtin_text_or_error(py, name))
+pub fn builtin_scenario_text(py: Python<'_>, name: Arg<&str>) -> PyResult<&'static str> {
+    guard(py, || builtin_text_or_error(py, name.0))
 }
 
 fn builtin_text_or_error(py: Python<'_>, name: &str) -> PyResult<&'static str> {

@@ -6,7 +6,7 @@ use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::rows3;
+use crate::convert::{rows3, Arg};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 fn rows_of(
@@ -44,12 +44,12 @@ type TautResult<'py> = (
 #[pyo3(signature = (config, R_L, Omega_L, xi, omega, thrusts))]
 pub fn taut_accelerations<'py>(
     py: Python<'py>,
-    config: &Bound<'py, Config>,
-    R_L: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    Omega_L: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    xi: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    omega: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    thrusts: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
+    config: Arg<Bound<'py, Config>>,
+    R_L: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    Omega_L: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    xi: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    omega: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    thrusts: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
 ) -> PyResult<TautResult<'py>> {
     guard(py, || {
         let scenario = &config.get().scenario;

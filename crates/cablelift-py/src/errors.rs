@@ -144,6 +144,12 @@ pub fn to_py(py: Python<'_>, error: Error) -> PyErr {
             message,
             &[("body", ""), ("quantity", "")],
         ),
+        Error::Diverged { filter, .. } => raise(
+            py,
+            &c.simulation,
+            message,
+            &[("body", filter), ("quantity", "state")],
+        ),
         Error::NonFinite { body, quantity, .. } => raise(
             py,
             &c.simulation,
@@ -171,6 +177,15 @@ pub fn config_error(py: Python<'_>, origin: &str, key: &str, reason: String) -> 
         message,
         &[("origin", origin), ("key", key), ("reason", &reason)],
     )
+}
+
+/// Keeps Rust's default panic message off stderr: a panic inside [`guard`] reaches Python as an
+/// `InternalError` carrying that message, and printing it as well would only repeat it out of
+/// place (set `CABLELIFT_PANIC_BACKTRACE=1` to have Rust print it, with its backtrace).
+pub fn quiet_panics() {
+    if std::env::var_os("CABLELIFT_PANIC_BACKTRACE").is_none() {
+        std::panic::set_hook(Box::new(|_| {}));
+    }
 }
 
 /// Runs `f`, turning a panic into `InternalError` so that no panic crosses into Python.

@@ -8,7 +8,7 @@ use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::matrix3;
+use crate::convert::{matrix3, Arg};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 fn rows(
@@ -33,15 +33,15 @@ type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// (18)–(20) (`method="svd"`) or the Procrustes fit (`"kabsch"`): `(x_L (3,), R_L (3, 3))`.
 #[pyfunction]
-#[pyo3(signature = (points, rho, method = "svd"))]
+#[pyo3(signature = (points, rho, method = Arg("svd")))]
 pub fn payload_pose<'py>(
     py: Python<'py>,
-    points: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    rho: PyArrayLikeDyn<'py, f64, AllowTypeChange>,
-    method: &str,
+    points: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    rho: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    method: Arg<&str>,
 ) -> PyResult<Pose<'py>> {
     guard(py, || {
-        let method = match method {
+        let method = match method.0 {
             "svd" => PoseMethod::Svd,
             "kabsch" => PoseMethod::Kabsch,
             other => {
@@ -74,20 +74,22 @@ pub struct Camera {
 impl Camera {
     #[new]
     #[allow(non_snake_case, clippy::too_many_arguments)]
-    #[pyo3(signature = (fx, fy, cx, cy, *, lens = "pinhole", distortion = None, R_body_camera = None, p_body_camera = None))]
+    #[pyo3(signature = (fx, fy, cx, cy, *, lens = Arg("pinhole"), distortion = None, R_body_camera = None, p_body_camera = None))]
     fn new(
         py: Python<'_>,
-        fx: f64,
-        fy: f64,
-        cx: f64,
-        cy: f64,
-        lens: &str,
-        distortion: Option<(f64, f64, f64, f64)>,
-        R_body_camera: Option<PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
-        p_body_camera: Option<PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
+        fx: Arg<f64>,
+        fy: Arg<f64>,
+        cx: Arg<f64>,
+        cy: Arg<f64>,
+        lens: Arg<&str>,
+        distortion: Option<Arg<(f64, f64, f64, f64)>>,
+        R_body_camera: Option<Arg<PyArrayLikeDyn<'_, f64, AllowTypeChange>>>,
+        p_body_camera: Option<Arg<PyArrayLikeDyn<'_, f64, AllowTypeChange>>>,
     ) -> PyResult<Self> {
+        let (fx, fy, cx, cy) = (fx.0, fy.0, cx.0, cy.0);
+        let distortion = distortion.map(|d| d.0);
         guard(py, || {
-            let lens = match lens {
+            let lens = match lens.0 {
                 "pinhole" => Lens::Pinhole,
                 "fisheye" => Lens::Fisheye,
                 other => {
@@ -133,6 +135,15 @@ impl Camera {
                 }
             };
             let (k1, k2, k3, k4) = distortion.unwrap_or((0.0, 0.0, 0.0, 0.0));
+            if ![k1, k2, k3, k4].iter().all(|k| k.is_finite()) {
+                return Err(input_error(
+                    py,
+                    format!(
+                        "distortion must be four finite numbers, got {:?}",
+                        (k1, k2, k3, k4)
+                    ),
+                ));
+            }
             Ok(Self {
                 camera: CoreCamera {
                     lens,
@@ -159,9 +170,16 @@ impl Camera {
     fn bearing<'py>(
         &self,
         py: Python<'py>,
-        pixel: (f64, f64),
+        pixel: Arg<(f64, f64)>,
     ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+        let pixel = pixel.0;
         guard(py, || {
+            if !(pixel.0.is_finite() && pixel.1.is_finite()) {
+                return Err(input_error(
+                    py,
+                    format!("pixel must be finite, got {pixel:?}"),
+                ));
+            }
             Ok(estimation::tag::bearing(&self.camera, [pixel.0, pixel.1])
                 .map(|b| PyArray1::from_slice(py, b.as_slice())))
         })
@@ -260,16 +278,24 @@ pub fn camera_of(config: &Config, k: usize) -> Option<Camera> {
 
 /// (25)–(26): the attach point in the body frame (3,), or None for an invalid detection.
 #[pyfunction]
-#[pyo3(signature = (pixel, camera, cable_length, *, range = None, range_gate = 0.2))]
+#[pyo3(signature = (pixel, camera, cable_length, *, range = None, range_gate = Arg(0.2)))]
 pub fn attach_point_from_pixel<'py>(
     py: Python<'py>,
-    pixel: (f64, f64),
-    camera: &Bound<'py, Camera>,
-    cable_length: f64,
-    range: Option<f64>,
-    range_gate: f64,
+    pixel: Arg<(f64, f64)>,
+    camera: Arg<Bound<'py, Camera>>,
+    cable_length: Arg<f64>,
+    range: Option<Arg<f64>>,
+    range_gate: Arg<f64>,
 ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
+    let (pixel, cable_length, range_gate) = (pixel.0, cable_length.0, range_gate.0);
+    let range = range.map(|r| r.0);
     guard(py, || {
+        if !(pixel.0.is_finite() && pixel.1.is_finite()) {
+            return Err(input_error(
+                py,
+                format!("pixel must be finite, got {pixel:?}"),
+            ));
+        }
         if !(cable_length.is_finite() && cable_length > 0.0) {
             return Err(input_error(
                 py,

@@ -5,25 +5,25 @@ use cablelift_core::estimation::{
     AttachMeasurement, CableEkf as CoreCableEkf, CableInput, PayloadEskf as CorePayloadEskf,
     PayloadState, Update,
 };
-use cablelift_core::math::{quaternion_from_wxyz, rotation_from_matrix};
+use cablelift_core::math::{
+    eigenvalue_range3, eigenvalue_range6, quaternion_from_wxyz, rotation_from_matrix,
+};
 use cablelift_core::model::{CableFilter, PayloadFilter};
-use nalgebra::{DMatrix, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::{matrix_array, vector3};
-use crate::errors::{guard, input_error};
+use crate::convert::{matrix_array, vector3, Arg};
+use crate::errors::{guard, input_error, IntoPyResult};
 
 type ArrayArg<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+/// An array argument: anything numpy makes a float64 array of (else an `InputError`).
+type Floats<'py> = Arg<ArrayArg<'py>>;
 
 /// The outcome of an update as Python sees it: its name and the normalised innovation squared
 /// (`None` when none was computed).
 type Outcome = (&'static str, Option<f64>);
-
-/// The largest number of process steps a cable filter keeps for latent detections
-/// (`history / imu_dt`); each step holds a state, a covariance and an input.
-const MAX_HISTORY_STEPS: f64 = 100_000.0;
 
 fn outcome(update: Update) -> Outcome {
     match update {
@@ -31,50 +31,6 @@ fn outcome(update: Update) -> Outcome {
         Update::Rejected { nis } => ("rejected", Some(nis)),
         Update::TooOld => ("too_old", None),
         Update::Singular => ("singular", None),
-    }
-}
-
-fn finite(py: Python<'_>, name: &str, value: f64) -> PyResult<f64> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(input_error(
-            py,
-            format!("{name} must be finite, got {value}"),
-        ))
-    }
-}
-
-fn positive(py: Python<'_>, name: &str, value: f64) -> PyResult<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(input_error(
-            py,
-            format!("{name} must be positive and finite, got {value}"),
-        ))
-    }
-}
-
-fn non_negative(py: Python<'_>, name: &str, value: f64) -> PyResult<f64> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(input_error(
-            py,
-            format!("{name} must be non-negative and finite, got {value}"),
-        ))
-    }
-}
-
-fn probability(py: Python<'_>, name: &str, value: f64) -> PyResult<f64> {
-    if value > 0.0 && value < 1.0 {
-        Ok(value)
-    } else {
-        Err(input_error(
-            py,
-            format!("{name} is a probability inside the gate and must lie in (0, 1), got {value}"),
-        ))
     }
 }
 
@@ -127,7 +83,7 @@ fn vector_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<Vector3<
 fn optional_vector_arg(
     py: Python<'_>,
     name: &str,
-    a: Option<&ArrayArg<'_>>,
+    a: Option<&Floats<'_>>,
 ) -> PyResult<Vector3<f64>> {
     a.map_or_else(|| Ok(Vector3::zeros()), |a| vector_arg(py, name, a))
 }
@@ -168,9 +124,12 @@ fn covariance<const N: usize>(
         ));
     }
     let m = (m + m.transpose()) * 0.5;
-    let lowest = DMatrix::from_column_slice(N, N, m.as_slice())
-        .symmetric_eigenvalues()
-        .min();
+    let lowest = smallest_eigenvalue(&m).ok_or_else(|| {
+        input_error(
+            py,
+            format!("{name}: its eigenvalues cannot be computed (entries too large)"),
+        )
+    })?;
     if lowest < -tolerance {
         return Err(input_error(
             py,
@@ -178,6 +137,15 @@ fn covariance<const N: usize>(
         ));
     }
     Ok(m)
+}
+
+/// The smallest eigenvalue of a symmetric 3×3 or 6×6 matrix (bounded in time).
+fn smallest_eigenvalue<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<f64> {
+    match N {
+        3 => eigenvalue_range3(&Matrix3::from_fn(|i, j| m[(i, j)])).map(|r| r.0),
+        6 => eigenvalue_range6(&Matrix6::from_fn(|i, j| m[(i, j)])).map(|r| r.0),
+        _ => unreachable!("covariances are 3×3 or 6×6"),
+    }
 }
 
 fn covariance_arg<const N: usize>(
@@ -226,26 +194,8 @@ impl CableEkf {
         filter: &CableFilter,
         imu_dt: f64,
     ) -> PyResult<Self> {
-        positive(py, "mass", mass)?;
-        positive(py, "cable_length", cable_length)?;
-        positive(py, "imu_dt", imu_dt)?;
-        non_negative(py, "process_noise", filter.process_noise)?;
-        non_negative(py, "initial_direction", filter.initial_direction)?;
-        non_negative(py, "initial_rate", filter.initial_rate)?;
-        probability(py, "gate", filter.gate)?;
-        positive(py, "history", filter.history)?;
-        if filter.history / imu_dt > MAX_HISTORY_STEPS {
-            return Err(input_error(
-                py,
-                format!(
-                    "history / imu_dt = {} process steps to keep, at most {MAX_HISTORY_STEPS} \
-                     are allowed",
-                    filter.history / imu_dt
-                ),
-            ));
-        }
         Ok(Self {
-            ekf: CoreCableEkf::new(mass, cable_length, filter, imu_dt),
+            ekf: CoreCableEkf::new(mass, cable_length, filter, imu_dt).py_err(py)?,
         })
     }
 }
@@ -260,38 +210,38 @@ impl CableEkf {
     /// the cable hanging straight down, at rest.
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (mass, cable_length, *, imu_dt = 0.004, process_noise = CableFilter::default().process_noise, initial_direction = CableFilter::default().initial_direction, initial_rate = CableFilter::default().initial_rate, gate = CableFilter::default().gate, history = CableFilter::default().history))]
+    #[pyo3(signature = (mass, cable_length, *, imu_dt = Arg(0.004), process_noise = Arg(CableFilter::default().process_noise), initial_direction = Arg(CableFilter::default().initial_direction), initial_rate = Arg(CableFilter::default().initial_rate), gate = Arg(CableFilter::default().gate), history = Arg(CableFilter::default().history)))]
     fn new(
         py: Python<'_>,
-        mass: f64,
-        cable_length: f64,
-        imu_dt: f64,
-        process_noise: f64,
-        initial_direction: f64,
-        initial_rate: f64,
-        gate: f64,
-        history: f64,
+        mass: Arg<f64>,
+        cable_length: Arg<f64>,
+        imu_dt: Arg<f64>,
+        process_noise: Arg<f64>,
+        initial_direction: Arg<f64>,
+        initial_rate: Arg<f64>,
+        gate: Arg<f64>,
+        history: Arg<f64>,
     ) -> PyResult<Self> {
         guard(py, || {
             let filter = CableFilter {
-                process_noise,
-                initial_direction,
-                initial_rate,
-                gate,
-                history,
+                process_noise: process_noise.0,
+                initial_direction: initial_direction.0,
+                initial_rate: initial_rate.0,
+                gate: gate.0,
+                history: history.0,
                 ..CableFilter::default()
             };
-            Self::build(py, mass, cable_length, &filter, imu_dt)
+            Self::build(py, mass.0, cable_length.0, &filter, imu_dt.0)
         })
     }
 
     /// Robot `k`'s filter as the scenario of `config` sets it up: its mass and cable length,
     /// the tuning `estimation.cable` and the IMU rate.
     #[staticmethod]
-    fn for_robot(py: Python<'_>, config: &Bound<'_, Config>, k: isize) -> PyResult<Self> {
+    fn for_robot(py: Python<'_>, config: Arg<Bound<'_, Config>>, k: Arg<i64>) -> PyResult<Self> {
         guard(py, || {
-            let config = config.get();
-            let robot = &config.scenario.team.robots[config.robot_index(py, k)?];
+            let config = config.0.get();
+            let robot = &config.scenario.team.robots[config.robot_index(py, k.0)?];
             Self::build(
                 py,
                 robot.mass,
@@ -308,20 +258,18 @@ impl CableEkf {
     fn reset(
         &mut self,
         py: Python<'_>,
-        t: f64,
-        xi: ArrayArg<'_>,
-        xi_dot: ArrayArg<'_>,
-        sigma_direction: f64,
-        sigma_rate: f64,
+        t: Arg<f64>,
+        xi: Floats<'_>,
+        xi_dot: Floats<'_>,
+        sigma_direction: Arg<f64>,
+        sigma_rate: Arg<f64>,
     ) -> PyResult<()> {
         guard(py, || {
-            let t = finite(py, "t", t)?;
             let xi = nonzero_vector_arg(py, "xi", &xi)?;
             let xi_dot = vector_arg(py, "xi_dot", &xi_dot)?;
-            let sigma_direction = non_negative(py, "sigma_direction", sigma_direction)?;
-            let sigma_rate = non_negative(py, "sigma_rate", sigma_rate)?;
-            self.ekf.reset(t, &xi, &xi_dot, sigma_direction, sigma_rate);
-            Ok(())
+            self.ekf
+                .reset(t.0, &xi, &xi_dot, sigma_direction.0, sigma_rate.0)
+                .py_err(py)
         })
     }
 
@@ -333,11 +281,11 @@ impl CableEkf {
     fn predict(
         &mut self,
         py: Python<'_>,
-        t: f64,
-        thrust: ArrayArg<'_>,
-        acceleration: ArrayArg<'_>,
-        R: ArrayArg<'_>,
-        rate: ArrayArg<'_>,
+        t: Arg<f64>,
+        thrust: Floats<'_>,
+        acceleration: Floats<'_>,
+        R: Floats<'_>,
+        rate: Floats<'_>,
     ) -> PyResult<()> {
         guard(py, || {
             let input = CableInput {
@@ -346,8 +294,7 @@ impl CableEkf {
                 attitude: rotation_arg(py, "R", &R)?,
                 rate: vector_arg(py, "rate", &rate)?,
             };
-            self.ekf.predict(finite(py, "t", t)?, &input);
-            Ok(())
+            self.ekf.predict(t.0, &input).py_err(py)
         })
     }
 
@@ -360,15 +307,15 @@ impl CableEkf {
     fn update(
         &mut self,
         py: Python<'_>,
-        stamp: f64,
-        p_body: ArrayArg<'_>,
-        cov: ArrayArg<'_>,
-        rate: Option<ArrayArg<'_>>,
-        rate_cov: Option<ArrayArg<'_>>,
-        cross_cov: Option<ArrayArg<'_>>,
+        stamp: Arg<f64>,
+        p_body: Floats<'_>,
+        cov: Floats<'_>,
+        rate: Option<Floats<'_>>,
+        rate_cov: Option<Floats<'_>>,
+        cross_cov: Option<Floats<'_>>,
     ) -> PyResult<Outcome> {
         guard(py, || {
-            let stamp = finite(py, "stamp", stamp)?;
+            let stamp = stamp.0;
             let position = nonzero_vector_arg(py, "p_body", &p_body)?;
             let position_covariance = covariance_arg::<3>(py, "cov", &cov)?;
             let rate = match (rate, rate_cov, cross_cov) {
@@ -410,12 +357,13 @@ impl CableEkf {
                     Some((rate, rate_cov, cross))
                 }
             };
-            Ok(outcome(self.ekf.update(&AttachMeasurement {
+            let update = self.ekf.update(&AttachMeasurement {
                 stamp,
                 position,
                 position_covariance,
                 rate,
-            })))
+            });
+            Ok(outcome(update.py_err(py)?))
         })
     }
 
@@ -452,7 +400,7 @@ impl CableEkf {
 
     /// The normalised estimation error squared against a true `xi`, `xi_dot`: 4 degrees of
     /// freedom, the error in the tangent space weighed by the covariance's pseudo-inverse.
-    fn nees(&self, py: Python<'_>, xi: ArrayArg<'_>, xi_dot: ArrayArg<'_>) -> PyResult<f64> {
+    fn nees(&self, py: Python<'_>, xi: Floats<'_>, xi_dot: Floats<'_>) -> PyResult<f64> {
         guard(py, || {
             let xi = vector_arg(py, "xi", &xi)?;
             let xi_dot = vector_arg(py, "xi_dot", &xi_dot)?;
@@ -487,6 +435,9 @@ pub struct PayloadEskf {
 /// 1σ of `[δx, δΘ, δv, δΩ]` at the start (m, rad, m/s, rad/s).
 type Sigmas = (f64, f64, f64, f64);
 
+/// The start's 1σ when none is given, those the agents use at the lift.
+const DEFAULT_SIGMAS: Sigmas = (0.005, 0.01, 0.01, 0.02);
+
 impl PayloadEskf {
     #[allow(clippy::too_many_arguments)]
     fn build(
@@ -501,21 +452,8 @@ impl PayloadEskf {
     ) -> PyResult<Self> {
         let state = Self::state_arg(py, position, attitude_wxyz, velocity, angular_velocity)?;
         let sigmas = [sigmas.0, sigmas.1, sigmas.2, sigmas.3];
-        if !sigmas.iter().all(|s| s.is_finite() && *s >= 0.0) {
-            return Err(input_error(
-                py,
-                format!("sigmas must be four non-negative finite numbers, got {sigmas:?}"),
-            ));
-        }
-        non_negative(py, "process_acceleration", filter.process_acceleration)?;
-        non_negative(
-            py,
-            "process_angular_acceleration",
-            filter.process_angular_acceleration,
-        )?;
-        probability(py, "gate", filter.gate)?;
         Ok(Self {
-            eskf: CorePayloadEskf::new(finite(py, "t", t)?, &state, sigmas, filter),
+            eskf: CorePayloadEskf::new(t, &state, sigmas, filter).py_err(py)?,
         })
     }
 
@@ -544,34 +482,34 @@ impl PayloadEskf {
     /// their defaults are those of a scenario's `estimation.payload`.
     #[new]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (t, position, attitude_wxyz, velocity, angular_velocity, *, sigmas = (0.005, 0.01, 0.01, 0.02), process_acceleration = PayloadFilter::default().process_acceleration, process_angular_acceleration = PayloadFilter::default().process_angular_acceleration, gate = PayloadFilter::default().gate))]
+    #[pyo3(signature = (t, position, attitude_wxyz, velocity, angular_velocity, *, sigmas = Arg(DEFAULT_SIGMAS), process_acceleration = Arg(PayloadFilter::default().process_acceleration), process_angular_acceleration = Arg(PayloadFilter::default().process_angular_acceleration), gate = Arg(PayloadFilter::default().gate)))]
     fn new(
         py: Python<'_>,
-        t: f64,
-        position: ArrayArg<'_>,
-        attitude_wxyz: ArrayArg<'_>,
-        velocity: ArrayArg<'_>,
-        angular_velocity: ArrayArg<'_>,
-        sigmas: Sigmas,
-        process_acceleration: f64,
-        process_angular_acceleration: f64,
-        gate: f64,
+        t: Arg<f64>,
+        position: Floats<'_>,
+        attitude_wxyz: Floats<'_>,
+        velocity: Floats<'_>,
+        angular_velocity: Floats<'_>,
+        sigmas: Arg<Sigmas>,
+        process_acceleration: Arg<f64>,
+        process_angular_acceleration: Arg<f64>,
+        gate: Arg<f64>,
     ) -> PyResult<Self> {
         guard(py, || {
             let filter = PayloadFilter {
-                process_acceleration,
-                process_angular_acceleration,
-                gate,
+                process_acceleration: process_acceleration.0,
+                process_angular_acceleration: process_angular_acceleration.0,
+                gate: gate.0,
                 ..PayloadFilter::default()
             };
             Self::build(
                 py,
-                t,
+                t.0,
                 &position,
                 &attitude_wxyz,
                 &velocity,
                 &angular_velocity,
-                sigmas,
+                sigmas.0,
                 &filter,
             )
         })
@@ -580,27 +518,27 @@ impl PayloadEskf {
     /// The filter with the tuning `estimation.payload` of the scenario of `config`.
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (config, t, position, attitude_wxyz, velocity, angular_velocity, *, sigmas = (0.005, 0.01, 0.01, 0.02)))]
+    #[pyo3(signature = (config, t, position, attitude_wxyz, velocity, angular_velocity, *, sigmas = Arg(DEFAULT_SIGMAS)))]
     fn for_config(
         py: Python<'_>,
-        config: &Bound<'_, Config>,
-        t: f64,
-        position: ArrayArg<'_>,
-        attitude_wxyz: ArrayArg<'_>,
-        velocity: ArrayArg<'_>,
-        angular_velocity: ArrayArg<'_>,
-        sigmas: Sigmas,
+        config: Arg<Bound<'_, Config>>,
+        t: Arg<f64>,
+        position: Floats<'_>,
+        attitude_wxyz: Floats<'_>,
+        velocity: Floats<'_>,
+        angular_velocity: Floats<'_>,
+        sigmas: Arg<Sigmas>,
     ) -> PyResult<Self> {
         guard(py, || {
             Self::build(
                 py,
-                t,
+                t.0,
                 &position,
                 &attitude_wxyz,
                 &velocity,
                 &angular_velocity,
-                sigmas,
-                &config.get().scenario.estimation.payload,
+                sigmas.0,
+                &config.0.get().scenario.estimation.payload,
             )
         })
     }
@@ -614,13 +552,13 @@ impl PayloadEskf {
     fn predict(
         &mut self,
         py: Python<'_>,
-        t: f64,
-        acceleration: Option<ArrayArg<'_>>,
-        angular_acceleration: Option<ArrayArg<'_>>,
-        bias_growth: Option<ArrayArg<'_>>,
+        t: Arg<f64>,
+        acceleration: Option<Floats<'_>>,
+        angular_acceleration: Option<Floats<'_>>,
+        bias_growth: Option<Floats<'_>>,
     ) -> PyResult<()> {
         guard(py, || {
-            let t = finite(py, "t", t)?;
+            let t = t.0;
             let a = optional_vector_arg(py, "acceleration", acceleration.as_ref())?;
             let alpha =
                 optional_vector_arg(py, "angular_acceleration", angular_acceleration.as_ref())?;
@@ -628,8 +566,7 @@ impl PayloadEskf {
                 None => Matrix6::zeros(),
                 Some(g) => covariance_arg::<6>(py, "bias_growth", &g)?,
             };
-            self.eskf.predict(t, &(a, alpha), &growth);
-            Ok(())
+            self.eskf.predict(t, &(a, alpha), &growth).py_err(py)
         })
     }
 
@@ -638,15 +575,17 @@ impl PayloadEskf {
     fn update(
         &mut self,
         py: Python<'_>,
-        position: ArrayArg<'_>,
-        attitude_wxyz: ArrayArg<'_>,
-        cov: ArrayArg<'_>,
+        position: Floats<'_>,
+        attitude_wxyz: Floats<'_>,
+        cov: Floats<'_>,
     ) -> PyResult<Outcome> {
         guard(py, || {
             let position = vector_arg(py, "position", &position)?;
             let attitude = quaternion_arg(py, "attitude_wxyz", &attitude_wxyz)?;
             let cov = covariance_arg::<6>(py, "cov", &cov)?;
-            Ok(outcome(self.eskf.update(&position, &attitude, &cov)))
+            Ok(outcome(
+                self.eskf.update(&position, &attitude, &cov).py_err(py)?,
+            ))
         })
     }
 
@@ -655,19 +594,18 @@ impl PayloadEskf {
     fn update_velocity(
         &mut self,
         py: Python<'_>,
-        velocity: ArrayArg<'_>,
-        angular_velocity: ArrayArg<'_>,
-        cov: ArrayArg<'_>,
+        velocity: Floats<'_>,
+        angular_velocity: Floats<'_>,
+        cov: Floats<'_>,
     ) -> PyResult<Outcome> {
         guard(py, || {
             let velocity = vector_arg(py, "velocity", &velocity)?;
             let angular_velocity = vector_arg(py, "angular_velocity", &angular_velocity)?;
             let cov = covariance_arg::<6>(py, "cov", &cov)?;
-            Ok(outcome(self.eskf.update_velocity(
-                &velocity,
-                &angular_velocity,
-                &cov,
-            )))
+            let update = self
+                .eskf
+                .update_velocity(&velocity, &angular_velocity, &cov);
+            Ok(outcome(update.py_err(py)?))
         })
     }
 
@@ -720,10 +658,10 @@ impl PayloadEskf {
     fn nees(
         &self,
         py: Python<'_>,
-        position: ArrayArg<'_>,
-        attitude_wxyz: ArrayArg<'_>,
-        velocity: ArrayArg<'_>,
-        angular_velocity: ArrayArg<'_>,
+        position: Floats<'_>,
+        attitude_wxyz: Floats<'_>,
+        velocity: Floats<'_>,
+        angular_velocity: Floats<'_>,
     ) -> PyResult<f64> {
         guard(py, || {
             let truth =

@@ -26,6 +26,7 @@ fn _panic_barrier_selftest(py: Python<'_>) -> PyResult<()> {
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
+    errors::quiet_panics();
     m.add_class::<config::Config>()?;
     m.add_class::<sim::Simulator>()?;
     m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::config::Config;
+use crate::convert::Arg;
 use crate::errors::{guard, input_error, IntoPyResult};
 
 /// The plant of one scenario (native part of `cablelift.Simulator`).
@@ -206,8 +207,9 @@ fn state_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<
 #[pymethods]
 impl Simulator {
     #[new]
-    #[pyo3(signature = (config, backend = "analytic"))]
-    fn new(py: Python<'_>, config: &Bound<'_, Config>, backend: &str) -> PyResult<Self> {
+    #[pyo3(signature = (config, backend = Arg("analytic")))]
+    fn new(py: Python<'_>, config: Arg<Bound<'_, Config>>, backend: Arg<&str>) -> PyResult<Self> {
+        let backend = backend.0;
         guard(py, || {
             if backend != "analytic" {
                 return Err(input_error(
@@ -226,13 +228,14 @@ impl Simulator {
 
     /// Runs `steps` physics steps with rotor speed commands `rotor_speed_cmd` (rad/s, shape
     /// (n, 4)), inside Rust with the GIL released.
-    #[pyo3(signature = (rotor_speed_cmd, steps = 1))]
+    #[pyo3(signature = (rotor_speed_cmd, steps = Arg(1)))]
     fn step(
         &mut self,
         py: Python<'_>,
-        rotor_speed_cmd: PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-        steps: usize,
+        rotor_speed_cmd: Arg<PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
+        steps: Arg<usize>,
     ) -> PyResult<()> {
+        let steps = steps.0;
         guard(py, || {
             let n = self.commands.len();
             let array = rotor_speed_cmd.as_array();
@@ -250,8 +253,22 @@ impl Simulator {
                     *w = array[[k, i]];
                 }
             }
-            let (plant, commands) = (&mut self.plant, &self.commands);
-            py.detach(|| plant.step(commands, steps)).py_err(py)
+            // A stretch of steps at a time, looking at Python's signals between them, so
+            // that Ctrl-C stops a long call.
+            let chunk = (crate::world::SIGNAL_CHECK_S / self.plant.scenario().physics_step())
+                .ceil()
+                .max(1.0) as usize;
+            let mut left = steps;
+            while left > 0 {
+                let now = left.min(chunk);
+                let (plant, commands) = (&mut self.plant, &self.commands);
+                py.detach(|| plant.step(commands, now)).py_err(py)?;
+                left -= now;
+                if left > 0 {
+                    py.check_signals()?;
+                }
+            }
+            Ok(())
         })
     }
 
@@ -268,10 +285,10 @@ impl Simulator {
     }
 
     /// Replaces the state from a dict shaped like `state()` (tension and taut are ignored).
-    fn set_state(&mut self, py: Python<'_>, state: &Bound<'_, PyDict>) -> PyResult<()> {
+    fn set_state(&mut self, py: Python<'_>, state: Arg<Bound<'_, PyDict>>) -> PyResult<()> {
         guard(py, || {
             let n = self.commands.len();
-            let state = state_from_dict(py, state, n)?;
+            let state = state_from_dict(py, &state, n)?;
             self.plant.set_state(&state).py_err(py)
         })
     }
@@ -286,7 +303,8 @@ impl Simulator {
     }
 
     /// A taut hover at `height` m, as a dict (see `cablelift.Simulator.hover_state`).
-    fn hover_state<'py>(&self, py: Python<'py>, height: f64) -> PyResult<Bound<'py, PyDict>> {
+    fn hover_state<'py>(&self, py: Python<'py>, height: Arg<f64>) -> PyResult<Bound<'py, PyDict>> {
+        let height = height.0;
         guard(py, || {
             if !height.is_finite() {
                 return Err(input_error(

@@ -2,21 +2,56 @@
 //! with the GIL released in `pixels` mode, at its camera instants in `images` mode; its
 //! summary with the paper's statistics, and its log.
 
+use std::sync::{Mutex, MutexGuard, TryLockError};
+
 use cablelift_core::sim::Plant;
-use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Stats, World};
+use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Outcome, Stats, World};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::config::Config;
-use crate::convert::{matrix3, rows3, vector3};
-use crate::errors::{guard, IntoPyResult};
+use crate::convert::{matrix3, rows3, vector3, Arg};
+use crate::errors::{guard, input_error, IntoPyResult};
+
+/// Simulated seconds flown between two looks at Python's signals: Ctrl-C stops a flight
+/// within this much simulated work (milliseconds of wall time in `pixels` mode).
+pub const SIGNAL_CHECK_S: f64 = 0.2;
+
+/// How a flight ended, as a dict: `status` (`"completed"`, `"aborted"`, or `"flying"` while it
+/// goes on), and for an aborted flight its `reason` (`"diverged"`, `"numerical_failure"`,
+/// `"time_limit"`), `time` (s), `robot` (from 1, or None), `message` (a sentence) and
+/// `detail`.
+pub fn outcome_dict<'py>(
+    py: Python<'py>,
+    outcome: Option<&Outcome>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    match outcome {
+        None => {
+            d.set_item("status", "flying")?;
+        }
+        Some(Outcome::Completed) => {
+            d.set_item("status", "completed")?;
+        }
+        Some(o @ Outcome::Aborted { reason, time }) => {
+            d.set_item("status", o.status())?;
+            d.set_item("reason", reason.name())?;
+            d.set_item("time", *time)?;
+            d.set_item("robot", reason.robot().map(|k| k + 1))?;
+            d.set_item("message", o.to_string())?;
+            d.set_item("detail", reason.to_string())?;
+        }
+    }
+    Ok(d)
+}
 
 /// The summary of a flown log, `wall` s after it started.
 fn summary<'py>(py: Python<'py>, log: &FlightLog, wall: f64) -> PyResult<Bound<'py, PyDict>> {
     let s = log.summary();
     let d = PyDict::new(py);
+    d.set_item("outcome", outcome_dict(py, s.outcome.as_ref())?)?;
     d.set_item("rmse", s.rmse.to_vec())?;
     d.set_item("saturated_fraction", s.saturated_fraction)?;
     d.set_item("all_taut", s.all_taut)?;
@@ -31,24 +66,51 @@ fn summary<'py>(py: Python<'py>, log: &FlightLog, wall: f64) -> PyResult<Bound<'
     Ok(d)
 }
 
-/// A flight in `images` mode, driven from Python: at every camera instant `next_exposures`
-/// returns what each camera needs to be rendered, `deliver` takes each detection back.
-#[pyclass(module = "cablelift._native", name = "Flight")]
-pub struct Flight {
+/// The world and its log, flown by one thread at a time.
+struct Flying {
     world: World,
     log: FlightLog,
+}
+
+/// A flight driven from Python: in `pixels` mode `advance` flies it a stretch at a time; in
+/// `images` mode, at every camera instant `next_exposures` returns what each camera needs to be
+/// rendered and `deliver` takes each detection back. A flight is flown by one thread at a
+/// time: a call while another thread flies it is an `InputError`, never a wait or a crash.
+#[pyclass(module = "cablelift._native", name = "Flight", frozen)]
+pub struct Flight {
+    flying: Mutex<Flying>,
     start: std::time::Instant,
+}
+
+impl Flight {
+    /// The flight, or an `InputError` when another thread is flying it now.
+    fn lock(&self, py: Python<'_>) -> PyResult<MutexGuard<'_, Flying>> {
+        match self.flying.try_lock() {
+            Ok(guard) => Ok(guard),
+            // A panic inside a call is turned into InternalError by `guard`; the flight's
+            // numbers are still those of its last whole tick.
+            Err(TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
+            Err(TryLockError::WouldBlock) => Err(input_error(
+                py,
+                "this Flight is being flown by another thread: a Flight belongs to one thread \
+                 at a time (give each thread its own)"
+                    .into(),
+            )),
+        }
+    }
 }
 
 #[pymethods]
 impl Flight {
     #[new]
-    fn new(py: Python<'_>, config: &Bound<'_, Config>) -> PyResult<Self> {
+    fn new(py: Python<'_>, config: Arg<Bound<'_, Config>>) -> PyResult<Self> {
         guard(py, || {
             let scenario = config.get().scenario.clone();
             Ok(Self {
-                world: World::new(&scenario).py_err(py)?,
-                log: FlightLog::default(),
+                flying: Mutex::new(Flying {
+                    world: World::new(&scenario).py_err(py)?,
+                    log: FlightLog::default(),
+                }),
                 start: std::time::Instant::now(),
             })
         })
@@ -58,9 +120,10 @@ impl Flight {
     /// the true `robot_position`, `robot_R`, `robot_velocity`, `robot_angular_velocity` (body),
     /// `payload_position`, `payload_R`, `payload_velocity`, `payload_angular_velocity` (body);
     /// empty once the flight is over.
-    fn next_exposures<'py>(&mut self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    fn next_exposures<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
         guard(py, || {
-            let (world, log) = (&mut self.world, &mut self.log);
+            let mut flying = self.lock(py)?;
+            let Flying { world, log } = &mut *flying;
             let exposures = py.detach(|| world.next_exposures(log)).py_err(py)?;
             let mut out = Vec::with_capacity(exposures.len());
             for e in exposures {
@@ -89,13 +152,15 @@ impl Flight {
     /// centre `pixel` (u, v) and its `range` from the camera (m), or `pixel=None`.
     #[pyo3(signature = (robot, time, pixel, range = None))]
     fn deliver(
-        &mut self,
+        &self,
         py: Python<'_>,
-        robot: usize,
-        time: f64,
-        pixel: Option<(f64, f64)>,
-        range: Option<f64>,
+        robot: Arg<usize>,
+        time: Arg<f64>,
+        pixel: Option<Arg<(f64, f64)>>,
+        range: Option<Arg<f64>>,
     ) -> PyResult<()> {
+        let (robot, time) = (robot.0, time.0);
+        let (pixel, range) = (pixel.map(|p| p.0), range.map(|r| r.0));
         guard(py, || {
             let found = match (pixel, range) {
                 (Some((u, v)), Some(r)) => Some(([u, v], r)),
@@ -107,47 +172,65 @@ impl Flight {
                     ))
                 }
             };
-            self.world.deliver(robot, time, found).py_err(py)
+            self.lock(py)?.world.deliver(robot, time, found).py_err(py)
         })
     }
 
-    /// Whether every robot has landed.
+    /// Whether the flight has ended (every robot landed, or it was aborted: see `outcome`).
     #[getter]
-    fn done(&self) -> bool {
-        self.world.done()
+    fn done(&self, py: Python<'_>) -> PyResult<bool> {
+        Ok(self.lock(py)?.world.done())
+    }
+
+    /// How the flight ended, as `summary()["outcome"]` gives it.
+    #[getter]
+    fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || outcome_dict(py, self.lock(py)?.world.outcome()))
     }
 
     /// The plant's time, s.
     #[getter]
-    fn time(&self) -> f64 {
-        self.world.plant().state().time
+    fn time(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(self.lock(py)?.world.plant().state().time)
     }
 
     /// In `pixels` mode: flies on until the plant's time reaches `until` (s) or the flight
-    /// ends, GIL released. (`images` mode flies with `next_exposures` and `deliver`.)
-    fn advance(&mut self, py: Python<'_>, until: f64) -> PyResult<()> {
+    /// ends, with the GIL released; Python's signals are looked at every 0.2 simulated
+    /// seconds, so Ctrl-C (`KeyboardInterrupt`) stops it within that. (`images` mode flies
+    /// with `next_exposures` and `deliver`.)
+    fn advance(&self, py: Python<'_>, until: Arg<f64>) -> PyResult<()> {
+        let until = until.0;
         guard(py, || {
             if !until.is_finite() {
-                return Err(crate::errors::input_error(
+                return Err(input_error(
                     py,
                     format!("advance needs a finite time, got {until}"),
                 ));
             }
-            let (world, log) = (&mut self.world, &mut self.log);
-            py.detach(|| world.run_until(until, log)).py_err(py)
+            let mut flying = self.lock(py)?;
+            let Flying { world, log } = &mut *flying;
+            loop {
+                let now = world.plant().state().time;
+                if now >= until || world.done() {
+                    return Ok(());
+                }
+                let next = until.min(now + SIGNAL_CHECK_S);
+                py.detach(|| world.run_until(next, log)).py_err(py)?;
+                py.check_signals()?;
+            }
         })
     }
 
     /// The log so far, one row per control step, as numpy arrays (the arrays of the run
     /// folder's `log.npz`; per-robot arrays have shape (N, n, …)).
     fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        guard(py, || log_arrays(py, &self.log))
+        guard(py, || log_arrays(py, &self.lock(py)?.log))
     }
 
     /// The flight's summary, as `fly` returns it (the flight need not be over).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(py, || {
-            summary(py, &self.log, self.start.elapsed().as_secs_f64())
+            summary(py, &self.lock(py)?.log, self.start.elapsed().as_secs_f64())
         })
     }
 }
@@ -382,19 +465,32 @@ fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
     Ok(d)
 }
 
+/// The most agent steps one `time_agent_step` call runs (about a minute at 7 µs a step).
+const MAX_TIMED_STEPS: usize = 10_000_000;
+
 /// Wall time of robot 1's whole on-board step in flight, 3 s into the scenario's trajectory
 /// (`AgentReplay`: IMU reading, the others' messages, a detection exposed 32 ms before every
 /// tenth step, estimation and control): seconds per step for each of `repeats` runs of `steps`
 /// steps, GIL released. The same step as `cargo bench --bench estimation`'s `agent_step`.
 #[pyfunction]
-#[pyo3(signature = (config, steps = 2500, repeats = 5))]
+#[pyo3(signature = (config, steps = Arg(2500), repeats = Arg(5)))]
 pub fn time_agent_step(
     py: Python<'_>,
-    config: &Bound<'_, Config>,
-    steps: usize,
-    repeats: usize,
+    config: Arg<Bound<'_, Config>>,
+    steps: Arg<usize>,
+    repeats: Arg<usize>,
 ) -> PyResult<Vec<f64>> {
+    let (steps, repeats) = (steps.0, repeats.0);
     guard(py, || {
+        if steps.saturating_mul(repeats) > MAX_TIMED_STEPS {
+            return Err(input_error(
+                py,
+                format!(
+                    "steps × repeats = {steps} × {repeats} is more than the {MAX_TIMED_STEPS} \
+                     agent steps one call times"
+                ),
+            ));
+        }
         let scenario = config.get().scenario.clone();
         let at = scenario.phases.rest + 10.0;
         let replay = AgentReplay::in_flight(&scenario, at).py_err(py)?;

@@ -29,6 +29,23 @@ pub enum Phase {
     Done,
 }
 
+impl Phase {
+    /// The phase's name in lower case, as logs and reports write it (`"takeoff"`, `"fly"`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::Rest => "rest",
+            Phase::Takeoff => "takeoff",
+            Phase::Calibration => "calibration",
+            Phase::Lift => "lift",
+            Phase::Transfer => "transfer",
+            Phase::Fly => "fly",
+            Phase::Land => "land",
+            Phase::Done => "done",
+        }
+    }
+}
+
 /// The scenario's trajectory as a reference.
 #[derive(Debug, Clone, Copy)]
 pub(crate) enum Flight {

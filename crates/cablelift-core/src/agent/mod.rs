@@ -238,7 +238,7 @@ impl Agent {
                 robot.cable_length,
                 &scenario.estimation.cable,
                 imu_dt,
-            ),
+            )?,
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.rate,
             share: team.payload.mass * gravity / n as f64,
@@ -368,33 +368,47 @@ impl Agent {
     }
 
     /// A reading of the robot's own IMU, VIO and rotor speeds: the cable EKF's process
-    /// update (29).
-    pub fn on_imu(&mut self, imu: &ImuReading) {
+    /// update (29). Refused when the reading is not finite; `Diverged` when the cable EKF
+    /// cannot hold the step (the reading is not kept then).
+    pub fn on_imu(&mut self, imu: &ImuReading) -> Result<()> {
         let input = CableInput {
             thrust: self.measured_thrust(imu),
             acceleration: self.attach_accel,
             attitude: imu.attitude.to_rotation_matrix(),
             rate: imu.gyro,
         };
-        self.cable.predict(imu.stamp, &input);
+        if !(imu
+            .position
+            .iter()
+            .chain(&imu.velocity)
+            .all(|v| v.is_finite()))
+        {
+            return Err(Error::InvalidInput(format!(
+                "robot {}'s VIO reading at {} s is not finite",
+                self.id + 1,
+                imu.stamp
+            )));
+        }
+        self.cable.predict(imu.stamp, &input)?;
         self.imu = Some(*imu);
+        Ok(())
     }
 
     /// A tag detection of the robot's camera, delivered after its processing latency. Returns
     /// what the cable EKF made of it (`Rejected` also for the range gate and for pixels
-    /// without a valid attach point).
-    pub fn on_detection(&mut self, detection: &Detection) -> Update {
-        let outcome = self.fuse_detection(detection);
+    /// without a valid attach point). `Diverged` when the cable EKF cannot hold the update.
+    pub fn on_detection(&mut self, detection: &Detection) -> Result<Update> {
+        let outcome = self.fuse_detection(detection)?;
         match outcome {
             Update::Applied { .. } => self.counts.applied += 1,
             Update::Rejected { nis } if nis.is_nan() => self.counts.invalid += 1,
             Update::Rejected { .. } | Update::Singular => self.counts.gated += 1,
             Update::TooOld => self.counts.too_old += 1,
         }
-        outcome
+        Ok(outcome)
     }
 
-    fn fuse_detection(&mut self, detection: &Detection) -> Update {
+    fn fuse_detection(&mut self, detection: &Detection) -> Result<Update> {
         let camera = &self.robot.camera;
         let length = self.robot.cable_length;
         // The real robots' check: the range read from the tag's size must put the tag on the
@@ -406,10 +420,10 @@ impl Agent {
             length,
             self.estimation.cable.range_gate,
         ) {
-            return Update::Rejected { nis: f64::NAN };
+            return Ok(Update::Rejected { nis: f64::NAN });
         }
         let Some(p) = attach_point_from_pixel(camera, detection.pixel, length) else {
-            return Update::Rejected { nis: f64::NAN };
+            return Ok(Update::Rejected { nis: f64::NAN });
         };
         let cov = self.detection_covariance(camera, detection.pixel, &p);
         // ṗ^B of (30) from this detection and the previous one. Body-frame points are first
@@ -450,11 +464,11 @@ impl Agent {
             position: p,
             position_covariance: cov,
             rate,
-        });
+        })?;
         if outcome.applied() {
             self.last_detection = Some((detection.stamp, p, cov));
         }
-        outcome
+        Ok(outcome)
     }
 
     fn position_floor(&self) -> Matrix3<f64> {
@@ -564,7 +578,7 @@ impl Agent {
             .mission
             .advance(t, calibration_start, lost && oracle.is_none())
         {
-            self.on_phase(&own);
+            self.on_phase(&own)?;
         }
         if self.mission.phase() == Phase::Calibration {
             self.calibrate(&own);
@@ -659,7 +673,7 @@ impl Agent {
         }
     }
 
-    fn on_phase(&mut self, own: &Own) {
+    fn on_phase(&mut self, own: &Own) -> Result<()> {
         match self.mission.phase() {
             Phase::Lift => {
                 self.payload_controller.reset();
@@ -683,11 +697,12 @@ impl Agent {
                     &start,
                     [0.005, 0.01, 0.01, 0.02],
                     &self.estimation.payload,
-                ));
+                )?);
             }
             Phase::Done => self.hold = Some(own.position),
             _ => {}
         }
+        Ok(())
     }
 
     /// (17): d_k0 = ρ_k − x_k0 − l ξ, averaged over the calibration while the payload rests at
@@ -756,7 +771,7 @@ impl Agent {
         let growth =
             pose_covariance(&self.point_rho, &r_l, &self.drift_cov).unwrap_or_else(Matrix6::zeros);
         let eskf = self.payload.as_mut().expect("checked above");
-        eskf.predict(t, &self.expected_acceleration, &growth);
+        eskf.predict(t, &self.expected_acceleration, &growth)?;
         let method = match self.estimation.pose {
             PoseMethodSpec::Svd => PoseMethod::Svd,
             PoseMethodSpec::Kabsch => PoseMethod::Kabsch,
@@ -771,7 +786,7 @@ impl Agent {
                 payload_pose(&self.points, &self.point_rho, method),
                 pose_covariance(&self.point_rho, &r_l, &self.point_cov),
             ) {
-                eskf.update(&x, &UnitQuaternion::from_rotation_matrix(&r), &cov);
+                eskf.update(&x, &UnitQuaternion::from_rotation_matrix(&r), &cov)?;
             }
             if self.estimation.payload.velocity_measurement {
                 let r_l = eskf.state().attitude.to_rotation_matrix();
@@ -779,7 +794,7 @@ impl Agent {
                     rigid_velocity(&self.point_rho, &r_l, &self.point_velocity),
                     pose_covariance(&self.point_rho, &r_l, &self.velocity_cov),
                 ) {
-                    eskf.update_velocity(&v, &w, &cov);
+                    eskf.update_velocity(&v, &w, &cov)?;
                 }
             }
         }

@@ -8,6 +8,7 @@
 use nalgebra::{Cholesky, Const, Rotation3, Vector3, Vector6};
 
 use crate::error::{Error, Result};
+use crate::math::eigenvalue_range6;
 use crate::model::{allocation_gram, RANK_TOLERANCE};
 
 /// The allocation of one team, with `P Pᵀ` factored.
@@ -20,8 +21,8 @@ impl Allocation {
     /// For attach points `rho` (in L, m). Refused when rank(P) < 6.
     pub fn new(rho: &[Vector3<f64>]) -> Result<Self> {
         let gram = allocation_gram(rho);
-        let eig = gram.symmetric_eigenvalues();
-        if rho.len() < 3 || eig.min() <= RANK_TOLERANCE * eig.max() {
+        let range = eigenvalue_range6(&gram);
+        if rho.len() < 3 || range.is_none_or(|(lo, hi)| lo <= RANK_TOLERANCE * hi) {
             return Err(Error::InvalidInput(format!(
                 "the {} attach points leave rank(P) < 6: the cables cannot apply every wrench",
                 rho.len()

@@ -18,14 +18,33 @@
 //!   repeats the later steps with their stored inputs.
 //! - **Outliers**: the normalised innovation is gated at the χ² quantile of the configured
 //!   probability. The covariance update is in Joseph form.
+//! - **Bad numbers**: the constructor and [`CableEkf::reset`] refuse tunings outside the
+//!   filter's domain, every call refuses non-finite inputs, and a step whose result is not
+//!   finite, or whose cable rate or rate uncertainty passes [`MAX_CABLE_RATE`], is undone and
+//!   reported as [`Error::Diverged`].
 
 use std::collections::VecDeque;
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
 
+use super::checks;
 use super::kalman::{chi_square_quantile, kalman_update, Update};
-use crate::math::hat;
+use crate::error::{Error, Result};
+use crate::math::{hat, pseudo_inverse3, pseudo_inverse6};
 use crate::model::CableFilter;
+
+/// The fastest cable rate ‖ξ̇‖ the filter holds, 1/s: the attach point turning about its robot
+/// at 1000 rad/s (100 m/s on a 0.1 m cable) is no flight. A state or a 1σ rate uncertainty
+/// beyond it means the filter has diverged; initial rate uncertainties and process noise
+/// densities (1/s² per √Hz, the rate's 1σ after one second without a detection) above it are
+/// refused.
+pub const MAX_CABLE_RATE: f64 = 1.0e3;
+
+/// The most process steps a filter keeps for latent detections (`history / imu_dt`); each
+/// holds a state, a covariance and an input.
+pub const MAX_HISTORY_STEPS: f64 = 100_000.0;
+
+const NAME: &str = "cable EKF";
 
 /// What drives the cable between two IMU readings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,7 +83,7 @@ struct Step {
 }
 
 /// The cable EKF of the module documentation.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct CableEkf {
     mass: f64,
     length: f64,
@@ -78,6 +97,31 @@ pub struct CableEkf {
     history: VecDeque<Step>,
     capacity: usize,
     last_input: Option<CableInput>,
+    /// The history's states before an update rewrites them, to undo an update that diverges.
+    undo: Vec<(Vector6<f64>, Matrix6<f64>)>,
+}
+
+impl Clone for CableEkf {
+    /// A copy whose buffers keep their capacity (a derived clone would give the empty undo
+    /// buffer none, and the copy's first latent update would allocate).
+    fn clone(&self) -> Self {
+        let mut history = VecDeque::with_capacity(self.capacity);
+        history.extend(self.history.iter().copied());
+        Self {
+            mass: self.mass,
+            length: self.length,
+            q: self.q,
+            gate3: self.gate3,
+            gate6: self.gate6,
+            time: self.time,
+            x: self.x,
+            p: self.p,
+            history,
+            capacity: self.capacity,
+            last_input: self.last_input,
+            undo: Vec::with_capacity(self.capacity),
+        }
+    }
 }
 
 /// Puts `x` back on `{‖ξ‖ = 1, ξ·ξ̇ = 0}` and returns the Jacobian of that map at the result
@@ -107,10 +151,30 @@ fn tangent_projector(x: &Vector6<f64>) -> Matrix6<f64> {
 impl CableEkf {
     /// The filter of a robot of mass `mass` (kg) on a cable of `length` (m), tuned by
     /// `filter`, for process steps of `imu_dt` s. It starts with the cable hanging straight
-    /// down, at rest, with the configured initial uncertainty.
-    #[must_use]
-    pub fn new(mass: f64, length: f64, filter: &CableFilter, imu_dt: f64) -> Self {
-        let capacity = (filter.history / imu_dt).ceil() as usize + 2;
+    /// down, at rest, with the configured initial uncertainty. Refused (`InvalidInput`, naming
+    /// the value) when a mass, length or step is not positive and finite, a noise or initial
+    /// uncertainty is outside its domain (see [`MAX_CABLE_RATE`]), the gate is not a
+    /// probability, or the history would keep more than [`MAX_HISTORY_STEPS`] steps.
+    pub fn new(mass: f64, length: f64, filter: &CableFilter, imu_dt: f64) -> Result<Self> {
+        checks::positive("mass", mass)?;
+        checks::positive("cable_length", length)?;
+        checks::positive("imu_dt", imu_dt)?;
+        checks::sigma(
+            "process_noise",
+            filter.process_noise,
+            MAX_CABLE_RATE,
+            "1/s² per √Hz",
+        )?;
+        checks::probability("gate", filter.gate)?;
+        checks::positive("history", filter.history)?;
+        let steps = filter.history / imu_dt;
+        if steps > MAX_HISTORY_STEPS {
+            return Err(Error::InvalidInput(format!(
+                "history / imu_dt = {steps} process steps to keep, at most {MAX_HISTORY_STEPS} \
+                 are allowed"
+            )));
+        }
+        let capacity = steps.ceil() as usize + 2;
         let mut ekf = Self {
             mass,
             length,
@@ -123,19 +187,24 @@ impl CableEkf {
             history: VecDeque::with_capacity(capacity),
             capacity,
             last_input: None,
+            undo: Vec::with_capacity(capacity),
         };
-        ekf.reset(
-            0.0,
-            &-Vector3::z(),
-            &Vector3::zeros(),
+        let direction = checks::sigma(
+            "initial_direction",
             filter.initial_direction,
-            filter.initial_rate,
-        );
-        ekf
+            std::f64::consts::PI,
+            "rad",
+        )?;
+        let rate = checks::sigma("initial_rate", filter.initial_rate, MAX_CABLE_RATE, "1/s")?;
+        ekf.reset(0.0, &-Vector3::z(), &Vector3::zeros(), direction, rate)?;
+        Ok(ekf)
     }
 
     /// Restarts at time `t` from direction `xi` and rate `xi_dot` with 1σ `sigma_direction`
-    /// (rad) and `sigma_rate` (1/s) on each tangent axis. The history is cleared.
+    /// (rad, at most π: beyond it nothing is known of the direction) and `sigma_rate` (1/s, at
+    /// most [`MAX_CABLE_RATE`]) on each tangent axis. The history is cleared. Refused, leaving
+    /// the filter as it was, when a value is not finite or outside those bounds, `xi` is zero
+    /// or `xi_dot` is faster than [`MAX_CABLE_RATE`].
     pub fn reset(
         &mut self,
         t: f64,
@@ -143,7 +212,29 @@ impl CableEkf {
         xi_dot: &Vector3<f64>,
         sigma_direction: f64,
         sigma_rate: f64,
-    ) {
+    ) -> Result<()> {
+        checks::time("t", t)?;
+        checks::vector("xi", xi)?;
+        checks::vector("xi_dot", xi_dot)?;
+        if xi.norm() < 1e-12 || !xi.norm().is_finite() {
+            return Err(Error::InvalidInput(format!(
+                "xi must be a non-zero direction, got [{}, {}, {}]",
+                xi.x, xi.y, xi.z
+            )));
+        }
+        if xi_dot.norm() > MAX_CABLE_RATE {
+            return Err(Error::InvalidInput(format!(
+                "xi_dot is {} 1/s, faster than any cable turns (at most {MAX_CABLE_RATE:e} 1/s)",
+                xi_dot.norm()
+            )));
+        }
+        checks::sigma(
+            "sigma_direction",
+            sigma_direction,
+            std::f64::consts::PI,
+            "rad",
+        )?;
+        checks::sigma("sigma_rate", sigma_rate, MAX_CABLE_RATE, "1/s")?;
         self.time = t;
         self.x.fixed_rows_mut::<3>(0).copy_from(xi);
         self.x.fixed_rows_mut::<3>(3).copy_from(xi_dot);
@@ -160,6 +251,37 @@ impl CableEkf {
         self.p = j * p * j.transpose();
         self.history.clear();
         self.last_input = None;
+        Ok(())
+    }
+
+    /// `Ok` when `(x, p)` is a state the filter can hold at time `t`: finite, its rate and the
+    /// rate's 1σ within [`MAX_CABLE_RATE`]; else what went wrong, as [`Error::Diverged`].
+    fn check_step(x: &Vector6<f64>, p: &Matrix6<f64>, t: f64, step: &str) -> Result<()> {
+        let reason = if !(checks::all_finite(x) && checks::all_finite(p)) {
+            Some("its state or covariance is not finite".to_owned())
+        } else {
+            let rate = x.fixed_rows::<3>(3).norm();
+            let rate_sigma = (p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).max(0.0).sqrt();
+            if rate > MAX_CABLE_RATE {
+                Some(format!(
+                    "its cable rate reached {rate:.3e} 1/s (at most {MAX_CABLE_RATE:e})"
+                ))
+            } else if rate_sigma > MAX_CABLE_RATE {
+                Some(format!(
+                    "the 1σ of its cable rate reached {rate_sigma:.3e} 1/s (at most \
+                     {MAX_CABLE_RATE:e})"
+                ))
+            } else {
+                None
+            }
+        };
+        reason.map_or(Ok(()), |r| {
+            Err(Error::Diverged {
+                filter: NAME,
+                reason: format!("after the {step}, {r}; the step was undone"),
+                time: t,
+            })
+        })
     }
 
     /// The filter's time, s.
@@ -203,15 +325,13 @@ impl CableEkf {
     /// pseudo-inverse. For analysis; the filter never sees the truth.
     #[must_use]
     pub fn nees(&self, xi: &Vector3<f64>, xi_dot: &Vector3<f64>) -> f64 {
+        // (A non-finite covariance gives NaN: `pseudo_inverse6` refuses it.)
         let mut truth = Vector6::zeros();
         truth.fixed_rows_mut::<3>(0).copy_from(xi);
         truth.fixed_rows_mut::<3>(3).copy_from(xi_dot);
         let e = tangent_projector(&self.x) * (truth - self.x);
         let scale = self.p.norm().max(f64::MIN_POSITIVE);
-        match self.p.pseudo_inverse(1e-9 * scale) {
-            Ok(inv) => e.dot(&(inv * e)),
-            Err(_) => f64::NAN,
-        }
+        pseudo_inverse6(&self.p, 1e-9 * scale).map_or(f64::NAN, |inv| e.dot(&(inv * e)))
     }
 
     /// The input that held at time `t` (s), from the history: the robot's attitude and rate
@@ -240,8 +360,7 @@ impl CableEkf {
             let p = self.p.fixed_view::<3, 3>(i, i).into_owned();
             let v = e.fixed_rows::<3>(i).into_owned();
             let scale = p.norm().max(f64::MIN_POSITIVE);
-            p.pseudo_inverse(1e-9 * scale)
-                .map_or(f64::NAN, |inv| v.dot(&(inv * v)))
+            pseudo_inverse3(&p, 1e-9 * scale).map_or(f64::NAN, |inv| v.dot(&(inv * v)))
         };
         (part(0), part(3))
     }
@@ -300,14 +419,24 @@ impl CableEkf {
     }
 
     /// The process update from the filter's time to `t` with `input`, which holds until the
-    /// next call. The step is kept for latent measurements.
-    pub fn predict(&mut self, t: f64, input: &CableInput) {
+    /// next call. The step is kept for latent measurements. A non-finite `t` or input is
+    /// refused (`InvalidInput`); a step whose result the filter cannot hold is undone and
+    /// reported (`Diverged`). Either way the filter is left as it was.
+    pub fn predict(&mut self, t: f64, input: &CableInput) -> Result<()> {
+        checks::time("t", t)?;
+        checks::vector("thrust", &input.thrust)?;
+        checks::vector("acceleration", &input.acceleration)?;
+        checks::matrix("attitude", input.attitude.matrix())?;
+        checks::vector("rate", &input.rate)?;
         let dt = t - self.time;
         if dt <= 0.0 {
             self.last_input = Some(*input);
-            return;
+            return Ok(());
         }
         let held = self.last_input.unwrap_or(*input);
+        let (mut x, mut p) = (self.x, self.p);
+        self.propagate(&mut x, &mut p, &held, dt);
+        Self::check_step(&x, &p, t, "process update")?;
         if self.history.len() == self.capacity {
             self.history.pop_front();
         }
@@ -318,17 +447,31 @@ impl CableEkf {
             p: self.p,
             input: held,
         });
-        let (mut x, mut p) = (self.x, self.p);
-        self.propagate(&mut x, &mut p, &held, dt);
         self.x = x;
         self.p = p;
         self.time = t;
         self.last_input = Some(*input);
+        Ok(())
     }
 
     /// Fuses a detection at its exposure time: a measurement older than the newest state is
-    /// applied in the past and the later process steps are repeated with their inputs.
-    pub fn update(&mut self, m: &AttachMeasurement) -> Update {
+    /// applied in the past and the later process steps are repeated with their inputs. A
+    /// measurement with non-finite numbers or a zero position is refused (`InvalidInput`); an
+    /// update whose result the filter cannot hold is undone (`Diverged`).
+    pub fn update(&mut self, m: &AttachMeasurement) -> Result<Update> {
+        checks::time("stamp", m.stamp)?;
+        checks::vector("position", &m.position)?;
+        if m.position.norm() < 1e-12 {
+            return Err(Error::InvalidInput(
+                "the measured attach point is at the camera's centre (zero)".into(),
+            ));
+        }
+        checks::matrix("position_covariance", &m.position_covariance)?;
+        if let Some((rate, rate_cov, cross)) = &m.rate {
+            checks::vector("rate", rate)?;
+            checks::matrix("rate_covariance", rate_cov)?;
+            checks::matrix("cross_covariance", cross)?;
+        }
         // The step that contains the stamp, or the present.
         let index = self
             .history
@@ -337,9 +480,9 @@ impl CableEkf {
         let (mut x, mut p, input, start_of_replay) = match index {
             None if m.stamp >= self.time => match self.last_input {
                 Some(input) => (self.x, self.p, input, None),
-                None => return Update::TooOld,
+                None => return Ok(Update::TooOld),
             },
-            None => return Update::TooOld,
+            None => return Ok(Update::TooOld),
             Some(i) => {
                 let s = self.history[i];
                 let (mut x, mut p) = (s.x, s.p);
@@ -349,28 +492,34 @@ impl CableEkf {
         };
         let outcome = self.measure(&mut x, &mut p, m, &input);
         if !outcome.applied() {
-            return outcome;
+            return Ok(outcome);
         }
-        match start_of_replay {
-            None => {
-                self.x = x;
-                self.p = p;
+        if let Some(i) = start_of_replay {
+            // Finish the step that contained the stamp, then repeat the later ones, keeping
+            // what they held to undo them if the result cannot be held.
+            let end = self.history[i].end;
+            self.propagate(&mut x, &mut p, &input, end - m.stamp);
+            self.undo.clear();
+            for j in i + 1..self.history.len() {
+                let s = self.history[j];
+                self.undo.push((s.x, s.p));
+                self.history[j].x = x;
+                self.history[j].p = p;
+                self.propagate(&mut x, &mut p, &s.input, s.end - s.start);
             }
-            Some(i) => {
-                // Finish the step that contained the stamp, then repeat the later ones.
-                let end = self.history[i].end;
-                self.propagate(&mut x, &mut p, &input, end - m.stamp);
-                for j in i + 1..self.history.len() {
-                    let s = self.history[j];
+            if let Err(e) = Self::check_step(&x, &p, self.time, "measurement update") {
+                for (j, (x, p)) in (i + 1..).zip(self.undo.drain(..)) {
                     self.history[j].x = x;
                     self.history[j].p = p;
-                    self.propagate(&mut x, &mut p, &s.input, s.end - s.start);
                 }
-                self.x = x;
-                self.p = p;
+                return Err(e);
             }
+        } else {
+            Self::check_step(&x, &p, self.time, "measurement update")?;
         }
-        outcome
+        self.x = x;
+        self.p = p;
+        Ok(outcome)
     }
 
     /// (30) at `(x, p)` with the attitude and rate of `input`.

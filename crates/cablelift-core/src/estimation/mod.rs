@@ -3,12 +3,14 @@
 //! payload's ESKF (21)–(24), and the take-off calibration of the VIO offsets d_k0.
 
 pub mod cable;
+mod checks;
 pub mod kalman;
 pub mod payload;
 pub mod pose;
 pub mod tag;
 
-pub use cable::{AttachMeasurement, CableEkf, CableInput};
+pub use cable::{AttachMeasurement, CableEkf, CableInput, MAX_CABLE_RATE, MAX_HISTORY_STEPS};
+pub use checks::MAX_TIME;
 pub use kalman::{chi_square_quantile, Update};
 pub use payload::{PayloadEskf, PayloadState};
 pub use pose::{payload_pose, pose_covariance, rigid_velocity, PoseMethod};

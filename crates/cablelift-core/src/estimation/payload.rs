@@ -14,15 +14,39 @@
 //! uncertainty. The bias is not observable on its own: the filter tracks `pose + bias` and
 //! knows how little it knows of each part.
 //!
+//! Every call refuses non-finite inputs, and a step whose result is not finite or leaves the
+//! domain of [`PayloadBounds`] is undone and reported as [`Error::Diverged`].
+//!
 //! The covariance propagation uses the sparsity of the transition (identity plus a few 3 × 3
 //! blocks) and the update that of the measurement matrix (selections of the state), so one
 //! predict and one update together cost a few thousand multiply-adds on fixed-size matrices.
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
+use super::checks;
 use super::kalman::{chi_square_quantile, Update};
+use crate::error::{Error, Result};
 use crate::math::hat;
 use crate::model::PayloadFilter;
+
+/// The domain of the payload filter's numbers: a state or a 1σ beyond these is not a payload
+/// carried by quadrotors on cables, and means the filter has diverged. Initial uncertainties
+/// and process noise densities above them are refused.
+pub struct PayloadBounds;
+
+impl PayloadBounds {
+    /// Distance of the payload from the origin of the plan, m (1000 km).
+    pub const DISTANCE: f64 = 1.0e6;
+    /// Speed, m/s, and 1σ of a velocity; also the largest process noise on ẍ_L (m/s² per √Hz,
+    /// the velocity's 1σ after one second without a measurement).
+    pub const SPEED: f64 = 1.0e3;
+    /// Angular speed, rad/s, and the largest process noise on Ω̇_L (rad/s² per √Hz).
+    pub const ANGULAR_SPEED: f64 = 1.0e3;
+    /// 1σ of the attitude, rad: beyond π nothing is known of it.
+    pub const ATTITUDE_SIGMA: f64 = std::f64::consts::PI;
+}
+
+const NAME: &str = "payload ESKF";
 
 /// Size of the error state.
 pub const ERROR_DIM: usize = 18;
@@ -61,6 +85,14 @@ pub struct PayloadEskf {
     gate: f64,
 }
 
+/// Refuses a state with a non-finite number.
+fn check_state(state: &PayloadState) -> Result<()> {
+    checks::vector("position", &state.position)?;
+    checks::matrix("attitude", &state.attitude.coords)?;
+    checks::vector("velocity", &state.velocity)?;
+    checks::vector("angular_velocity", &state.angular_velocity)
+}
+
 /// Applies the error transition `Φ` (identity but for `δx += dt δv` and
 /// `δΘ ← E δΘ + dt δΩ`) to the rows of `m`.
 fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64) {
@@ -74,16 +106,46 @@ fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64) {
 
 impl PayloadEskf {
     /// The filter at time `t` at `state`, with 1σ `sigmas` on each axis of
-    /// `[δx, δΘ, δv, δΩ]` (m, rad, m/s, rad/s) and no bias yet.
-    #[must_use]
-    pub fn new(t: f64, state: &PayloadState, sigmas: [f64; 4], filter: &PayloadFilter) -> Self {
+    /// `[δx, δΘ, δv, δΩ]` (m, rad, m/s, rad/s) and no bias yet. Refused (`InvalidInput`,
+    /// naming the value) when a number is not finite or beyond [`PayloadBounds`], or the gate
+    /// is not a probability.
+    pub fn new(
+        t: f64,
+        state: &PayloadState,
+        sigmas: [f64; 4],
+        filter: &PayloadFilter,
+    ) -> Result<Self> {
+        checks::time("t", t)?;
+        check_state(state)?;
+        let limits = [
+            ("position", PayloadBounds::DISTANCE, "m"),
+            ("attitude", PayloadBounds::ATTITUDE_SIGMA, "rad"),
+            ("velocity", PayloadBounds::SPEED, "m/s"),
+            ("angular velocity", PayloadBounds::ANGULAR_SPEED, "rad/s"),
+        ];
+        for (sigma, (what, max, unit)) in sigmas.iter().zip(limits) {
+            checks::sigma(&format!("the 1σ of the {what}"), *sigma, max, unit)?;
+        }
+        checks::sigma(
+            "process_acceleration",
+            filter.process_acceleration,
+            PayloadBounds::SPEED,
+            "m/s² per √Hz",
+        )?;
+        checks::sigma(
+            "process_angular_acceleration",
+            filter.process_angular_acceleration,
+            PayloadBounds::ANGULAR_SPEED,
+            "rad/s² per √Hz",
+        )?;
+        checks::probability("gate", filter.gate)?;
         let mut p = Cov::zeros();
         for (block, sigma) in sigmas.iter().enumerate() {
             for i in 0..3 {
                 p[(3 * block + i, 3 * block + i)] = sigma * sigma;
             }
         }
-        Self {
+        Ok(Self {
             time: t,
             state: *state,
             bias_position: Vector3::zeros(),
@@ -92,7 +154,73 @@ impl PayloadEskf {
             sigma_a: filter.process_acceleration,
             sigma_alpha: filter.process_angular_acceleration,
             gate: chi_square_quantile(6, filter.gate),
-        }
+        })
+    }
+
+    /// `Ok` when the filter's numbers are finite and within [`PayloadBounds`] (the biases
+    /// count with the pose they bias); else, as [`Error::Diverged`], what went wrong in `step`.
+    fn check_step(&self, step: &str) -> Result<()> {
+        let s = &self.state;
+        let finite = checks::all_finite(&s.position)
+            && checks::all_finite(&s.attitude.coords)
+            && checks::all_finite(&s.velocity)
+            && checks::all_finite(&s.angular_velocity)
+            && checks::all_finite(&self.bias_position)
+            && checks::all_finite(&self.bias_attitude)
+            && checks::all_finite(&self.p);
+        let sigma = |block: usize| {
+            (0..3)
+                .map(|i| self.p[(block + i, block + i)])
+                .sum::<f64>()
+                .max(0.0)
+                .sqrt()
+        };
+        let reason = if !finite {
+            Some("its state or covariance is not finite".to_owned())
+        } else {
+            [
+                ("position", s.position.norm(), PayloadBounds::DISTANCE, "m"),
+                (
+                    "position bias",
+                    self.bias_position.norm(),
+                    PayloadBounds::DISTANCE,
+                    "m",
+                ),
+                ("speed", s.velocity.norm(), PayloadBounds::SPEED, "m/s"),
+                (
+                    "angular speed",
+                    s.angular_velocity.norm(),
+                    PayloadBounds::ANGULAR_SPEED,
+                    "rad/s",
+                ),
+                ("1σ of the position", sigma(X), PayloadBounds::DISTANCE, "m"),
+                (
+                    "1σ of the attitude",
+                    sigma(TH),
+                    PayloadBounds::ATTITUDE_SIGMA,
+                    "rad",
+                ),
+                ("1σ of the velocity", sigma(V), PayloadBounds::SPEED, "m/s"),
+                (
+                    "1σ of the angular velocity",
+                    sigma(W),
+                    PayloadBounds::ANGULAR_SPEED,
+                    "rad/s",
+                ),
+            ]
+            .iter()
+            .find(|(_, value, max, _)| value > max)
+            .map(|(what, value, max, unit)| {
+                format!("its {what} reached {value:.3e} {unit} (at most {max:e})")
+            })
+        };
+        reason.map_or(Ok(()), |r| {
+            Err(Error::Diverged {
+                filter: NAME,
+                reason: format!("after the {step}, {r}; the step was undone"),
+                time: self.time,
+            })
+        })
     }
 
     /// The filter's time, s.
@@ -160,17 +288,35 @@ impl PayloadEskf {
     /// The process update (22)–(23) to time `t`. `acceleration` is the payload's expected
     /// linear (m/s², I) and angular (rad/s², L) acceleration over the step, zero for the
     /// paper's constant-velocity model. `bias_growth` is the covariance the measurement's
-    /// bias `[β_x, β_Θ]` gains per second (from the robots' VIO drift).
+    /// bias `[β_x, β_Θ]` gains per second (from the robots' VIO drift). Non-finite inputs are
+    /// refused (`InvalidInput`); a step the filter cannot hold is undone (`Diverged`).
     pub fn predict(
         &mut self,
         t: f64,
         acceleration: &(Vector3<f64>, Vector3<f64>),
         bias_growth: &Matrix6<f64>,
-    ) {
+    ) -> Result<()> {
+        checks::time("t", t)?;
+        checks::vector("acceleration", &acceleration.0)?;
+        checks::vector("angular_acceleration", &acceleration.1)?;
+        checks::matrix("bias_growth", bias_growth)?;
         let dt = t - self.time;
         if dt <= 0.0 {
-            return;
+            return Ok(());
         }
+        let before = self.clone();
+        self.predict_unchecked(t, dt, acceleration, bias_growth);
+        self.check_step("process update")
+            .inspect_err(|_| *self = before)
+    }
+
+    fn predict_unchecked(
+        &mut self,
+        t: f64,
+        dt: f64,
+        acceleration: &(Vector3<f64>, Vector3<f64>),
+        bias_growth: &Matrix6<f64>,
+    ) {
         let s = &mut self.state;
         let (a, alpha) = acceleration;
         s.position += s.velocity * dt + a * (0.5 * dt * dt);
@@ -202,12 +348,17 @@ impl PayloadEskf {
 
     /// The measurement update (24) with a pose `(position, attitude)` computed from the
     /// attach points, whose error `[δx (I), δΘ (in L)]` has covariance `covariance`.
+    /// Non-finite inputs are refused (`InvalidInput`); an update the filter cannot hold is
+    /// undone (`Diverged`).
     pub fn update(
         &mut self,
         position: &Vector3<f64>,
         attitude: &UnitQuaternion<f64>,
         covariance: &Matrix6<f64>,
-    ) -> Update {
+    ) -> Result<Update> {
+        checks::vector("position", position)?;
+        checks::matrix("attitude", &attitude.coords)?;
+        checks::matrix("covariance", covariance)?;
         let s = &self.state;
         let mut nu = Vector6::zeros();
         nu.fixed_rows_mut::<3>(0)
@@ -216,25 +367,44 @@ impl PayloadEskf {
         nu.fixed_rows_mut::<3>(3)
             .copy_from(&(predicted.inverse() * attitude).scaled_axis());
         // H selects [δx + β_x; δΘ + β_Θ] (first order in the bias).
-        self.fuse(&nu, [(X, Some(BX)), (TH, Some(BT))], covariance)
+        self.fuse_checked(&nu, [(X, Some(BX)), (TH, Some(BT))], covariance)
     }
 
     /// A measurement of the payload's velocity `ẋ_L` (m/s, I) and angular velocity `Ω_L`
     /// (rad/s, L), from the velocities of the attach points, with the covariance of its error
-    /// `[δv, δΩ]`. The VIO drift does not bias velocities.
+    /// `[δv, δΩ]`. The VIO drift does not bias velocities. Checked as [`Self::update`] is.
     pub fn update_velocity(
         &mut self,
         velocity: &Vector3<f64>,
         angular_velocity: &Vector3<f64>,
         covariance: &Matrix6<f64>,
-    ) -> Update {
+    ) -> Result<Update> {
+        checks::vector("velocity", velocity)?;
+        checks::vector("angular_velocity", angular_velocity)?;
+        checks::matrix("covariance", covariance)?;
         let s = &self.state;
         let mut nu = Vector6::zeros();
         nu.fixed_rows_mut::<3>(0)
             .copy_from(&(velocity - s.velocity));
         nu.fixed_rows_mut::<3>(3)
             .copy_from(&(angular_velocity - s.angular_velocity));
-        self.fuse(&nu, [(V, None), (W, None)], covariance)
+        self.fuse_checked(&nu, [(V, None), (W, None)], covariance)
+    }
+
+    /// [`Self::fuse`], undone when its result cannot be held.
+    fn fuse_checked(
+        &mut self,
+        nu: &Vector6<f64>,
+        blocks: [(usize, Option<usize>); 2],
+        covariance: &Matrix6<f64>,
+    ) -> Result<Update> {
+        let before = self.clone();
+        let outcome = self.fuse(nu, blocks, covariance);
+        if outcome.applied() {
+            self.check_step("measurement update")
+                .inspect_err(|_| *self = before)?;
+        }
+        Ok(outcome)
     }
 
     /// The update for an innovation whose Jacobian selects, for each 3-row half, one block of

@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Matrix6x3, Rotation3, Vector3};
 
-use crate::math::hat;
+use crate::math::{hat, svd3, symmetric_eigen3};
 
 use crate::error::{Error, Result};
 
@@ -54,6 +54,9 @@ pub fn payload_pose(
         .map(|(p, r_k)| p - r * r_k)
         .sum::<Vector3<f64>>()
         / m as f64;
+    if !(x.iter().all(|v| v.is_finite()) && r.matrix().iter().all(|v| v.is_finite())) {
+        return Err(too_far());
+    }
     Ok((x, r))
 }
 
@@ -129,6 +132,14 @@ pub fn rigid_velocity(
     ))
 }
 
+/// The points' spread overflows a double (their products are not finite), so no fit exists.
+fn too_far() -> Error {
+    Error::InvalidInput(
+        "the points are too far apart for a pose (their squared spread is not a finite number)"
+            .into(),
+    )
+}
+
 /// (18)–(19).
 fn svd_attitude(points: &[Vector3<f64>]) -> Result<Rotation3<f64>> {
     let m = points.len();
@@ -141,7 +152,7 @@ fn svd_attitude(points: &[Vector3<f64>]) -> Result<Rotation3<f64>> {
             ata += d * d.transpose();
         }
     }
-    let eig = ata.symmetric_eigen();
+    let eig = symmetric_eigen3(&ata).ok_or_else(too_far)?;
     let (k, _) = eig
         .eigenvalues
         .iter()
@@ -183,7 +194,7 @@ fn kabsch_attitude(points: &[Vector3<f64>], rho: &[Vector3<f64>]) -> Result<Rota
     for (p, r) in points.iter().zip(rho) {
         h += (r - r_mean) * (p - p_mean).transpose();
     }
-    let svd = h.svd(true, true);
+    let svd = svd3(&h).ok_or_else(too_far)?;
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
         return Err(Error::InvalidInput(
             "the SVD of the point covariance failed".into(),

@@ -107,9 +107,8 @@ pub fn rotation_from_matrix(m: &Matrix3<f64>) -> Result<Rotation3<f64>> {
         return Ok(guess);
     }
     // The nearest rotation (polar factor U Vᵀ of the SVD); det m ≈ 1 makes it proper.
-    let svd = m.svd(true, true);
-    match (svd.u, svd.v_t) {
-        (Some(u), Some(v_t)) => Ok(Rotation3::from_matrix_unchecked(u * v_t)),
+    match super::svd3(m).map(|svd| (svd.u, svd.v_t)) {
+        Some((Some(u), Some(v_t))) => Ok(Rotation3::from_matrix_unchecked(u * v_t)),
         _ => Err(Error::InvalidInput(format!(
             "the SVD of {m} did not converge"
         ))),

@@ -7,7 +7,8 @@ use toml::{Table, Value};
 use super::scenario::Scenario;
 use super::spec::{CircleTrajectory, HoverTrajectory, LissajousTrajectory, ScenarioSpec};
 use super::value::{
-    check_finite, depth_present, lookup, merge, overlaps, parse_value, set, KeyPath,
+    check_depth, check_finite, depth, depth_present, lookup, merge, overlaps, parse_value, set,
+    table_depth, KeyPath,
 };
 use crate::error::{Error, Result};
 
@@ -97,6 +98,7 @@ impl ScenarioDocument {
 
     /// A scenario given as a TOML table (for instance built in Python).
     pub fn from_table(table: Table, origin: &str) -> Result<Self> {
+        check_depth(table_depth(&table), origin, "")?;
         let mut layers = vec![Layer {
             origin: origin.to_owned(),
             table,
@@ -155,6 +157,7 @@ impl ScenarioDocument {
     /// A copy with `key` (a path like `team.robots[2].mass`) set to `value`.
     pub fn with_override(&self, key: &str, value: Value) -> Result<Self> {
         let path = KeyPath::parse(key)?;
+        check_depth(depth(&value) + path.0.len(), OVERRIDES, key)?;
         let mut copy = self.clone();
         set(&mut copy.merged, &path, &value)?;
         copy.overrides.push(path);
@@ -346,11 +349,13 @@ fn read_at<T: serde::de::DeserializeOwned>(value: Value, prefix: &str) -> Result
 }
 
 fn parse_toml(text: &str, origin: &str) -> Result<Table> {
-    toml::from_str::<Table>(text).map_err(|e| Error::Config {
+    let table = toml::from_str::<Table>(text).map_err(|e| Error::Config {
         origin: origin.to_owned(),
         key: String::new(),
         message: format!("not valid TOML: {}", e.to_string().trim_end()),
-    })
+    })?;
+    check_depth(table_depth(&table), origin, "")?;
+    Ok(table)
 }
 
 /// Follows `extends` from the last layer, appending each base.

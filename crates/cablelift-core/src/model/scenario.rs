@@ -1,6 +1,6 @@
 //! A validated scenario: the immutable parameters of one run.
 
-use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use nalgebra::{Matrix3, Vector3};
 
 use super::spec::{
     Airframe, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise, Phases,
@@ -9,7 +9,9 @@ use super::spec::{
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
 use crate::error::{Error, Result};
-use crate::math::rotation_from_matrix;
+use crate::estimation::cable::MAX_CABLE_RATE;
+use crate::estimation::payload::PayloadBounds;
+use crate::math::{eigenvalue_range6, rotation_from_matrix, symmetric_eigen3};
 
 /// Smallest ratio λ_min/λ_max of `P Pᵀ` taken as rank 6. Collinear attach points give exactly
 /// zero; 1e-9 leaves room for rounding in attach points of any sensible size.
@@ -174,6 +176,15 @@ impl Checker<'_> {
         }
     }
 
+    /// Positive and at most `max` (`why` gives the unit and the reason for the bound).
+    fn within(&self, key: &str, value: f64, max: f64, why: &str) -> Result<f64> {
+        self.positive(key, value)?;
+        if value > max {
+            return Err(self.model(key, format!("must be at most {max:e} {why}, got {value}")));
+        }
+        Ok(value)
+    }
+
     fn at_least(&self, key: &str, value: f64, min: f64) -> Result<f64> {
         if value >= min {
             Ok(value)
@@ -205,7 +216,14 @@ impl Checker<'_> {
         if (m - m.transpose()).abs().max() > 1e-12 * scale {
             return Err(self.model(key, format!("an inertia must be symmetric, got {m}")));
         }
-        let eig = SymmetricEigen::new(m).eigenvalues;
+        let eig = symmetric_eigen3(&m)
+            .ok_or_else(|| {
+                self.model(
+                    key,
+                    format!("the principal moments of this inertia cannot be computed: {m}"),
+                )
+            })?
+            .eigenvalues;
         let (lo, hi) = (eig.min(), eig.max());
         if lo <= 0.0 || m.cholesky().is_none() {
             return Err(self.model(
@@ -385,9 +403,9 @@ impl Checker<'_> {
 
     /// rank(P) = 6 (EQUATIONS §2): the cables can apply any wrench to the payload.
     fn attach_geometry(&self, team: &Team) -> Result<()> {
-        let eig = SymmetricEigen::new(team.allocation_gram()).eigenvalues;
-        let (lo, hi) = (eig.min(), eig.max());
-        if lo <= RANK_TOLERANCE * hi {
+        let range = eigenvalue_range6(&team.allocation_gram());
+        if range.is_none_or(|(lo, hi)| lo <= RANK_TOLERANCE * hi) {
+            let (lo, hi) = range.unwrap_or((f64::NAN, f64::NAN));
             return Err(self.model(
                 "team.robots[*].attach_point",
                 format!(
@@ -462,9 +480,25 @@ impl Checker<'_> {
             }
         }
         let c = &estimation.cable;
-        self.positive("estimation.cable.process_noise", c.process_noise)?;
-        self.positive("estimation.cable.initial_direction", c.initial_direction)?;
-        self.positive("estimation.cable.initial_rate", c.initial_rate)?;
+        self.within(
+            "estimation.cable.process_noise",
+            c.process_noise,
+            MAX_CABLE_RATE,
+            "1/s² per √Hz: more makes one second without a detection carry the rate's \
+             uncertainty past the fastest cable rate the filter holds",
+        )?;
+        self.within(
+            "estimation.cable.initial_direction",
+            c.initial_direction,
+            std::f64::consts::PI,
+            "rad: beyond π nothing is known of a direction",
+        )?;
+        self.within(
+            "estimation.cable.initial_rate",
+            c.initial_rate,
+            MAX_CABLE_RATE,
+            "1/s, the fastest cable rate the filter holds",
+        )?;
         self.positive("estimation.cable.position_floor", c.position_floor)?;
         self.positive("estimation.cable.range_gate", c.range_gate)?;
         if !(c.gate > 0.0 && c.gate < 1.0) {
@@ -491,13 +525,17 @@ impl Checker<'_> {
                 format!("a gate probability must lie in (0, 1), got {}", p.gate),
             ));
         }
-        self.positive(
+        self.within(
             "estimation.payload.process_acceleration",
             p.process_acceleration,
+            PayloadBounds::SPEED,
+            "m/s² per √Hz, the payload filter's largest speed",
         )?;
-        self.positive(
+        self.within(
             "estimation.payload.process_angular_acceleration",
             p.process_angular_acceleration,
+            PayloadBounds::ANGULAR_SPEED,
+            "rad/s² per √Hz, the payload filter's largest angular speed",
         )?;
         self.at_least("estimation.payload.correlation", p.correlation, 1.0)?;
         self.at_least(

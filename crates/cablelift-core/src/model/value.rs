@@ -6,6 +6,13 @@ use toml::{Table, Value};
 
 use crate::error::{Error, Result};
 
+/// The deepest nesting of tables and arrays a scenario document may have, and the most
+/// segments a key path may have. The deepest key of a built-in scenario has five
+/// (`team.robots[2].camera.distortion[0]`); the limit leaves room for any scenario a person
+/// writes and keeps every recursive walk of a document (merging, setting, converting,
+/// dropping) far from the stack's end.
+pub const MAX_DEPTH: usize = 32;
+
 /// One step of a key path such as `team.robots[2].mass`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Segment {
@@ -34,6 +41,11 @@ impl KeyPath {
         }
         let mut expect_key = true;
         while !rest.is_empty() {
+            if segments.len() >= MAX_DEPTH {
+                return Err(bad(&format!(
+                    "it has more than {MAX_DEPTH} segments, deeper than any scenario document"
+                )));
+            }
             if let Some(after) = rest.strip_prefix('[') {
                 if expect_key {
                     return Err(bad("an index must follow a key"));
@@ -263,6 +275,46 @@ pub fn depth_present(table: &Table, path: &KeyPath) -> usize {
         }
     }
     segments.len()
+}
+
+/// How deeply tables and arrays nest in `value` (a number, string or boolean is depth 0),
+/// counted without recursion.
+#[must_use]
+pub fn depth(value: &Value) -> usize {
+    let mut deepest = 0;
+    let mut stack = vec![(value, 0usize)];
+    while let Some((node, d)) = stack.pop() {
+        let children: Box<dyn Iterator<Item = &Value>> = match node {
+            Value::Table(t) => Box::new(t.values()),
+            Value::Array(a) => Box::new(a.iter()),
+            _ => continue,
+        };
+        deepest = deepest.max(d + 1);
+        stack.extend(children.map(|c| (c, d + 1)));
+    }
+    deepest
+}
+
+/// How deeply tables and arrays nest in `table`, itself included.
+#[must_use]
+pub fn table_depth(table: &Table) -> usize {
+    1 + table.values().map(depth).max().unwrap_or(0)
+}
+
+/// Refuses a nesting `levels` deep (a value's [`depth`] plus the segments of the key path it
+/// is set at) beyond [`MAX_DEPTH`], naming `origin` and `key`.
+pub fn check_depth(levels: usize, origin: &str, key: &str) -> Result<()> {
+    if levels > MAX_DEPTH {
+        return Err(Error::Config {
+            origin: origin.to_owned(),
+            key: key.to_owned(),
+            message: format!(
+                "tables and arrays nest {levels} levels deep; a scenario nests at most \
+                 {MAX_DEPTH}"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// Refuses NaN and infinite numbers anywhere in the document, naming the key.

@@ -13,11 +13,20 @@
 //! With `state = "truth"` the world hands each agent the true state as an [`Oracle`] for its
 //! controllers; with `state = "estimated"` the agents fly on what their sensors and messages
 //! tell them.
+//!
+//! Every flight ends with an [`Outcome`]: completed when every robot has landed, or aborted
+//! with its reason and time when a robot's filter diverges, the plant cannot go on, or the
+//! flight outlasts [`TIME_LIMIT`]. A flight that ends early keeps its log up to that moment.
 
 mod metrics;
+mod outcome;
 
 pub use crate::agent::Phase;
 pub use metrics::{CableMetrics, Metrics, Stats};
+pub use outcome::{AbortReason, Outcome};
+
+/// Simulated seconds after which a flight that has not landed is stopped (`time_limit`).
+pub const TIME_LIMIT: f64 = 600.0;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -72,6 +81,8 @@ pub struct FlightLog {
     pub min_gear_clearance: Vec<f64>,
     /// Largest angle of a cable from vertical, rad.
     pub max_cable_angle: Vec<f64>,
+    /// How the flight ended, once it has.
+    pub outcome: Option<Outcome>,
 }
 
 /// Tracking over the `Fly` phase, in short.
@@ -92,6 +103,8 @@ pub struct FlightSummary {
     pub window: (f64, f64),
     /// The last phase robot 1 reached.
     pub last_phase: Phase,
+    /// How the flight ended (`None` while it goes on).
+    pub outcome: Option<Outcome>,
 }
 
 impl FlightLog {
@@ -137,6 +150,7 @@ impl FlightLog {
                 .rev()
                 .find_map(|p| *p)
                 .unwrap_or(Phase::Rest),
+            outcome: self.outcome.clone(),
         }
     }
 }
@@ -171,6 +185,8 @@ pub struct World {
     step: u64,
     /// In `images` mode, the camera instants not yet handed out.
     exposures: Vec<Exposure>,
+    /// How the flight ended, once it has.
+    outcome: Option<Outcome>,
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -231,6 +247,7 @@ impl World {
             camera_steps,
             step: 0,
             exposures: Vec::with_capacity(n),
+            outcome: None,
             scenario: scenario.clone(),
             plant,
         })
@@ -285,10 +302,21 @@ impl World {
         self.agents[0].phase()
     }
 
-    /// Whether every robot has landed and finished.
+    /// Whether the flight has ended: every robot has landed, or it was aborted.
     #[must_use]
     pub fn done(&self) -> bool {
-        self.agents.iter().all(|a| a.phase() == Phase::Done)
+        self.outcome.is_some()
+    }
+
+    /// How the flight ended (`None` while it goes on).
+    #[must_use]
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    fn end(&mut self, outcome: Outcome, log: &mut FlightLog) {
+        log.outcome = Some(outcome.clone());
+        self.outcome = Some(outcome);
     }
 
     /// In `images` mode: flies on to the next camera instant and returns its exposures, one
@@ -302,7 +330,6 @@ impl World {
             ));
         }
         while self.exposures.is_empty() && !self.done() {
-            self.check_time_limit()?;
             self.tick(log)?;
         }
         Ok(std::mem::take(&mut self.exposures))
@@ -341,17 +368,6 @@ impl World {
         Ok(())
     }
 
-    fn check_time_limit(&self) -> Result<()> {
-        let limit = 600.0; // s: a flight that never lands is stopped and reported
-        if self.plant.state().time > limit {
-            return Err(Error::InvalidInput(format!(
-                "the flight did not finish within {limit} s (robot 1 stuck in {:?})",
-                self.phase()
-            )));
-        }
-        Ok(())
-    }
-
     /// Flies every phase and returns the log (one row per control step). In `images` mode the
     /// caller flies with [`World::next_exposures`] and [`World::deliver`] instead.
     pub fn run(&mut self) -> Result<FlightLog> {
@@ -364,7 +380,6 @@ impl World {
         }
         let mut log = FlightLog::default();
         while !self.done() {
-            self.check_time_limit()?;
             self.tick(&mut log)?;
         }
         Ok(log)
@@ -379,7 +394,6 @@ impl World {
             ));
         }
         while self.plant.state().time < t && !self.done() {
-            self.check_time_limit()?;
             self.tick(log)?;
         }
         Ok(())
@@ -391,14 +405,44 @@ impl World {
         &self.sensors
     }
 
-    /// One loop tick (see the module documentation).
+    /// One loop tick (see the module documentation), and the flight's end when every robot
+    /// has landed, a filter diverged, the plant failed or the time limit passed. Errors that
+    /// are not the flight's (a bad call) are returned.
     fn tick(&mut self, log: &mut FlightLog) -> Result<()> {
+        let t = self.plant.state().time;
+        if t > TIME_LIMIT {
+            let reason = AbortReason::TimeLimit {
+                limit: TIME_LIMIT,
+                phase: self.phase(),
+            };
+            self.end(Outcome::Aborted { reason, time: t }, log);
+            return Ok(());
+        }
+        match self.step_loops(log) {
+            Ok(()) => {
+                if self.agents.iter().all(|a| a.phase() == Phase::Done) {
+                    self.end(Outcome::Completed, log);
+                }
+                Ok(())
+            }
+            Err((error, robot)) => match AbortReason::from_error(&error, robot) {
+                Some(reason) => {
+                    self.end(Outcome::Aborted { reason, time: t }, log);
+                    Ok(())
+                }
+                None => Err(error),
+            },
+        }
+    }
+
+    /// The loops of one tick; an error comes with the robot whose agent raised it.
+    fn step_loops(&mut self, log: &mut FlightLog) -> Result<(), (Error, Option<usize>)> {
         let t = self.plant.state().time;
         let n = self.agents.len();
         if self.step.is_multiple_of(self.imu_steps) {
             for k in 0..n {
                 let reading = self.sensors.imu(self.plant.state(), k);
-                self.agents[k].on_imu(&reading);
+                self.agents[k].on_imu(&reading).map_err(|e| (e, Some(k)))?;
             }
         }
         if self.step.is_multiple_of(self.camera_steps) {
@@ -424,7 +468,7 @@ impl World {
         while i < self.detections.len() {
             if self.detections[i].0 <= t + 1e-9 {
                 let (_, k, d) = self.detections.swap_remove(i);
-                self.agents[k].on_detection(&d);
+                self.agents[k].on_detection(&d).map_err(|e| (e, Some(k)))?;
             } else {
                 i += 1;
             }
@@ -436,14 +480,18 @@ impl World {
             for k in 0..n {
                 let oracle = (self.scenario.state == StateSource::Truth).then(|| self.oracle(k));
                 let local = self.sensors.local_time(k, t);
-                let (speeds, message) = self.agents[k].control(local, oracle.as_ref())?;
+                let (speeds, message) = self.agents[k]
+                    .control(local, oracle.as_ref())
+                    .map_err(|e| (e, Some(k)))?;
                 self.commands[k] = speeds;
                 self.links.send(t, k, message);
             }
             self.record(log);
         }
         let steps = self.tick_steps;
-        self.plant.step(&self.commands, steps as usize)?;
+        self.plant
+            .step(&self.commands, steps as usize)
+            .map_err(|e| (e, None))?;
         self.step += steps;
         Ok(())
     }
@@ -630,7 +678,7 @@ impl AgentReplay {
         let t = self.time;
         let mut reading = self.sensors.imu(&self.state, 0);
         reading.stamp = t;
-        self.agent.on_imu(&reading);
+        self.agent.on_imu(&reading)?;
         for m in &self.messages {
             self.agent.on_message(&Message { stamp: t, ..*m });
         }
@@ -638,7 +686,7 @@ impl AgentReplay {
             self.agent.on_detection(&Detection {
                 stamp: t - 0.032,
                 ..self.detection
-            });
+            })?;
         }
         Ok(self.agent.control(t, None)?.0)
     }
