@@ -4,14 +4,22 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
+import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from cablelift import report
+from cablelift import interrupts, report
 from cablelift._native import CableliftError, Config, __version__, builtin_scenarios, load_config
-from cablelift.experiment import Experiment, check_run_folder, json_safe
+from cablelift.experiment import (
+    Experiment,
+    Result,
+    RunFolderError,
+    atomic_write_text,
+    check_run_folder,
+    estimated_run_bytes,
+    json_safe,
+)
 from cablelift.metrics import AXES
 
 DESCRIPTION = """\
@@ -41,9 +49,12 @@ run folder (--out DIR):
   plots/*.png    the paper's Fig. 5–7, tensions, rotor speeds, estimation error with ±3σ
   recording.rrd  a Rerun recording: `rerun DIR/recording.rrd` to view it
 
-exit status: 0 on success, 1 when runs of a sweep failed (they are listed), 2 on a bad
-scenario, bad arguments or a folder that would be overwritten, 130 when interrupted (Ctrl-C:
-no half-written metrics.json is left).
+exit status: 0 on success; 1 when runs of a sweep did not complete (they are listed with
+their outcome); 2 on a bad scenario, bad arguments, or an output folder that cannot be
+written (refused before flying; a failure while writing after the flight saves the run in a
+temporary folder instead and names it); 3 when the flight did not complete (its outcome
+says why and when; the run folder is still written); 130 on Ctrl-C and 143 on SIGTERM, with
+no half-written file left and no worker process left behind.
 """
 
 
@@ -191,22 +202,43 @@ def _configured(args: argparse.Namespace) -> Config:
     return config.with_overrides(overrides) if overrides else config
 
 
-def _check_out(out: str | None, force: bool) -> None:
-    """Refuses a non-empty output folder before a long run, not after it."""
-    if out is not None:
-        check_run_folder(out, force)
+def _save(result: Result, out: str, force: bool) -> Path:
+    """Writes the run folder; when that fails after the flight (the disk filled up, the
+    folder was removed), writes it to a fresh temporary folder instead and says so, so that
+    the flight's results are not lost. Raises the original error when both fail."""
+    try:
+        return result.save(out, force=force)
+    except RunFolderError as error:
+        print(f"cablelift: error: {error}", file=sys.stderr)
+        fallback = Path(tempfile.mkdtemp(prefix=f"cablelift-{result.config.name}-seed{result.config.seed}-"))
+        try:
+            result.save(fallback, force=True)
+        except CableliftError:
+            print("cablelift: the temporary folder could not be written either; the metrics "
+                  "follow on standard output", file=sys.stderr)
+            print(json.dumps(json_safe(result.metrics), indent=2))
+            raise error from None
+        print(f"cablelift: the run was saved to {fallback} instead", file=sys.stderr)
+        raise
 
 
 def _run(args: argparse.Namespace) -> int:
     config = _configured(args)
-    _check_out(args.out, args.force)
+    if args.out is not None:
+        check_run_folder(args.out, args.force, needs_bytes=estimated_run_bytes(config))
     print(f"{config.name}: {config.robots} robots, {config.get('trajectory.kind')} trajectory, "
           f"state {config.get('state')}, measurement {config.get('measurement')}, seed {config.seed}")
     result = Experiment(config).run()
     s = result.summary
     m = result.metrics
+    outcome = result.outcome
+    if outcome.completed:
+        print("outcome: completed")
+    else:
+        print(f"outcome: {outcome.status.upper()}: {outcome.message}")
+        print("(the figures below cover only what was flown before the flight ended)")
     start, end = m["window"]["start_s"], m["window"]["end_s"]
-    print(f"trajectory window {start:.2f}–{end:.2f} s, flight ended in phase '{s['last_phase']}'")
+    print(f"trajectory window {start:.2f}–{end:.2f} s, robot 1's last phase '{s['last_phase']}'")
     print("tracking RMSE:  " + "  ".join(
         f"{axis} {m['tracking'][axis]['rmse']:.4f} {'m' if axis in 'xyz' else 'rad'}" for axis in AXES))
     print(f"cables taut throughout the window: {'yes' if s['all_taut'] else 'no'}; "
@@ -227,30 +259,39 @@ def _run(args: argparse.Namespace) -> int:
     t = m["timing"]
     print(f"simulated {t['simulated_s']:.1f} s in {t['wall_s']:.2f} s ({t['realtime_factor']:.1f}× real time)")
     if args.out is not None:
-        folder = result.save(args.out, force=args.force)
+        folder = _save(result, args.out, args.force)
         print(f"run folder: {folder} (metrics.json, log.npz, report.md, plots/, recording.rrd)")
-    return 0
+    return 0 if outcome.completed else 3
 
 
 def _sweep(args: argparse.Namespace) -> int:
     from cablelift import sweep
 
     config = _configured(args)
-    _check_out(args.out, args.force)
+    if args.seeds < 1:
+        raise RunFolderError(f"--seeds must be at least 1, got {args.seeds}")
+    out = Path(args.out) if args.out is not None else None
+    if out is not None:
+        check_run_folder(out, args.force, needs_bytes=sweep.estimated_sweep_bytes(args.seeds))
     print(f"{config.name}: {args.seeds} seeds, {config.robots} robots, state {config.get('state')}, "
           f"measurement {config.get('measurement')}, executor {args.executor}")
     result = sweep.run(config, args.seeds, workers=args.workers, executor=args.executor,
-                       address=args.address)
+                       address=args.address, out=out, force=args.force)
     text = result.table()
     print(text)
-    if args.out is not None:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
-        tmp = out / ".sweep.json.part"
-        tmp.write_text(json.dumps(json_safe(result.to_dict()), indent=1) + "\n", encoding="utf-8")
-        os.replace(tmp, out / "sweep.json")
-        print(f"sweep folder: {out} (sweep.json, summary.txt)")
+    if out is not None:
+        try:
+            result.write(out)
+        except OSError as error:
+            fallback = Path(tempfile.mkdtemp(prefix=f"cablelift-sweep-{config.name}-"))
+            print(f"cablelift: error: cannot write {out}: {error.strerror or error}", file=sys.stderr)
+            try:
+                result.write(fallback)
+                print(f"cablelift: the sweep's results were saved to {fallback} instead", file=sys.stderr)
+            except OSError:
+                print(json.dumps(json_safe(result.to_dict()), indent=1))
+            return 2
+        print(f"sweep folder: {out} (sweep.json, summary.txt, runs/seed-N.json)")
     return 0 if not result.failures else 1
 
 
@@ -274,15 +315,40 @@ def _show(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
-    try:
-        status: int = args.handler(args)
-    except CableliftError as error:
-        print(f"cablelift: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("cablelift: interrupted; nothing more was written", file=sys.stderr)
-        return 130
+    with interrupts.handled():
+        try:
+            try:
+                status: int = args.handler(args)
+            finally:
+                # Output that went to a closed pipe (`cablelift run … | head`) is not an error.
+                _quiet_flush()
+        except CableliftError as error:
+            if interrupts.received() is None:
+                print(f"cablelift: error: {error}", file=sys.stderr)
+                return 2
+            status = 0  # an interrupt that became another error: reported below
+        except KeyboardInterrupt:
+            print("cablelift: interrupted; nothing more was written", file=sys.stderr)
+            return interrupts.exit_status(interrupts.received())
+        except BrokenPipeError:
+            _quiet_flush()
+            return 0
+        if interrupts.received() is not None:
+            # Someone caught the interrupt on its way out; it still ends the run.
+            print("cablelift: interrupted", file=sys.stderr)
+            return interrupts.exit_status(interrupts.received())
     return status
+
+
+def _quiet_flush() -> None:
+    """Flushes stdout, and sends what is left to nowhere when its reader has gone."""
+    import os
+
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
 
 
 if __name__ == "__main__":

@@ -61,7 +61,13 @@ def attach_point_from_pixel(
     With ``range`` (m, the camera-to-tag distance read from the tag's apparent size), the real
     robots' check comes first: the detection is also ``None`` when that range puts the tag
     ``range_gate`` (m) or more off the cable's length from the robot."""
-    u, v = (float(x) for x in np.asarray(pixel, dtype=np.float64).reshape(2))
+    try:
+        uv = np.asarray(pixel, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise _native.InputError(f"pixel must be two numbers (u, v), got {pixel!r}") from error
+    if uv.shape != (2,):
+        raise _native.InputError(f"pixel must be two numbers (u, v), shape (2,), got shape {uv.shape}")
+    u, v = float(uv[0]), float(uv[1])
     return _native.attach_point_from_pixel(
         (u, v), camera, cable_length, range=range, range_gate=range_gate
     )

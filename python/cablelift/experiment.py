@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import errno
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -26,19 +28,21 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from cablelift import interrupts
 from cablelift import metrics as _metrics
 from cablelift._native import Config, InputError
-from cablelift.world import drive
+from cablelift.world import Outcome, drive
 
-__all__ = ["Experiment", "Frame", "Result", "RunFolderError", "check_run_folder", "json_safe", "load_log",
-           "nominal_duration"]
+__all__ = ["Experiment", "Frame", "Result", "RunFolderError", "atomic_write_text", "check_run_folder",
+           "estimated_run_bytes", "json_safe", "load_log", "nominal_duration"]
 
 #: Robot 1's camera frames kept for the recording in ``images`` mode, per simulated second.
 RECORDED_FRAMES_PER_S = 5.0
 
 
 class RunFolderError(InputError):
-    """The run folder cannot be written (it exists and is not empty, or is not a folder)."""
+    """The run folder cannot be written: it exists and is not empty, it is not a folder, it
+    cannot be created or written, or the disk has no room for it."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,38 +69,51 @@ class Result:
     summary: dict[str, Any]
     frames: tuple[Frame, ...] = ()
 
+    @property
+    def outcome(self) -> Outcome:
+        """How the flight ended (``metrics["outcome"]``)."""
+        return Outcome.from_dict(self.metrics["outcome"])
+
     def save(self, directory: str | os.PathLike[str], *, force: bool = False,
              recording: bool = True, plots: bool = True) -> Path:
         """Writes the run folder: ``metrics.json``, ``log.npz``, ``report.md``, ``plots/*.png``
         and ``recording.rrd``. A folder that exists and is not empty is refused unless
         ``force``. Every file is written beside its final name and renamed into place, and
         ``metrics.json`` last: an interrupted save leaves no half-written file and no
-        ``metrics.json`` that does not match the rest."""
+        ``metrics.json`` that does not match the rest. A folder that cannot be written (see
+        :func:`check_run_folder`), or a write that fails on the way (the disk fills up), is a
+        :class:`RunFolderError` naming the file and why; nothing half-written is left."""
         from cablelift import report, viz
 
         out = Path(directory)
-        check_run_folder(out, force)
-        # The old metrics first: from here on the folder holds no finished run.
-        (out / "metrics.json").unlink(missing_ok=True)
-        out.mkdir(parents=True, exist_ok=True)
-        # Typed loosely: numpy's stubs read the keyword arrays as its `allow_pickle` flag.
-        arrays: dict[str, Any] = {name: np.asarray(v) for name, v in self.log.items()}
-        with _atomic(out / "log.npz") as tmp, tmp.open("wb") as f:
-            np.savez_compressed(f, **arrays)
-        if plots:
-            plot_dir = out / "plots"
-            plot_dir.mkdir(exist_ok=True)
-            for name, figure in viz.figures(self):
-                with _atomic(plot_dir / f"{name}.png") as tmp:
-                    figure.savefig(tmp, format="png", dpi=120)
-                viz.close(figure)
-        if recording:
-            with _atomic(out / "recording.rrd") as tmp:
-                viz.record(self, tmp)
-        with _atomic(out / "report.md") as tmp:
-            tmp.write_text(report.markdown(self), encoding="utf-8")
-        with _atomic(out / "metrics.json") as tmp:
-            tmp.write_text(json.dumps(json_safe(self.metrics), indent=2) + "\n", encoding="utf-8")
+        check_run_folder(out, force, needs_bytes=estimated_run_bytes(self.config))
+        try:
+            # The old metrics first: from here on the folder holds no finished run.
+            (out / "metrics.json").unlink(missing_ok=True)
+            out.mkdir(parents=True, exist_ok=True)
+            # Typed loosely: numpy's stubs read the keyword arrays as its `allow_pickle` flag.
+            arrays: dict[str, Any] = {name: np.asarray(v) for name, v in self.log.items()}
+            with _atomic(out / "log.npz") as tmp, tmp.open("wb") as f:
+                np.savez_compressed(f, **arrays)
+            if plots:
+                plot_dir = out / "plots"
+                plot_dir.mkdir(exist_ok=True)
+                for name, figure in viz.figures(self):
+                    interrupts.check()
+                    with _atomic(plot_dir / f"{name}.png") as tmp:
+                        figure.savefig(tmp, format="png", dpi=120)
+                    viz.close(figure)
+            interrupts.check()
+            if recording:
+                with _atomic(out / "recording.rrd") as tmp:
+                    viz.record(self, tmp)
+            interrupts.check()
+            with _atomic(out / "report.md") as tmp:
+                tmp.write_text(report.markdown(self), encoding="utf-8")
+            interrupts.check()
+            atomic_write_text(out / "metrics.json", json.dumps(json_safe(self.metrics), indent=2) + "\n")
+        except OSError as error:
+            raise RunFolderError(f"cannot write the run folder {out}: {_os_reason(error)}") from error
         return out
 
 
@@ -141,20 +158,96 @@ class Experiment:
         m["robots"] = int(self.config.robots)
         m["measurement"] = str(self.config.get("measurement"))
         m["state"] = str(self.config.get("state"))
+        m["outcome"] = dict(summary["outcome"])
         return Result(self.config, m, log, summary, tuple(frames))
 
 
-def check_run_folder(directory: str | os.PathLike[str], force: bool = False) -> None:
-    """Refuses ``directory`` for a run folder when it is not a folder, or holds files and
-    ``force`` is not given (:class:`RunFolderError`). A missing folder is fine."""
+def _os_reason(error: OSError) -> str:
+    """An OS error in words, with the file it names."""
+    what = error.strerror or str(error)
+    return f"{error.filename}: {what}" if error.filename else what
+
+
+def check_run_folder(directory: str | os.PathLike[str], force: bool = False, *,
+                     needs_bytes: int = 0) -> None:
+    """Refuses ``directory`` for a run folder, before anything is flown, with a
+    :class:`RunFolderError` saying why: it is not a folder (a file, a symbolic link to
+    nothing, a loop of links, a path through a file); it holds files and ``force`` is not
+    given; it cannot be created or written (read-only, immutable, no permission), found by
+    writing a probe file into it; or its disk has less than ``needs_bytes`` free. A missing
+    folder is fine when it can be created (it is not left behind by the check)."""
     out = Path(directory)
-    if out.exists() and not out.is_dir():
-        raise RunFolderError(f"{out} exists and is not a folder")
-    if out.is_dir() and any(out.iterdir()) and not force:
-        raise RunFolderError(
-            f"{out} exists and is not empty; choose another folder or pass force=True "
-            "(--force on the command line) to overwrite it"
-        )
+    try:
+        st = os.stat(out)
+    except FileNotFoundError:
+        if os.path.islink(out):
+            raise RunFolderError(
+                f"{out} is a symbolic link to {os.readlink(out)}, which does not exist") from None
+        st = None
+    except OSError as error:
+        if error.errno == errno.ELOOP:
+            raise RunFolderError(f"{out} is a loop of symbolic links") from error
+        if error.errno == errno.ENOTDIR:
+            raise RunFolderError(f"{out} goes through a file, not a folder: {_first_file(out)}") from error
+        raise RunFolderError(f"cannot use {out} as a run folder: {_os_reason(error)}") from error
+    if st is not None:
+        if not out.is_dir():
+            raise RunFolderError(f"{out} exists and is not a folder")
+        if any(out.iterdir()) and not force:
+            raise RunFolderError(
+                f"{out} exists and is not empty; choose another folder or pass force=True "
+                "(--force on the command line) to overwrite it"
+            )
+    _probe(out, needs_bytes)
+
+
+def _first_file(path: Path) -> Path:
+    """The first component of ``path`` that exists and is not a folder."""
+    for part in reversed([path, *path.parents]):
+        if part.exists() and not part.is_dir():
+            return part
+    return path
+
+
+def _probe(out: Path, needs_bytes: int) -> None:
+    """Creates ``out`` if missing, writes and removes a probe file in it, checks the free
+    space, and removes what it created."""
+    created: list[Path] = []
+    for part in reversed([out, *out.parents]):
+        if not os.path.lexists(part):
+            created.append(part)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=".cablelift-probe-", dir=out)
+        try:
+            os.write(fd, b"\0" * 4096)
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+            os.unlink(name)
+        free = shutil.disk_usage(out).free
+        if free < needs_bytes:
+            raise RunFolderError(
+                f"{out} has {free / 1e6:.1f} MB free; the files need about {needs_bytes / 1e6:.1f} MB")
+    except OSError as error:
+        if error.errno == errno.ENOTDIR:
+            raise RunFolderError(f"{out} goes through a file, not a folder: {_first_file(out)}") from error
+        raise RunFolderError(f"cannot write into {out}: {_os_reason(error)}") from error
+    finally:
+        for part in reversed(created):
+            with contextlib.suppress(OSError):
+                part.rmdir()
+
+
+def estimated_run_bytes(config: Config) -> int:
+    """An upper estimate of a run folder's size, bytes: the log uncompressed (one row per
+    control step over :func:`nominal_duration`: 50 numbers for the payload, its reference and
+    estimate, 22 for each robot, and the phase), the recording (a tenth of the rows, every
+    point), the plots and a margin of a half."""
+    rows = nominal_duration(config) * float(config.get("rates.control"))
+    per_row = 8 * (50 + 22 * int(config.robots)) + 48
+    images = 2.0e6 if config.get("measurement") == "images" else 0.0
+    return int(1.5 * (rows * per_row * 1.1 + 3.0e6 + images))
 
 
 def nominal_duration(config: Config) -> float:
@@ -196,6 +289,16 @@ def _progress_bar(show: bool, total: float, name: str) -> Iterator[Callable[[flo
         yield update
     finally:
         bar.close()
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> None:
+    """Writes ``text`` (UTF-8) to ``path`` beside it first and renames it into place: an
+    interrupted or failed write (a full disk) leaves the old file or none, never a part."""
+    with _atomic(Path(path)) as tmp:
+        with tmp.open("w", encoding="utf-8") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
 
 
 @contextlib.contextmanager

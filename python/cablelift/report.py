@@ -110,8 +110,14 @@ def markdown(result: Result) -> str:
     trajectory = str(c.get("trajectory.kind"))
     timing = m["timing"]
     window = m["window"]
+    outcome = result.outcome
+    verdict = ("**Outcome: completed.**" if outcome.completed else
+               f"**Outcome: {outcome.status.upper()}** — {outcome.message}. The figures below "
+               "cover only what was flown before the flight ended.")
     lines = [
         f"# {c.name}: {c.description}",
+        "",
+        verdict,
         "",
         f"{c.robots} robots, {trajectory} trajectory, state `{c.get('state')}`, measurement "
         f"`{c.get('measurement')}`, seed {c.seed}. Errors over the trajectory window "

@@ -38,12 +38,17 @@ class SimState:
         return cls(**data)
 
     def _to_native(self) -> dict[str, Any]:
-        return {
-            f.name: np.ascontiguousarray(getattr(self, f.name), dtype=np.float64)
-            if f.name not in ("time", "cable_taut")
-            else getattr(self, f.name)
-            for f in dataclasses.fields(self)
-        }
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("time", "cable_taut"):
+                out[f.name] = value
+                continue
+            try:
+                out[f.name] = np.ascontiguousarray(value, dtype=np.float64)
+            except (TypeError, ValueError) as error:
+                raise _native.InputError(f"`{f.name}` must be an array of numbers, got {value!r}") from error
+        return out
 
     def replace(self, **changes: Any) -> SimState:
         """A copy with some fields replaced (the other arrays are shared, not copied)."""
@@ -64,7 +69,8 @@ class Simulator:
 
     ``step`` runs whole batches of physics steps in Rust with the GIL released; ``state`` is a
     :class:`SimState` of numpy arrays. One simulator is not for two threads at once: reading
-    ``state`` from another thread while ``step`` runs raises ``RuntimeError``. The plant starts as the scenario says: payload at rest on
+    ``state`` from another thread while ``step`` runs raises ``InputError``. A long ``step``
+    looks at Python's signals every 0.2 simulated seconds, so Ctrl-C stops it. The plant starts as the scenario says: payload at rest on
     the ground at the origin, robots at rest above their attach points with slack cables.
     """
 
@@ -100,7 +106,7 @@ class Simulator:
         """A taut hover: payload level at rest ``height`` m above the origin, cables vertical,
         each robot's rotors carrying its weight and an equal share of the payload's. Its
         ``rotor_speed`` rows are the commands that hold it."""
-        return SimState._from_native(self._native.hover_state(float(height)))
+        return SimState._from_native(self._native.hover_state(height))
 
     @property
     def time(self) -> float:

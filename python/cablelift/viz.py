@@ -171,12 +171,18 @@ def record(result: Result, path: str | Path) -> None:
     ``time`` timeline at :data:`RECORDING_RATE`, entities ``world/payload`` (its attach
     polygon, moved by its pose), ``world/robots``, ``world/cables``, ``world/estimate``
     (robot 1's payload estimate), the static ``world/reference`` and ``world/path``, scalar
-    series ``tension/robot_k``, and ``camera/robot_1`` in ``images`` mode."""
+    series ``tension/robot_k``, and ``camera/robot_1`` in ``images`` mode. Its data are those
+    of the log alone: the same flight gives the same recording."""
     import rerun as rr
 
     log = result.log
     config = result.config
     rec = rr.RecordingStream("cablelift", recording_id=f"{config.name}-seed{config.seed}")
+    # Only the flight's own clock: Rerun's automatic `log_time` (the wall clock of this save)
+    # would make two recordings of one flight differ. What is logged then depends on the log
+    # alone (`rerun rrd compare` finds two saves equal); the file's bytes still differ by the
+    # ids Rerun gives its chunks and rows, which are unique by design.
+    rec.set_log_time_enabled(False)
     rec.save(str(path))
     rho = np.asarray(config.attach_points)
     n = len(rho)

@@ -14,8 +14,37 @@ AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 
 @dataclasses.dataclass(frozen=True)
+class Outcome:
+    """How a flight ended. ``status`` is ``"completed"`` (every robot flew its mission and
+    landed), ``"aborted"`` or, while it goes on, ``"flying"``. An aborted flight has its
+    ``reason`` — ``"diverged"`` (a robot's filter stopped being finite or left its domain),
+    ``"numerical_failure"`` (the simulated world could not go on) or ``"time_limit"`` — the
+    plant's ``time`` (s), the ``robot`` it concerns (from 1) if one, and a ``message``."""
+
+    status: str
+    reason: str | None = None
+    time: float | None = None
+    robot: int | None = None
+    message: str = ""
+
+    @property
+    def completed(self) -> bool:
+        return self.status == "completed"
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Outcome:
+        """From ``summary()["outcome"]`` or ``metrics.json``'s ``outcome``."""
+        return cls(status=str(data["status"]), reason=data.get("reason"), time=data.get("time"),
+                   robot=data.get("robot"), message=str(data.get("message", data["status"])))
+
+    def __str__(self) -> str:
+        return self.message or self.status
+
+
+@dataclasses.dataclass(frozen=True)
 class FlightSummary:
-    """Tracking over the trajectory window, and the flight's safety margins.
+    """Tracking over the trajectory window, the flight's safety margins, and how it ended
+    (``outcome``: see :class:`Outcome`; a flight that did not complete says why and when).
 
     ``rmse`` maps ``x y z`` (m) and ``roll pitch yaw`` (rad) to the root-mean-square error of
     the payload against its reference over the window; ``saturated_fraction`` is the share of
@@ -44,6 +73,7 @@ class FlightSummary:
     simulated_s: float
     wall_s: float
     metrics: dict[str, Any]
+    outcome: Outcome
 
     @property
     def realtime_factor(self) -> float:
@@ -215,7 +245,7 @@ def fly(config: Config) -> FlightSummary:
     read the simulator's true state. With ``measurement = "images"`` every camera image is
     rendered and its tag found by :class:`cablelift.vision.detector.RoundelDetector`, in
     Python at the camera instants; with ``"pixels"`` (the default) the whole flight runs in
-    Rust."""
+    Rust. A flight that does not complete is not an error: ``outcome`` says why it ended."""
     _, data = drive(config)
     return FlightSummary(
         rmse=dict(zip(AXES, data["rmse"], strict=True)),
@@ -229,4 +259,5 @@ def fly(config: Config) -> FlightSummary:
         simulated_s=data["simulated_s"],
         wall_s=data["wall_s"],
         metrics=data["metrics"],
+        outcome=Outcome.from_dict(data["outcome"]),
     )

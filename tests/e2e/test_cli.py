@@ -58,7 +58,7 @@ def test_the_installed_command_runs() -> None:
 def test_run_flies_the_circle_and_prints_its_errors(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["run", "circle", "--state", "truth"]) == 0
     out = capsys.readouterr().out
-    assert "tracking RMSE:" in out and "flight ended in phase 'done'" in out
+    assert "tracking RMSE:" in out and "outcome: completed" in out and "last phase 'done'" in out
     rmse = out.split("tracking RMSE:")[1].split()
     # "x 0.0078 m y ...": every position error is below 2 cm.
     values = {rmse[i]: float(rmse[i + 1]) for i in range(0, 18, 3)}
@@ -68,7 +68,7 @@ def test_run_flies_the_circle_and_prints_its_errors(capsys: pytest.CaptureFixtur
 def test_run_on_estimates_prints_the_papers_tables(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["run", "circle", "--state", "estimated"]) == 0
     out = capsys.readouterr().out
-    assert "state estimated" in out and "flight ended in phase 'done'" in out
+    assert "state estimated" in out and "outcome: completed" in out and "last phase 'done'" in out
     # Table IV's rows, "| x (m) | **0.0039** | 0.0198 |": every entry beats the paper's, and
     # the bold marks the run's.
     table = out.split("Table IV")[1].split("Table V")[0]

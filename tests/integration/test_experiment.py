@@ -222,7 +222,7 @@ def test_a_failed_run_is_counted_not_hidden(monkeypatch: pytest.MonkeyPatch) -> 
     assert [r["seed"] for r in result.failures] == [1]
     assert "left the arena" in result.failures[0]["error"]
     assert result.summary["tracking.x.rmse"]["n"] == 2
-    assert "1 failed" in result.table()
+    assert "1 did not" in result.table()
 
 
 def test_ray_is_optional_and_named_when_missing() -> None:

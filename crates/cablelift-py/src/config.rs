@@ -61,7 +61,7 @@ impl Config {
 
     /// A scenario from TOML text; `origin` names it in error messages.
     #[staticmethod]
-    #[pyo3(signature = (text, origin = Arg("<string>")))]
+    #[pyo3(signature = (text, origin = Arg("<string>")), text_signature = "(text, origin='<string>')")]
     fn from_toml(py: Python<'_>, text: Arg<&str>, origin: Arg<&str>) -> PyResult<Self> {
         let (text, origin) = (text.0, origin.0);
         guard(py, || {
@@ -74,7 +74,7 @@ impl Config {
 
     /// A scenario from a dict shaped like the TOML file (it may say `extends`).
     #[staticmethod]
-    #[pyo3(signature = (data, origin = Arg("<dict>")))]
+    #[pyo3(signature = (data, origin = Arg("<dict>")), text_signature = "(data, origin='<dict>')")]
     fn from_dict(
         py: Python<'_>,
         data: Arg<Bound<'_, PyDict>>,

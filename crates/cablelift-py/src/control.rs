@@ -4,7 +4,7 @@ use nalgebra::{Matrix3, Rotation3, Vector3};
 use numpy::{AllowTypeChange, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
-use crate::convert::{rows3, Arg};
+use crate::convert::{rows3, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 fn vector(
@@ -28,10 +28,10 @@ fn vector(
 #[pyo3(signature = (rho, R_L, F, M))]
 pub fn distribute_wrench<'py>(
     py: Python<'py>,
-    rho: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    R_L: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    F: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    M: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    rho: Floats<'py>,
+    R_L: Floats<'py>,
+    F: Floats<'py>,
+    M: Floats<'py>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     guard(py, || {
         let view = rho.as_array();

@@ -2,9 +2,9 @@
 
 use cablelift_core::model::value::MAX_DEPTH;
 use nalgebra::{Matrix3, SMatrix, Vector3};
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use pyo3::types::{PyBool, PyComplex, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use toml::{Table, Value};
 
 use crate::errors::{config_error, input_error};
@@ -178,6 +178,42 @@ where
                 ),
             )
         })
+    }
+}
+
+/// An array argument of real numbers: anything numpy makes a float64 array of. Complex numbers
+/// are refused rather than cut to their real part (numpy's cast would only warn), and a value
+/// numpy cannot convert is an `InputError`.
+pub struct Floats<'py>(pub PyArrayLikeDyn<'py, f64, AllowTypeChange>);
+
+impl<'py> std::ops::Deref for Floats<'py> {
+    type Target = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
+
+    fn deref(&self) -> &Self::Target {
+        &self.0
+    }
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for Floats<'py> {
+    type Error = PyErr;
+
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let py = obj.py();
+        let complex = obj.is_instance_of::<PyComplex>()
+            || obj
+                .getattr("dtype")
+                .and_then(|d| d.getattr("kind"))
+                .and_then(|k| k.extract::<String>())
+                .is_ok_and(|k| k == "c");
+        if complex {
+            return Err(input_error(
+                py,
+                "expected real numbers, got complex ones (take their real part or magnitude \
+                 first)"
+                    .into(),
+            ));
+        }
+        Arg::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>::extract(obj).map(|a| Floats(a.0))
     }
 }
 

@@ -6,7 +6,7 @@ use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::{rows3, Arg};
+use crate::convert::{rows3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 fn rows_of(
@@ -45,11 +45,11 @@ type TautResult<'py> = (
 pub fn taut_accelerations<'py>(
     py: Python<'py>,
     config: Arg<Bound<'py, Config>>,
-    R_L: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    Omega_L: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    xi: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    omega: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    thrusts: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    R_L: Floats<'py>,
+    Omega_L: Floats<'py>,
+    xi: Floats<'py>,
+    omega: Floats<'py>,
+    thrusts: Floats<'py>,
 ) -> PyResult<TautResult<'py>> {
     guard(py, || {
         let scenario = &config.get().scenario;

@@ -8,7 +8,7 @@ use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::{matrix3, Arg};
+use crate::convert::{matrix3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 fn rows(
@@ -33,11 +33,11 @@ type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// (18)–(20) (`method="svd"`) or the Procrustes fit (`"kabsch"`): `(x_L (3,), R_L (3, 3))`.
 #[pyfunction]
-#[pyo3(signature = (points, rho, method = Arg("svd")))]
+#[pyo3(signature = (points, rho, method = Arg("svd")), text_signature = "(points, rho, method='svd')")]
 pub fn payload_pose<'py>(
     py: Python<'py>,
-    points: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
-    rho: Arg<PyArrayLikeDyn<'py, f64, AllowTypeChange>>,
+    points: Floats<'py>,
+    rho: Floats<'py>,
     method: Arg<&str>,
 ) -> PyResult<Pose<'py>> {
     guard(py, || {
@@ -74,6 +74,9 @@ pub struct Camera {
 impl Camera {
     #[new]
     #[allow(non_snake_case, clippy::too_many_arguments)]
+    #[pyo3(
+        text_signature = "(fx, fy, cx, cy, *, lens='pinhole', distortion=None, R_body_camera=None, p_body_camera=None)"
+    )]
     #[pyo3(signature = (fx, fy, cx, cy, *, lens = Arg("pinhole"), distortion = None, R_body_camera = None, p_body_camera = None))]
     fn new(
         py: Python<'_>,
@@ -83,8 +86,8 @@ impl Camera {
         cy: Arg<f64>,
         lens: Arg<&str>,
         distortion: Option<Arg<(f64, f64, f64, f64)>>,
-        R_body_camera: Option<Arg<PyArrayLikeDyn<'_, f64, AllowTypeChange>>>,
-        p_body_camera: Option<Arg<PyArrayLikeDyn<'_, f64, AllowTypeChange>>>,
+        R_body_camera: Option<Floats<'_>>,
+        p_body_camera: Option<Floats<'_>>,
     ) -> PyResult<Self> {
         let (fx, fy, cx, cy) = (fx.0, fy.0, cx.0, cy.0);
         let distortion = distortion.map(|d| d.0);
@@ -278,7 +281,10 @@ pub fn camera_of(config: &Config, k: usize) -> Option<Camera> {
 
 /// (25)–(26): the attach point in the body frame (3,), or None for an invalid detection.
 #[pyfunction]
-#[pyo3(signature = (pixel, camera, cable_length, *, range = None, range_gate = Arg(0.2)))]
+#[pyo3(
+    signature = (pixel, camera, cable_length, *, range = None, range_gate = Arg(0.2)),
+    text_signature = "(pixel, camera, cable_length, *, range=None, range_gate=0.2)"
+)]
 pub fn attach_point_from_pixel<'py>(
     py: Python<'py>,
     pixel: Arg<(f64, f64)>,

@@ -14,12 +14,10 @@ use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
 
 use crate::config::Config;
-use crate::convert::{matrix_array, vector3, Arg};
+use crate::convert::{matrix_array, vector3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
 
 type ArrayArg<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
-/// An array argument: anything numpy makes a float64 array of (else an `InputError`).
-type Floats<'py> = Arg<ArrayArg<'py>>;
 
 /// The outcome of an update as Python sees it: its name and the normalised innovation squared
 /// (`None` when none was computed).
@@ -210,6 +208,9 @@ impl CableEkf {
     /// the cable hanging straight down, at rest.
     #[new]
     #[allow(clippy::too_many_arguments)]
+    #[pyo3(
+        text_signature = "(mass, cable_length, *, imu_dt=0.004, process_noise=..., initial_direction=..., initial_rate=..., gate=..., history=...)"
+    )]
     #[pyo3(signature = (mass, cable_length, *, imu_dt = Arg(0.004), process_noise = Arg(CableFilter::default().process_noise), initial_direction = Arg(CableFilter::default().initial_direction), initial_rate = Arg(CableFilter::default().initial_rate), gate = Arg(CableFilter::default().gate), history = Arg(CableFilter::default().history)))]
     fn new(
         py: Python<'_>,

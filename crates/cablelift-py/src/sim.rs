@@ -3,22 +3,41 @@
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use numpy::{
-    AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
-};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use std::sync::{Mutex, MutexGuard, TryLockError};
+
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::config::Config;
-use crate::convert::Arg;
+use crate::convert::{Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
 
-/// The plant of one scenario (native part of `cablelift.Simulator`).
-#[pyclass(module = "cablelift._native", name = "Simulator")]
-pub struct Simulator {
+/// The plant and its commands (rows of four, reused between calls).
+struct Stepping {
     plant: AnalyticPlant,
-    /// Commands as rows of four, reused between calls.
     commands: Vec<[f64; 4]>,
+}
+
+/// The plant of one scenario (native part of `cablelift.Simulator`). One thread steps it at a
+/// time: a call while another thread steps it is an `InputError`.
+#[pyclass(module = "cablelift._native", name = "Simulator", frozen)]
+pub struct Simulator {
+    inner: Mutex<Stepping>,
+}
+
+impl Simulator {
+    fn lock(&self, py: Python<'_>) -> PyResult<MutexGuard<'_, Stepping>> {
+        match self.inner.try_lock() {
+            Ok(guard) => Ok(guard),
+            Err(TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
+            Err(TryLockError::WouldBlock) => Err(input_error(
+                py,
+                "this Simulator is being stepped by another thread: give each thread its own"
+                    .into(),
+            )),
+        }
+    }
 }
 
 fn flat<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyResult<Bound<'py, PyAny>> {
@@ -207,7 +226,7 @@ fn state_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<
 #[pymethods]
 impl Simulator {
     #[new]
-    #[pyo3(signature = (config, backend = Arg("analytic")))]
+    #[pyo3(signature = (config, backend = Arg("analytic")), text_signature = "(config, backend='analytic')")]
     fn new(py: Python<'_>, config: Arg<Bound<'_, Config>>, backend: Arg<&str>) -> PyResult<Self> {
         let backend = backend.0;
         guard(py, || {
@@ -220,24 +239,28 @@ impl Simulator {
             let scenario = &config.get().scenario;
             let plant = AnalyticPlant::new(scenario).py_err(py)?;
             Ok(Self {
-                commands: vec![[0.0; 4]; scenario.team.len()],
-                plant,
+                inner: Mutex::new(Stepping {
+                    commands: vec![[0.0; 4]; scenario.team.len()],
+                    plant,
+                }),
             })
         })
     }
 
     /// Runs `steps` physics steps with rotor speed commands `rotor_speed_cmd` (rad/s, shape
     /// (n, 4)), inside Rust with the GIL released.
-    #[pyo3(signature = (rotor_speed_cmd, steps = Arg(1)))]
+    #[pyo3(signature = (rotor_speed_cmd, steps = Arg(1)), text_signature = "($self, rotor_speed_cmd, steps=1)")]
     fn step(
-        &mut self,
+        &self,
         py: Python<'_>,
-        rotor_speed_cmd: Arg<PyArrayLikeDyn<'_, f64, AllowTypeChange>>,
+        rotor_speed_cmd: Floats<'_>,
         steps: Arg<usize>,
     ) -> PyResult<()> {
         let steps = steps.0;
         guard(py, || {
-            let n = self.commands.len();
+            let mut inner = self.lock(py)?;
+            let Stepping { plant, commands } = &mut *inner;
+            let n = commands.len();
             let array = rotor_speed_cmd.as_array();
             if array.shape() != [n, 4] {
                 return Err(input_error(
@@ -248,20 +271,20 @@ impl Simulator {
                     ),
                 ));
             }
-            for (k, row) in self.commands.iter_mut().enumerate() {
+            for (k, row) in commands.iter_mut().enumerate() {
                 for (i, w) in row.iter_mut().enumerate() {
                     *w = array[[k, i]];
                 }
             }
             // A stretch of steps at a time, looking at Python's signals between them, so
             // that Ctrl-C stops a long call.
-            let chunk = (crate::world::SIGNAL_CHECK_S / self.plant.scenario().physics_step())
+            let chunk = (crate::world::SIGNAL_CHECK_S / plant.scenario().physics_step())
                 .ceil()
                 .max(1.0) as usize;
             let mut left = steps;
             while left > 0 {
                 let now = left.min(chunk);
-                let (plant, commands) = (&mut self.plant, &self.commands);
+                let commands = &*commands;
                 py.detach(|| plant.step(commands, now)).py_err(py)?;
                 left -= now;
                 if left > 0 {
@@ -275,28 +298,30 @@ impl Simulator {
     /// The state as a dict of numpy arrays.
     fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(py, || {
+            let inner = self.lock(py)?;
             state_dict(
                 py,
-                self.plant.state(),
-                self.plant.cable_tensions(),
-                self.plant.cable_taut(),
+                inner.plant.state(),
+                inner.plant.cable_tensions(),
+                inner.plant.cable_taut(),
             )
         })
     }
 
     /// Replaces the state from a dict shaped like `state()` (tension and taut are ignored).
-    fn set_state(&mut self, py: Python<'_>, state: Arg<Bound<'_, PyDict>>) -> PyResult<()> {
+    fn set_state(&self, py: Python<'_>, state: Arg<Bound<'_, PyDict>>) -> PyResult<()> {
         guard(py, || {
-            let n = self.commands.len();
+            let mut inner = self.lock(py)?;
+            let n = inner.commands.len();
             let state = state_from_dict(py, &state, n)?;
-            self.plant.set_state(&state).py_err(py)
+            inner.plant.set_state(&state).py_err(py)
         })
     }
 
     /// The scenario's initial state, as a dict.
     fn initial_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(py, || {
-            let state = AnalyticPlant::initial_state(self.plant.scenario());
+            let state = AnalyticPlant::initial_state(self.lock(py)?.plant.scenario());
             let n = state.robots.len();
             state_dict(py, &state, &vec![0.0; n], &vec![false; n])
         })
@@ -312,7 +337,8 @@ impl Simulator {
                     format!("height must be finite, got {height}"),
                 ));
             }
-            let scenario = self.plant.scenario();
+            let inner = self.lock(py)?;
+            let scenario = inner.plant.scenario();
             let state = AnalyticPlant::hover_state(scenario, height);
             let n = state.robots.len();
             // The equilibrium's tensions: each cable holds an equal share of the payload.
@@ -323,13 +349,13 @@ impl Simulator {
 
     /// Largest cable stretch seen since the state was set, m.
     #[getter]
-    fn max_cable_stretch(&self) -> f64 {
-        self.plant.max_cable_stretch()
+    fn max_cable_stretch(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(self.lock(py)?.plant.max_cable_stretch())
     }
 
     /// Simulated time, s.
     #[getter]
-    fn time(&self) -> f64 {
-        self.plant.state().time
+    fn time(&self, py: Python<'_>) -> PyResult<f64> {
+        Ok(self.lock(py)?.plant.state().time)
     }
 }

@@ -473,7 +473,7 @@ const MAX_TIMED_STEPS: usize = 10_000_000;
 /// tenth step, estimation and control): seconds per step for each of `repeats` runs of `steps`
 /// steps, GIL released. The same step as `cargo bench --bench estimation`'s `agent_step`.
 #[pyfunction]
-#[pyo3(signature = (config, steps = Arg(2500), repeats = Arg(5)))]
+#[pyo3(signature = (config, steps = Arg(2500), repeats = Arg(5)), text_signature = "(config, steps=2500, repeats=5)")]
 pub fn time_agent_step(
     py: Python<'_>,
     config: Arg<Bound<'_, Config>>,

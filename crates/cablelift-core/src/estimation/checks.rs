@@ -15,7 +15,7 @@ pub(crate) fn time(name: &str, t: f64) -> Result<f64> {
         Ok(t)
     } else {
         Err(Error::InvalidInput(format!(
-            "{name} must be a finite time within ±{MAX_TIME:e} s, got {t}"
+            "{name} must be finite and within ±{MAX_TIME:e} s (a flight's clock), got {t:?}"
         )))
     }
 }
@@ -25,7 +25,7 @@ pub(crate) fn positive(name: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(Error::InvalidInput(format!(
-            "{name} must be positive and finite, got {value}"
+            "{name} must be positive and finite, got {value:?}"
         )))
     }
 }
@@ -36,7 +36,7 @@ pub(crate) fn sigma(name: &str, value: f64, max: f64, unit: &str) -> Result<f64>
         Ok(value)
     } else {
         Err(Error::InvalidInput(format!(
-            "{name} must lie in [0, {max:e}] {unit}, got {value}"
+            "{name} must be non-negative and at most {max:?} {unit}, got {value:?}"
         )))
     }
 }
@@ -46,7 +46,7 @@ pub(crate) fn probability(name: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(Error::InvalidInput(format!(
-            "{name} is a probability inside the gate and must lie in (0, 1), got {value}"
+            "{name} is a probability inside the gate and must lie in (0, 1), got {value:?}"
         )))
     }
 }

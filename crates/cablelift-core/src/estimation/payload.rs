@@ -123,8 +123,13 @@ impl PayloadEskf {
             ("velocity", PayloadBounds::SPEED, "m/s"),
             ("angular velocity", PayloadBounds::ANGULAR_SPEED, "rad/s"),
         ];
-        for (sigma, (what, max, unit)) in sigmas.iter().zip(limits) {
-            checks::sigma(&format!("the 1σ of the {what}"), *sigma, max, unit)?;
+        for (i, (sigma, (what, max, unit))) in sigmas.iter().zip(limits).enumerate() {
+            checks::sigma(
+                &format!("sigmas[{i}] (the 1σ of the {what})"),
+                *sigma,
+                max,
+                unit,
+            )?;
         }
         checks::sigma(
             "process_acceleration",
@@ -211,7 +216,7 @@ impl PayloadEskf {
             .iter()
             .find(|(_, value, max, _)| value > max)
             .map(|(what, value, max, unit)| {
-                format!("its {what} reached {value:.3e} {unit} (at most {max:e})")
+                format!("its {what} reached {value:.4e} {unit} (at most {max:?})")
             })
         };
         reason.map_or(Ok(()), |r| {

@@ -172,7 +172,7 @@ impl Checker<'_> {
         if value > 0.0 {
             Ok(value)
         } else {
-            Err(self.model(key, format!("must be positive, got {value}")))
+            Err(self.model(key, format!("must be positive, got {value:?}")))
         }
     }
 
@@ -180,7 +180,7 @@ impl Checker<'_> {
     fn within(&self, key: &str, value: f64, max: f64, why: &str) -> Result<f64> {
         self.positive(key, value)?;
         if value > max {
-            return Err(self.model(key, format!("must be at most {max:e} {why}, got {value}")));
+            return Err(self.model(key, format!("must be at most {max:e} {why}, got {value:?}")));
         }
         Ok(value)
     }
@@ -189,7 +189,7 @@ impl Checker<'_> {
         if value >= min {
             Ok(value)
         } else {
-            Err(self.model(key, format!("must be at least {min}, got {value}")))
+            Err(self.model(key, format!("must be at least {min}, got {value:?}")))
         }
     }
 
@@ -198,7 +198,7 @@ impl Checker<'_> {
             if v < min {
                 return Err(self.model(
                     &format!("{key}[{i}]"),
-                    format!("must be at least {min}, got {v}"),
+                    format!("must be at least {min}, got {v:?}"),
                 ));
             }
         }

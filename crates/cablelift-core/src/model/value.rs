@@ -30,8 +30,13 @@ impl KeyPath {
     /// Parses a key path; bare keys are `[A-Za-z0-9_-]+`, indices are `[N]` or `[*]`.
     pub fn parse(text: &str) -> Result<Self> {
         let bad = |why: &str| {
+            // A key path of thousands of segments is named by its start.
+            let shown = match text.char_indices().nth(80) {
+                Some((cut, _)) => format!("{}…", &text[..cut]),
+                None => text.to_owned(),
+            };
             Error::InvalidInput(format!(
-                "key path `{text}` is malformed: {why} (write it like `team.robots[2].mass`)"
+                "key path `{shown}` is malformed: {why} (write it like `team.robots[2].mass`)"
             ))
         };
         let mut segments = Vec::new();
