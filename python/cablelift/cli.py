@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from cablelift import interrupts, report
-from cablelift._native import CableliftError, Config, __version__, builtin_scenarios, load_config
+from cablelift._native import CableliftError, Config, InputError, __version__, builtin_scenarios, load_config
 from cablelift.experiment import (
     Experiment,
     Result,
@@ -268,8 +268,8 @@ def _sweep(args: argparse.Namespace) -> int:
     from cablelift import sweep
 
     config = _configured(args)
-    if args.seeds < 1:
-        raise RunFolderError(f"--seeds must be at least 1, got {args.seeds}")
+    if not 1 <= args.seeds <= sweep.MAX_SEEDS:
+        raise InputError(f"--seeds must lie in 1 … {sweep.MAX_SEEDS}, got {args.seeds}")
     out = Path(args.out) if args.out is not None else None
     if out is not None:
         check_run_folder(out, args.force, needs_bytes=sweep.estimated_sweep_bytes(args.seeds))

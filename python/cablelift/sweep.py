@@ -36,7 +36,11 @@ import numpy as np
 from cablelift._native import Config, InputError
 from cablelift.metrics import AXES, VELOCITY_AXES
 
-__all__ = ["SweepResult", "entries", "estimated_sweep_bytes", "run"]
+__all__ = ["MAX_SEEDS", "SweepResult", "entries", "estimated_sweep_bytes", "run"]
+
+#: The most seeds one sweep flies (about three days of flights at four a second); a count
+#: beyond it is a typing error more often than a plan, and its list alone would fill memory.
+MAX_SEEDS = 1_000_000
 
 #: A run's JSON in a sweep folder is a few kilobytes; the estimate of a sweep folder's size
 #: counts each run twice (its own file and its entry in sweep.json) at this size.
@@ -195,12 +199,16 @@ def run(
     result is written to ``out/runs/seed-N.json`` as it finishes; :meth:`SweepResult.write`
     adds the summary."""
     if isinstance(seeds, int):
+        if seeds > MAX_SEEDS:
+            raise InputError(f"a sweep flies at most {MAX_SEEDS} seeds, got {seeds}")
         seed_list = list(range(seeds))
     else:
         try:
             seed_list = [int(s) for s in seeds]
         except (TypeError, ValueError, OverflowError) as error:
             raise InputError(f"seeds must be a count or integers, got {seeds!r}") from error
+        if len(seed_list) > MAX_SEEDS:
+            raise InputError(f"a sweep flies at most {MAX_SEEDS} seeds, got {len(seed_list)}")
     if not seed_list:
         raise InputError("a sweep needs at least one seed")
     if any(s < 0 or s >= 2**64 for s in seed_list):

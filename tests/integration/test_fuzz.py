@@ -241,11 +241,16 @@ def _dict_case(rng: random.Random, nrng: np.random.Generator, cablelift: Any) ->
         node: Any = data
         path = rng.choice(keys).replace("]", "").replace("[", ".").split(".")
         for part in path[:-1]:
-            node = node[int(part)] if isinstance(node, list) else node.get(part, {})
+            if isinstance(node, list):
+                node = node[int(part) % len(node)] if node and part.isdigit() else None
+            elif isinstance(node, dict):
+                node = node.get(part)
+            else:
+                break  # an earlier mutation put a scalar here
         last = path[-1]
         value = _py_value(rng, nrng)
         if isinstance(node, list):
-            if node:
+            if node and last.isdigit():
                 node[int(last) % len(node)] = value
         elif isinstance(node, dict):
             if rng.random() < 0.2:
@@ -432,6 +437,8 @@ def run_case(index: int, seed: int = SEED) -> str | None:
         category, description, call = make_case(index, seed)
     except cablelift.CableliftError:
         return None  # building the case's fixtures was refused: nothing to test
+    except Exception as error:
+        return f"case {index}: the generator itself failed: {type(error).__name__}: {error}"
     try:
         call()
     except cablelift.CableliftError:

@@ -100,7 +100,9 @@ def test_deep_and_cyclic_values_are_config_errors_not_crashes() -> None:
 
 HANGS = [
     ("circle", ["rates.imu=10"]),
+    ("circle", ["rates.imu=5"]),
     ("circle", ["rates.imu=2"]),
+    ("circle", ["rates.imu=0.5"]),
     ("circle", ["team.airframe.rotor.time_constant=1"]),
     ("circle", ["noise.vio_position=1000"]),
     ("circle", ["noise.vio_drift_scale=1e9"]),
@@ -148,7 +150,7 @@ def test_filters_refuse_what_would_make_them_non_finite() -> None:
     eye = np.eye(3)
     with pytest.raises(cablelift.InputError, match="sigma_rate"):
         ekf.reset(0.0, [0, 0, -1], [0, 0, 0], 0.1, 1e308)
-    with pytest.raises(cablelift.InputError, match="time"):
+    with pytest.raises(cablelift.InputError, match="within ±1e9 s"):
         ekf.predict(1e308, [0, 0, 5], [0, 0, 9.8], eye, [0, 0, 0])
     # A thrust whose square overflows: the step is refused and undone, nothing is left NaN.
     with pytest.raises(cablelift.SimulationError, match="diverged"):
@@ -277,6 +279,46 @@ def test_a_read_only_folder_is_refused_before_flying(tmp_path: Path) -> None:
         assert done.returncode == 2 and "Permission denied" in done.stderr
     finally:
         out.chmod(0o700)
+
+
+@pytest.fixture
+def immutable_folder(tmp_path: Path) -> Any:
+    folder = tmp_path / "immutable"
+    folder.mkdir()
+    if subprocess.run(["chattr", "+i", str(folder)], capture_output=True).returncode != 0:
+        pytest.skip("chattr +i is not available here")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["chattr", "-i", str(folder)], capture_output=True)
+
+
+def test_an_immutable_folder_is_refused_before_flying(immutable_folder: Path) -> None:
+    for command in (["run", "circle"], ["sweep", "circle", "--seeds", "2"]):
+        done, _ = _cli(*command, "--out", str(immutable_folder))
+        assert done.returncode == 2 and "Operation not permitted" in done.stderr, done.stderr
+        assert "outcome" not in done.stdout and "runs completed" not in done.stdout
+
+
+@pytest.fixture
+def small_disk(tmp_path: Path) -> Any:
+    mount = tmp_path / "small"
+    mount.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs", str(mount)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], capture_output=True)
+
+
+def test_a_real_disk_without_room_is_refused_before_flying(small_disk: Path) -> None:
+    for command in (["run", "circle"], ["sweep", "circle", "--seeds", "50"]):
+        done, _ = _cli(*command, "--out", str(small_disk / "out"))
+        assert done.returncode == 2 and "MB free" in done.stderr, done.stderr
+        assert "outcome" not in done.stdout and "runs completed" not in done.stdout
+    assert list(small_disk.iterdir()) == []
 
 
 def test_a_disk_without_room_is_refused_before_flying(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -250,12 +250,7 @@ impl Simulator {
     /// Runs `steps` physics steps with rotor speed commands `rotor_speed_cmd` (rad/s, shape
     /// (n, 4)), inside Rust with the GIL released.
     #[pyo3(signature = (rotor_speed_cmd, steps = Arg(1)), text_signature = "($self, rotor_speed_cmd, steps=1)")]
-    fn step(
-        &self,
-        py: Python<'_>,
-        rotor_speed_cmd: Floats<'_>,
-        steps: Arg<usize>,
-    ) -> PyResult<()> {
+    fn step(&self, py: Python<'_>, rotor_speed_cmd: Floats<'_>, steps: Arg<usize>) -> PyResult<()> {
         let steps = steps.0;
         guard(py, || {
             let mut inner = self.lock(py)?;
