@@ -222,8 +222,14 @@ def _save(result: Result, out: str, force: bool) -> Path:
         raise
 
 
+def _warn(config: Config) -> None:
+    for warning in config.warnings:
+        print(f"cablelift: warning: {warning}", file=sys.stderr)
+
+
 def _run(args: argparse.Namespace) -> int:
     config = _configured(args)
+    _warn(config)
     if args.out is not None:
         check_run_folder(args.out, args.force, needs_bytes=estimated_run_bytes(config))
     print(f"{config.name}: {config.robots} robots, {config.get('trajectory.kind')} trajectory, "
@@ -238,20 +244,25 @@ def _run(args: argparse.Namespace) -> int:
         print(f"outcome: {outcome.status.upper()}: {outcome.message}")
         print("(the figures below cover only what was flown before the flight ended)")
     start, end = m["window"]["start_s"], m["window"]["end_s"]
-    print(f"trajectory window {start:.2f}–{end:.2f} s, robot 1's last phase '{s['last_phase']}'")
+    if m["samples"]:
+        print(f"trajectory window {start:.2f}–{end:.2f} s ({100 * outcome.trajectory_flown:.0f} % of it "
+              f"flown), robot 1's last phase '{s['last_phase']}'")
+    else:
+        print(f"the trajectory was never reached (robot 1's last phase '{s['last_phase']}'): no error "
+              "statistic exists, — below")
     print("tracking RMSE:  " + "  ".join(
-        f"{axis} {m['tracking'][axis]['rmse']:.4f} {'m' if axis in 'xyz' else 'rad'}" for axis in AXES))
+        f"{axis} {report.number(m['tracking'][axis]['rmse'])} {'m' if axis in 'xyz' else 'rad'}" for axis in AXES))
     print(f"cables taut throughout the window: {'yes' if s['all_taut'] else 'no'}; "
-          f"largest cable angle {s['max_cable_angle']:.3f} rad")
-    print(f"rotors at their limit: {100 * s['saturated_fraction']:.2f} % of the window")
+          f"largest cable angle {report.number(s['max_cable_angle'], '.3f')} rad")
+    print(f"rotors at their limit: {report.number(100 * s['saturated_fraction'], '.2f')} % of the window")
     print(f"closest robots: {s['min_robot_distance']:.3f} m; "
           f"lowest landing gear: {s['min_gear_clearance']:.3f} m above the ground")
     if config.get("state") == "estimated":
         print()
         print(report.tables(m, str(config.get("trajectory.kind"))))
         print()
-        print(f"payload filter NEES {m['payload_nees']:.2f} (12 dof); cable filters "
-              + ", ".join(f"{c['nees']:.2f}" for c in m["cable"]) + " (4 dof)")
+        print(f"payload filter NEES {report.number(m['payload_nees'], '.2f')} (12 dof); cable filters "
+              + ", ".join(report.number(c["nees"], ".2f") for c in m["cable"]) + " (4 dof)")
     if "detection" in m:
         d = m["detection"]
         print(f"tag detection: {d['detected']}/{d['frames']} frames, centre error RMS "
@@ -268,6 +279,7 @@ def _sweep(args: argparse.Namespace) -> int:
     from cablelift import sweep
 
     config = _configured(args)
+    _warn(config)
     if not 1 <= args.seeds <= sweep.MAX_SEEDS:
         raise InputError(f"--seeds must lie in 1 … {sweep.MAX_SEEDS}, got {args.seeds}")
     out = Path(args.out) if args.out is not None else None

@@ -21,6 +21,7 @@ import shutil
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -130,6 +131,8 @@ class Experiment:
         """Flies the whole flight. ``progress``: a progress bar on stderr (``None``: only when
         stderr is a terminal)."""
         show = sys.stderr.isatty() if progress is None else bool(progress)
+        for warning in self.config.warnings:
+            warnings.warn(warning, UserWarning, stacklevel=2)
         frames: list[Frame] = []
         last_kept = [-math.inf]
 

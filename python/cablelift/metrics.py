@@ -34,10 +34,12 @@ VELOCITY_AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
 
 
 def stats(errors: npt.ArrayLike) -> dict[str, float]:
-    """``{mean, rmse, std, max}`` of the absolute values of ``errors`` (zeros when empty)."""
+    """``{mean, rmse, std, max}`` of the absolute values of ``errors``; every one NaN when there
+    are none (a statistic over an empty window does not exist; ``metrics.json`` writes
+    ``null``)."""
     e = np.abs(np.asarray(errors, dtype=np.float64).ravel())
     if e.size == 0:
-        return {"mean": 0.0, "rmse": 0.0, "std": 0.0, "max": 0.0}
+        return {"mean": math.nan, "rmse": math.nan, "std": math.nan, "max": math.nan}
     mean = float(e.mean())
     ms = float(np.mean(e * e))
     return {
@@ -72,6 +74,11 @@ def _wrap(angle: F64) -> F64:
 def _cable_angles(xi: F64) -> tuple[F64, F64]:
     """(33)'s angles φ_x, φ_y of cable directions (…, 3)."""
     return np.arctan(-xi[..., 1] / xi[..., 2]), -np.arctan(-xi[..., 0] / xi[..., 2])
+
+
+def _mean(values: F64) -> float:
+    """The mean, NaN for no value."""
+    return float(values.mean()) if values.size else math.nan
 
 
 def compute(log: Mapping[str, Any]) -> dict[str, Any]:
@@ -115,22 +122,23 @@ def compute(log: Mapping[str, Any]) -> dict[str, Any]:
             "robot": k + 1,
             "angle": stats(angle_err[:, k]),
             "rate": stats(rate_err[:, k]),
-            "nees": float(cable_nees[:, k].mean()) if len(cable_nees) else 0.0,
+            "nees": _mean(cable_nees[:, k]),
         }
         for k in range(robots)
     ]
+    # Over the rows with an estimate; NaN when one of them is (a covariance that was not
+    # positive definite), as the Rust core's statistic.
     payload_nees = rows("est_payload_nees")[has]
-    payload_nees = payload_nees[np.isfinite(payload_nees)]
     window = t[fly]
     return {
         "tracking": {a: stats(tracking_err[:, i]) for i, a in enumerate(AXES)},
         "pose_estimation": {a: stats(pose_err[:, i]) for i, a in enumerate(AXES)},
         "velocity_estimation": {a: stats(velocity_err[:, i]) for i, a in enumerate(VELOCITY_AXES)},
         "cable": cable,
-        "payload_nees": float(payload_nees.sum() / max(int(has.sum()), 1)),
+        "payload_nees": _mean(payload_nees),
         "window": {
-            "start_s": float(window[0]) if window.size else 0.0,
-            "end_s": float(window[-1]) if window.size else 0.0,
+            "start_s": float(window[0]) if window.size else math.nan,
+            "end_s": float(window[-1]) if window.size else math.nan,
         },
         "samples": int(fly.sum()),
     }

@@ -7,6 +7,7 @@ this run's column alone.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 from cablelift import paper
@@ -15,14 +16,23 @@ from cablelift.metrics import AXES, VELOCITY_AXES
 if TYPE_CHECKING:
     from cablelift.experiment import Result
 
-__all__ = ["markdown", "tables"]
+__all__ = ["markdown", "number", "tables"]
 
 _UNITS = {"x": "m", "y": "m", "z": "m", "roll": "rad", "pitch": "rad", "yaw": "rad",
           "vx": "m/s", "vy": "m/s", "vz": "m/s", "wx": "rad/s", "wy": "rad/s", "wz": "rad/s"}
 
 
+def number(value: float, spec: str = ".4f") -> str:
+    """``value`` formatted, or ``—`` when it does not exist (NaN: a statistic over an empty
+    window)."""
+    return format(value, spec) if math.isfinite(value) else "—"
+
+
 def _pair(mine: float, theirs: float | None) -> tuple[str, str]:
-    """This run's and the paper's value as cells, the smaller in bold."""
+    """This run's and the paper's value as cells, the smaller in bold; a statistic that does not
+    exist (—) is never better."""
+    if not math.isfinite(mine):
+        return "—", "–" if theirs is None else f"{theirs:.4f}"
     a = f"{mine:.4f}"
     if theirs is None:
         return a, "–"
@@ -114,15 +124,18 @@ def markdown(result: Result) -> str:
     verdict = ("**Outcome: completed.**" if outcome.completed else
                f"**Outcome: {outcome.status.upper()}** — {outcome.message}. The figures below "
                "cover only what was flown before the flight ended.")
+    if m["samples"]:
+        over = (f"Errors over the trajectory window {window['start_s']:.2f}–{window['end_s']:.2f} s "
+                f"({m['samples']} control steps); estimates are robot 1's.")
+    else:
+        over = "The trajectory was never reached: no error statistic exists (— below)."
     lines = [
         f"# {c.name}: {c.description}",
         "",
         verdict,
         "",
         f"{c.robots} robots, {trajectory} trajectory, state `{c.get('state')}`, measurement "
-        f"`{c.get('measurement')}`, seed {c.seed}. Errors over the trajectory window "
-        f"{window['start_s']:.2f}–{window['end_s']:.2f} s ({m['samples']} control steps); "
-        "estimates are robot 1's.",
+        f"`{c.get('measurement')}`, seed {c.seed}. {over}",
         "",
         "## Tables II–V",
         "",
@@ -130,8 +143,8 @@ def markdown(result: Result) -> str:
         "",
         "## Consistency",
         "",
-        f"Payload ESKF NEES {m['payload_nees']:.2f} (12 dof); cable EKFs "
-        + ", ".join(f"{x['nees']:.2f}" for x in m["cable"]) + " (4 dof).",
+        f"Payload ESKF NEES {number(m['payload_nees'], '.2f')} (12 dof); cable EKFs "
+        + ", ".join(number(x["nees"], ".2f") for x in m["cable"]) + " (4 dof).",
     ]
     if "detection" in m:
         d = m["detection"]
@@ -143,10 +156,12 @@ def markdown(result: Result) -> str:
         "",
         "## Flight",
         "",
-        f"Ended in phase `{s['last_phase']}`; cables taut throughout the window: "
-        f"{'yes' if s['all_taut'] else 'no'}; largest cable angle {s['max_cable_angle']:.3f} rad; "
-        f"rotors at their limit {100 * s['saturated_fraction']:.2f} % of the window; closest robots "
-        f"{s['min_robot_distance']:.3f} m; lowest landing gear {s['min_gear_clearance']:.3f} m.",
+        f"Robot 1 ended in phase `{s['last_phase']}`; {100 * outcome.trajectory_flown:.0f} % of "
+        f"the trajectory flown; cables taut throughout the window: "
+        f"{'yes' if s['all_taut'] else 'no'}; largest cable angle {number(s['max_cable_angle'], '.3f')} "
+        f"rad; rotors at their limit {number(100 * s['saturated_fraction'], '.2f')} % of the window; "
+        f"closest robots {s['min_robot_distance']:.3f} m; lowest landing gear "
+        f"{s['min_gear_clearance']:.3f} m.",
         "",
         "## Parameters",
         "",

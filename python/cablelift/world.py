@@ -19,13 +19,19 @@ class Outcome:
     landed), ``"aborted"`` or, while it goes on, ``"flying"``. An aborted flight has its
     ``reason`` — ``"diverged"`` (a robot's filter stopped being finite or left its domain),
     ``"numerical_failure"`` (the simulated world could not go on) or ``"time_limit"`` — the
-    plant's ``time`` (s), the ``robot`` it concerns (from 1) if one, and a ``message``."""
+    plant's ``time`` (s), the ``robot`` it concerns (from 1) if one, and a ``message``; the
+    other reasons are ``"lost_tag"``, ``"infeasible_thrust"``, ``"robots_too_close"``,
+    ``"robot_hit_ground"``, ``"payload_hit_ground"``, ``"payload_not_landed"``,
+    ``"payload_tilted"`` and ``"trajectory_not_flown"``. ``trajectory_flown`` is the share of
+    the planned trajectory flown."""
 
     status: str
     reason: str | None = None
     time: float | None = None
     robot: int | None = None
     message: str = ""
+    #: Share of the planned trajectory flown, 0 … 1.
+    trajectory_flown: float = 0.0
 
     @property
     def completed(self) -> bool:
@@ -35,7 +41,8 @@ class Outcome:
     def from_dict(cls, data: dict[str, Any]) -> Outcome:
         """From ``summary()["outcome"]`` or ``metrics.json``'s ``outcome``."""
         return cls(status=str(data["status"]), reason=data.get("reason"), time=data.get("time"),
-                   robot=data.get("robot"), message=str(data.get("message", data["status"])))
+                   robot=data.get("robot"), message=str(data.get("message", data["status"])),
+                   trajectory_flown=float(data.get("trajectory_flown", 0.0)))
 
     def __str__(self) -> str:
         return self.message or self.status

@@ -113,7 +113,7 @@ HANGS = [
 
 
 @pytest.mark.parametrize(("scenario", "sets"), HANGS, ids=[" ".join(s) for _, s in HANGS])
-def test_a_flight_whose_filter_diverges_ends_with_a_named_outcome_in_seconds(scenario: str,
+def test_a_flight_whose_filter_fails_ends_with_a_named_outcome_in_seconds(scenario: str,
                                                                               sets: list[str]) -> None:
     args = ["run", scenario]
     for s in sets:
@@ -122,17 +122,21 @@ def test_a_flight_whose_filter_diverges_ends_with_a_named_outcome_in_seconds(sce
     assert wall < 10.0
     assert done.returncode == 3, (done.stdout[-1000:], done.stderr[-1000:])
     outcome = next(line for line in done.stdout.splitlines() if line.startswith("outcome:"))
-    assert "ABORTED" in outcome and "diverged" in outcome and "robot" in outcome
+    # Which failure comes first depends on the case (a filter diverging, a robot falling to the
+    # ground or two robots closing in on filters that lag); each is named with its time.
+    assert "ABORTED: aborted at" in outcome
 
 
 def test_the_diverged_outcome_names_robot_filter_and_time() -> None:
-    config = cablelift.load_config("circle").with_overrides({"rates.imu": 10})
+    # An initial cable-rate uncertainty at the filter's bound: the first process steps carry
+    # it past the bound, and the flight ends there.
+    config = cablelift.load_config("circle").with_overrides({"estimation.cable.initial_rate": 1000.0})
     result = Experiment(config).run(progress=False)
     outcome = result.outcome
     assert not outcome.completed and outcome.status == "aborted"
     assert outcome.reason == "diverged" and outcome.robot in (1, 2, 3)
     assert "cable EKF" in outcome.message
-    assert outcome.time is not None and 0.0 < outcome.time <= float(result.log["t"][-1]) + 0.01
+    assert outcome.time is not None and 0.0 <= outcome.time < 0.1
     assert result.metrics["outcome"]["reason"] == "diverged"
     summary = cablelift.fly(config)
     assert summary.outcome == outcome

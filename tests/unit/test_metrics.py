@@ -55,7 +55,8 @@ def _synthetic() -> dict[str, Any]:
 def test_stats_of_a_known_sample() -> None:
     s = stats([-3.0, 4.0])
     assert s == pytest.approx({"mean": 3.5, "rmse": math.sqrt(12.5), "std": 0.5, "max": 4.0})
-    assert stats([]) == {"mean": 0.0, "rmse": 0.0, "std": 0.0, "max": 0.0}
+    # A statistic over no sample does not exist: NaN (null in metrics.json), never a zero.
+    assert all(math.isnan(v) for v in stats([]).values()) and set(stats([])) == {"mean", "rmse", "std", "max"}
 
 
 def test_a_synthetic_log_gives_the_hand_computed_tables() -> None:

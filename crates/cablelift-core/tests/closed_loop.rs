@@ -7,7 +7,7 @@ use cablelift_core::control::robot::CableState;
 use cablelift_core::estimation::{chi_square_quantile, PayloadState};
 use cablelift_core::model::{load_scenario, Scenario, ScenarioDocument};
 use cablelift_core::sim::Plant;
-use cablelift_core::world::{Metrics, Phase, World};
+use cablelift_core::world::{AbortReason, Metrics, Outcome, Phase, World};
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 fn scenario(name: &str, overrides: &[(&str, &str)]) -> Scenario {
@@ -199,14 +199,22 @@ fn the_team_flies_through_lost_messages() {
 }
 
 #[test]
-fn robots_that_lose_their_tags_land_instead_of_flying_on() {
-    // Cameras that see nothing: the cable filters are never corrected, and after the tag
-    // timeout every robot lands instead of starting the trajectory.
+fn robots_that_lose_their_tags_land_and_the_flight_is_aborted() {
+    // Cameras that see nothing: the cable filters are never corrected, and at the tag
+    // timeout (1 s after the lift, which needs them) a robot begins to land instead of
+    // starting the trajectory; the flight ends there, aborted for the lost tag.
     let s = scenario("circle", &[("team.airframe.camera.max_view_angle", "1e-6")]);
-    let log = World::new(&s).unwrap().run().unwrap();
+    let mut world = World::new(&s).unwrap();
+    let log = world.run().unwrap();
     assert!(log.phase.iter().all(|p| *p != Some(Phase::Fly)));
-    assert_eq!(log.summary().last_phase, Phase::Done);
-    assert!(log.phase.contains(&Some(Phase::Land)));
+    match log.outcome {
+        Some(Outcome::Aborted {
+            reason: AbortReason::LostTag { .. },
+            time,
+        }) => assert!(time > s.phases.rest && time < 30.0, "{time}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(world.trajectory_flown(), 0.0);
 }
 
 #[test]

@@ -162,6 +162,13 @@ impl Config {
         self.document.origin()
     }
 
+    /// What validation accepted but a user should know, one sentence each (a plan that asks a
+    /// robot for more than `safety.warn_thrust_fraction` of its thrust).
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.scenario.warnings.clone()
+    }
+
     /// Number of robots n.
     #[getter]
     fn robots(&self) -> usize {

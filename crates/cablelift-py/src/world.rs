@@ -21,13 +21,15 @@ pub const SIGNAL_CHECK_S: f64 = 0.2;
 
 /// How a flight ended, as a dict: `status` (`"completed"`, `"aborted"`, or `"flying"` while it
 /// goes on), and for an aborted flight its `reason` (`"diverged"`, `"numerical_failure"`,
-/// `"time_limit"`), `time` (s), `robot` (from 1, or None), `message` (a sentence) and
-/// `detail`.
+/// `"time_limit"`, …), `time` (s), `robot` (from 1, or None), `message` (a sentence) and
+/// `detail`; always `trajectory_flown`, the share of the planned trajectory flown.
 pub fn outcome_dict<'py>(
     py: Python<'py>,
     outcome: Option<&Outcome>,
+    flown: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
+    d.set_item("trajectory_flown", flown)?;
     match outcome {
         None => {
             d.set_item("status", "flying")?;
@@ -47,11 +49,16 @@ pub fn outcome_dict<'py>(
     Ok(d)
 }
 
-/// The summary of a flown log, `wall` s after it started.
-fn summary<'py>(py: Python<'py>, log: &FlightLog, wall: f64) -> PyResult<Bound<'py, PyDict>> {
+/// The summary of a flown log, `wall` s after it started, `flown` the share of its trajectory.
+fn summary<'py>(
+    py: Python<'py>,
+    log: &FlightLog,
+    wall: f64,
+    flown: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let s = log.summary();
     let d = PyDict::new(py);
-    d.set_item("outcome", outcome_dict(py, s.outcome.as_ref())?)?;
+    d.set_item("outcome", outcome_dict(py, s.outcome.as_ref(), flown)?)?;
     d.set_item("rmse", s.rmse.to_vec())?;
     d.set_item("saturated_fraction", s.saturated_fraction)?;
     d.set_item("all_taut", s.all_taut)?;
@@ -185,7 +192,10 @@ impl Flight {
     /// How the flight ended, as `summary()["outcome"]` gives it.
     #[getter]
     fn outcome<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        guard(py, || outcome_dict(py, self.lock(py)?.world.outcome()))
+        guard(py, || {
+            let flying = self.lock(py)?;
+            outcome_dict(py, flying.world.outcome(), flying.world.trajectory_flown())
+        })
     }
 
     /// The plant's time, s.
@@ -230,7 +240,13 @@ impl Flight {
     /// The flight's summary, as `fly` returns it (the flight need not be over).
     fn summary<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         guard(py, || {
-            summary(py, &self.lock(py)?.log, self.start.elapsed().as_secs_f64())
+            let flying = self.lock(py)?;
+            summary(
+                py,
+                &flying.log,
+                self.start.elapsed().as_secs_f64(),
+                flying.world.trajectory_flown(),
+            )
         })
     }
 }

@@ -95,6 +95,12 @@ impl Reference for Flight {
     }
 }
 
+/// How long the payload flies `trajectory` (the `Fly` phase), s.
+#[must_use]
+pub fn trajectory_duration(trajectory: &Trajectory) -> f64 {
+    Flight::new(trajectory).duration()
+}
+
 /// Time the payload is held on the ground after the landing segment before the flight ends, s.
 pub const SETTLE: f64 = 1.0;
 
@@ -164,6 +170,17 @@ pub enum Task {
     },
 }
 
+/// One instant of the payload's planned references (see [`Mission::planned`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannedReference {
+    pub phase: Phase,
+    /// Time since the lift began, s.
+    pub time: f64,
+    pub reference: FlatOutput,
+    /// Attitude, body rate and its derivative (the desired frame).
+    pub attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
+}
+
 /// The phase machine of one robot.
 #[derive(Debug, Clone)]
 pub struct Mission {
@@ -197,6 +214,44 @@ impl Mission {
             start: Vector3::zeros(),
             attitude: Rotation3::identity(),
         }
+    }
+
+    /// The payload's references of a flight flown as planned, from the start of the lift to
+    /// the end of the landing, every `dt` s: what the mission asks of the payload when no
+    /// robot has to land early, up to `horizon` s. Empty for a non-positive `dt`.
+    #[must_use]
+    pub fn planned(
+        phases: &Phases,
+        trajectory: &Trajectory,
+        dt: f64,
+        horizon: f64,
+    ) -> Vec<PlannedReference> {
+        let mut mission = Self::new(phases, trajectory);
+        let mut out = Vec::new();
+        if !(dt > 0.0 && horizon >= 0.0) {
+            return out;
+        }
+        mission.enter(Phase::Lift, 0.0);
+        let steps = (horizon / dt).floor().min(f64::from(u32::MAX)) as u32;
+        for i in 0..=steps {
+            let t = f64::from(i) * dt;
+            mission.advance(t, Some(0.0), false);
+            if let Task::Payload {
+                reference,
+                attitude,
+            } = mission.task(t)
+            {
+                out.push(PlannedReference {
+                    phase: mission.phase(),
+                    time: t,
+                    reference,
+                    attitude,
+                });
+            } else {
+                break; // done, or (without a landing) holding after the flight
+            }
+        }
+        out
     }
 
     /// The payload's attitude reference at the last call of [`Mission::task`].

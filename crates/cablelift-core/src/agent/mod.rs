@@ -24,7 +24,7 @@
 mod mission;
 
 pub(crate) use mission::climb_profile;
-pub use mission::{Mission, Phase, Task};
+pub use mission::{trajectory_duration, Mission, Phase, PlannedReference, Task};
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 
@@ -204,6 +204,10 @@ pub struct Agent {
     drift_cov: Vec<Matrix3<f64>>,
     last_time: f64,
     control_dt: f64,
+    /// When the robot started to land early for want of detections (its clock, s).
+    lost_tag_at: Option<f64>,
+    /// The thrust ‖u‖ the controllers asked for at the last control step, N.
+    thrust_demand: f64,
 }
 
 /// The navigation state of the robot itself.
@@ -283,6 +287,8 @@ impl Agent {
             drift_cov: Vec::with_capacity(n),
             last_time: 0.0,
             control_dt: 1.0 / scenario.rates.control,
+            lost_tag_at: None,
+            thrust_demand: 0.0,
             gravity,
             rho,
             robot,
@@ -352,6 +358,20 @@ impl Agent {
             offset: self.offset,
             phase: self.mission.phase(),
         }
+    }
+
+    /// When the robot began to land early because it had not seen its tag for a second (its
+    /// clock, s), if it did.
+    #[must_use]
+    pub fn lost_tag_at(&self) -> Option<f64> {
+        self.lost_tag_at
+    }
+
+    /// The thrust ‖u‖ its controllers asked for at the last control step, N (the rotors may
+    /// give less).
+    #[must_use]
+    pub fn thrust_demand(&self) -> f64 {
+        self.thrust_demand
     }
 
     /// What became of the detections so far.
@@ -574,10 +594,12 @@ impl Agent {
         let lost = self
             .last_detection
             .is_none_or(|(stamp, _, _)| t - stamp > TAG_TIMEOUT);
-        if self
-            .mission
-            .advance(t, calibration_start, lost && oracle.is_none())
-        {
+        let before = self.mission.phase();
+        let abort = lost && oracle.is_none();
+        if self.mission.advance(t, calibration_start, abort) {
+            if abort && before <= Phase::Fly && self.mission.phase() == Phase::Land {
+                self.lost_tag_at.get_or_insert(t);
+            }
             self.on_phase(&own)?;
         }
         if self.mission.phase() == Phase::Calibration {
@@ -611,6 +633,7 @@ impl Agent {
                 self.payload_thrust(&payload, &cable, &reference, attitude)
             }
         };
+        self.thrust_demand = thrust.norm();
         let speeds = self.rotor_speeds(&own, &thrust);
         if !speeds.iter().all(|w| w.is_finite()) {
             return Err(Error::NonFinite {

@@ -261,7 +261,8 @@ impl CableEkf {
             Some("its state or covariance is not finite".to_owned())
         } else {
             let rate = x.fixed_rows::<3>(3).norm();
-            let rate_sigma = (p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).max(0.0).sqrt();
+            // Per axis of the tangent plane (the rate block has rank 2).
+            let rate_sigma = ((p[(3, 3)] + p[(4, 4)] + p[(5, 5)]) / 2.0).max(0.0).sqrt();
             if rate > MAX_CABLE_RATE {
                 Some(format!(
                     "its cable rate reached {rate:.3e} 1/s (at most {MAX_CABLE_RATE:e})"

@@ -9,6 +9,6 @@ mod team;
 pub mod value;
 
 pub use document::{builtin_names, builtin_text, load_scenario, ScenarioDocument};
-pub use scenario::{Scenario, RANK_TOLERANCE};
+pub use scenario::{Limits, Scenario, RANK_TOLERANCE};
 pub use spec::*;
 pub use team::{allocation_gram, Camera, Payload, Robot, Team};

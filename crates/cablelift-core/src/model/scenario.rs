@@ -4,7 +4,8 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::spec::{
     Airframe, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise, Phases,
-    PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, ScenarioSpec, StateSource, Trajectory, Wind,
+    PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, Safety, ScenarioSpec, StateSource, Trajectory,
+    Wind,
 };
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
@@ -31,10 +32,24 @@ pub struct Scenario {
     pub noise: Noise,
     pub network: Network,
     pub wind: Wind,
+    pub safety: Limits,
     pub gains: Gains,
     pub estimation: Estimation,
     pub trajectory: Trajectory,
     pub phases: Phases,
+    /// What the checks accepted but a user should know (a plan close to the thrust limit).
+    pub warnings: Vec<String>,
+}
+
+/// The scenario's `[safety]`, resolved.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// Largest share of a robot's maximum thrust the plan may ask for.
+    pub max_thrust_fraction: f64,
+    /// Share above which the plan is accepted with a warning.
+    pub warn_thrust_fraction: f64,
+    /// The flight stops when two robots' centres come closer than this, m.
+    pub min_robot_distance: f64,
 }
 
 impl Scenario {
@@ -113,7 +128,8 @@ impl Scenario {
         check.estimation(&spec.estimation, &spec.team.airframe.camera, &rho)?;
         check.trajectory(&spec.trajectory)?;
         check.phases(&spec.phases, &team)?;
-        Ok(Self {
+        let safety = check.safety(&spec.safety, &team)?;
+        let mut scenario = Self {
             name: spec.name.clone(),
             description: spec.description.clone(),
             seed: spec.seed,
@@ -129,7 +145,11 @@ impl Scenario {
             estimation: spec.estimation.clone(),
             trajectory: spec.trajectory.clone(),
             phases: spec.phases.clone(),
-        })
+            safety,
+            warnings: Vec::new(),
+        };
+        scenario.warnings = check.feasibility(&scenario)?;
+        Ok(scenario)
     }
 
     /// Physics step, s.
@@ -603,6 +623,85 @@ impl Checker<'_> {
             }
         }
         Ok(())
+    }
+
+    fn safety(&self, safety: &Safety, team: &Team) -> Result<Limits> {
+        let max = self.positive("safety.max_thrust_fraction", safety.max_thrust_fraction)?;
+        if max > 1.0 {
+            return Err(self.model(
+                "safety.max_thrust_fraction",
+                format!("a share of the maximum thrust is at most 1, got {max}"),
+            ));
+        }
+        let warn = self.positive("safety.warn_thrust_fraction", safety.warn_thrust_fraction)?;
+        if warn > max {
+            return Err(self.model(
+                "safety.warn_thrust_fraction",
+                format!("must not exceed safety.max_thrust_fraction ({max}), got {warn}"),
+            ));
+        }
+        let arm = team.robots.iter().map(|r| r.arm_length).fold(0.0, f64::max);
+        let distance = match safety.min_robot_distance {
+            Some(d) => self.at_least("safety.min_robot_distance", d, 0.0)?,
+            None => 2.0 * arm,
+        };
+        Ok(Limits {
+            max_thrust_fraction: max,
+            warn_thrust_fraction: warn,
+            min_robot_distance: distance,
+        })
+    }
+
+    /// The plan's thrust demand against each robot's rotors (see
+    /// [`crate::control::feasibility`]): refused above `max_thrust_fraction`, a warning above
+    /// `warn_thrust_fraction`.
+    fn feasibility(&self, scenario: &Scenario) -> Result<Vec<String>> {
+        let limits = &scenario.safety;
+        let mut warnings = Vec::new();
+        for d in crate::control::feasibility::thrust_demand(scenario)? {
+            let what = |p: &crate::control::feasibility::Peak| {
+                format!(
+                    "robot {} needs {:.1} % of its maximum thrust {:.2} s into the plan (phase \
+                     {}; {:.1} % at hover)",
+                    d.robot + 1,
+                    100.0 * p.fraction,
+                    p.time,
+                    p.phase.name(),
+                    100.0 * d.hover
+                )
+            };
+            let refuse = |why: String| {
+                Err(self.model(
+                    &format!("team.robots[{}]", d.robot),
+                    format!(
+                        "{why}: the team cannot fly this plan (lighten the payload, slow the \
+                         trajectory or the phases, or give this robot stronger rotors)"
+                    ),
+                ))
+            };
+            if d.trajectory.fraction > limits.max_thrust_fraction {
+                return refuse(format!(
+                    "{}, more than safety.max_thrust_fraction = {:.0} %",
+                    what(&d.trajectory),
+                    100.0 * limits.max_thrust_fraction
+                ));
+            }
+            if d.segments.fraction > 1.0 {
+                return refuse(format!("{}, more than its rotors give", what(&d.segments)));
+            }
+            for peak in [&d.trajectory, &d.segments] {
+                if peak.fraction > limits.warn_thrust_fraction {
+                    warnings.push(format!(
+                        "{}: above {:.0} % little is left for control, wind and the cables' \
+                         swing",
+                        what(peak),
+                        100.0 * limits.warn_thrust_fraction
+                    ));
+                    break;
+                }
+            }
+        }
+        Ok(warnings)
     }
 
     fn phases(&self, phases: &Phases, team: &Team) -> Result<()> {

@@ -33,6 +33,10 @@ pub struct ScenarioSpec {
     pub network: Network,
     #[serde(default)]
     pub wind: Wind,
+    /// When a flight is judged unsafe or impossible: before it (the thrust a trajectory asks
+    /// of each robot) and while it flies (robots too close).
+    #[serde(default)]
+    pub safety: Safety,
     pub gains: Gains,
     #[serde(default)]
     pub estimation: Estimation,
@@ -359,6 +363,34 @@ pub struct Wind {
     /// Correlation time of the gusts, s.
     #[serde(default = "default_gust_time")]
     pub gust_time_constant: f64,
+}
+
+/// When a flight is refused before it starts, or stopped while it flies.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Safety {
+    /// A scenario whose trajectory asks some robot for more than this share of its maximum
+    /// thrust (its own weight, its share of the payload's weight and inertial force along the
+    /// planned references, through the team's allocation) is refused before it flies.
+    pub max_thrust_fraction: f64,
+    /// Above this share the scenario is accepted with a warning: little margin is left for
+    /// control, wind and the swing of the cables.
+    pub warn_thrust_fraction: f64,
+    /// The flight is stopped when two robots' centres come closer than this, m. Absent: twice
+    /// the largest arm length of the team (their rotor hubs would touch; their propellers
+    /// overlap before).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub min_robot_distance: Option<f64>,
+}
+
+impl Default for Safety {
+    fn default() -> Self {
+        Self {
+            max_thrust_fraction: 0.97,
+            warn_thrust_fraction: 0.85,
+            min_robot_distance: None,
+        }
+    }
 }
 
 /// What the robots' on-board filters assume: their tuning, not the truth.

@@ -16,7 +16,16 @@ pub struct Stats {
 }
 
 impl Stats {
-    /// Of the absolute values of `errors` (zeros when there are none).
+    /// The statistics of no sample: every field NaN. A statistic over an empty window does not
+    /// exist, and a zero would read as a perfect flight.
+    pub const NONE: Self = Self {
+        mean: f64::NAN,
+        rmse: f64::NAN,
+        std: f64::NAN,
+        max: f64::NAN,
+    };
+
+    /// Of the absolute values of `errors` ([`Stats::NONE`] when there are none).
     #[must_use]
     pub fn of(errors: impl Iterator<Item = f64>) -> Self {
         let (mut n, mut sum, mut sq, mut max) = (0usize, 0.0, 0.0, 0.0f64);
@@ -28,7 +37,7 @@ impl Stats {
             max = max.max(e);
         }
         if n == 0 {
-            return Self::default();
+            return Self::NONE;
         }
         let mean = sum / n as f64;
         let ms = sq / n as f64;
@@ -53,7 +62,7 @@ pub struct CableMetrics {
 /// Every statistic of the paper's tables for one flight.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Metrics {
-    /// (start, end) of the trajectory phase, s.
+    /// (start, end) of the trajectory phase, s (NaN when it was never reached).
     pub window: (f64, f64),
     /// Table II: desired against true, x y z (m) roll pitch yaw (rad).
     pub tracking: [Stats; 6],
@@ -63,7 +72,8 @@ pub struct Metrics {
     pub velocity_estimation: [Stats; 6],
     /// Table III, one entry per robot.
     pub cable: Vec<CableMetrics>,
-    /// Mean NEES of robot 1's payload ESKF (12 degrees of freedom) over the window.
+    /// Mean NEES of robot 1's payload ESKF (12 degrees of freedom) over the window (NaN over
+    /// an empty one, as every statistic).
     pub payload_nees: f64,
     /// Rows in the window.
     pub samples: usize,
@@ -79,6 +89,16 @@ fn rpy(q: &UnitQuaternion<f64>) -> Vector3<f64> {
     Vector3::new(r, p, y)
 }
 
+/// The mean of `values`, NaN when there are none.
+fn mean(values: impl Iterator<Item = f64>) -> f64 {
+    let (n, sum) = values.fold((0usize, 0.0), |(n, s), v| (n + 1, s + v));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
 /// (33)'s angles of a cable direction: φ_x = atan(−ξ₂/ξ₃), φ_y = −atan(−ξ₁/ξ₃).
 fn cable_angles(xi: &Vector3<f64>) -> (f64, f64) {
     ((-xi.y / xi.z).atan(), -(-xi.x / xi.z).atan())
@@ -90,8 +110,8 @@ impl FlightLog {
     pub fn metrics(&self) -> Metrics {
         let fly = self.window();
         let window = (
-            fly.first().map_or(0.0, |&i| self.time[i]),
-            fly.last().map_or(0.0, |&i| self.time[i]),
+            fly.first().map_or(f64::NAN, |&i| self.time[i]),
+            fly.last().map_or(f64::NAN, |&i| self.time[i]),
         );
         let tracking = std::array::from_fn(|a| {
             Stats::of(fly.iter().map(|&i| {
@@ -145,16 +165,11 @@ impl FlightLog {
                     fly.iter()
                         .map(|&i| (self.cable_rate[i][k] - self.est_cable_rate[i][k]).norm()),
                 );
-                let nees = fly.iter().map(|&i| self.cable_nees[i][k]).sum::<f64>()
-                    / fly.len().max(1) as f64;
+                let nees = mean(fly.iter().map(|&i| self.cable_nees[i][k]));
                 CableMetrics { angle, rate, nees }
             })
             .collect();
-        let payload_nees = estimated
-            .iter()
-            .filter_map(|&i| self.payload_nees[i])
-            .sum::<f64>()
-            / estimated.len().max(1) as f64;
+        let payload_nees = mean(estimated.iter().filter_map(|&i| self.payload_nees[i]));
         Metrics {
             window,
             tracking,
@@ -179,7 +194,8 @@ mod tests {
         assert!((s.rmse - 12.5f64.sqrt()).abs() < 1e-15);
         assert!((s.std - 0.5).abs() < 1e-12);
         assert_eq!(s.max, 4.0);
-        assert_eq!(Stats::of(std::iter::empty()), Stats::default());
+        let none = Stats::of(std::iter::empty());
+        assert!(none.mean.is_nan() && none.rmse.is_nan() && none.std.is_nan() && none.max.is_nan());
     }
 
     #[test]

@@ -28,6 +28,17 @@ pub use outcome::{AbortReason, Outcome};
 /// Simulated seconds after which a flight that has not landed is stopped (`time_limit`).
 pub const TIME_LIMIT: f64 = 600.0;
 
+/// A body within this of the ground touches it, m. Resting contacts sit within micrometres
+/// of it; a flight never comes this close without contact.
+const GROUND_TOUCH: f64 = 1.0e-3;
+
+/// At the end the payload's contact points must lie within this of their heights at rest, m.
+/// The robots set the payload down and hold their positions on taut cables for the last
+/// second, so a landed payload lies within millimetres of its rest (a side lifted by the
+/// cables' tension); a contact point 5 cm off is a payload left in the air, on an edge or
+/// upside down.
+const LANDED_TOLERANCE: f64 = 0.05;
+
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::agent::{Agent, AgentOptions, Message, Oracle};
@@ -90,16 +101,16 @@ pub struct FlightLog {
 pub struct FlightSummary {
     /// RMSE of x, y, z (m) and roll, pitch, yaw (rad).
     pub rmse: [f64; 6],
-    /// Share of the window with a rotor at its speed limit.
+    /// Share of the window with a rotor at its speed limit (NaN without a window).
     pub saturated_fraction: f64,
-    /// Whether every cable was taut at every step of the window.
+    /// Whether every cable was taut at every step of the window (false without a window).
     pub all_taut: bool,
     /// Over the whole flight: closest approach of two robots (m), lowest gear clearance (m).
     pub min_robot_distance: f64,
     pub min_gear_clearance: f64,
-    /// Largest cable angle from vertical in the window, rad.
+    /// Largest cable angle from vertical in the window, rad (NaN without a window).
     pub max_cable_angle: f64,
-    /// (start, end) of the window, s.
+    /// (start, end) of the window, s (NaN without a window).
     pub window: (f64, f64),
     /// The last phase robot 1 reached.
     pub last_phase: Phase,
@@ -121,14 +132,18 @@ impl FlightLog {
     pub fn summary(&self) -> FlightSummary {
         let fly = self.window();
         let metrics = self.metrics();
-        let n = fly.len().max(1) as f64;
+        let n = if fly.is_empty() {
+            f64::NAN
+        } else {
+            fly.len() as f64
+        };
         let t = &metrics.tracking;
         FlightSummary {
             rmse: [
                 t[0].rmse, t[1].rmse, t[2].rmse, t[3].rmse, t[4].rmse, t[5].rmse,
             ],
             saturated_fraction: fly.iter().filter(|&&i| self.rotor_at_limit[i]).count() as f64 / n,
-            all_taut: fly.iter().all(|&i| self.cable_taut[i].iter().all(|t| *t)),
+            all_taut: !fly.is_empty() && fly.iter().all(|&i| self.cable_taut[i].iter().all(|t| *t)),
             min_robot_distance: self
                 .min_robot_distance
                 .iter()
@@ -139,10 +154,13 @@ impl FlightLog {
                 .iter()
                 .copied()
                 .fold(f64::INFINITY, f64::min),
-            max_cable_angle: fly
-                .iter()
-                .map(|&i| self.max_cable_angle[i])
-                .fold(0.0, f64::max),
+            max_cable_angle: if fly.is_empty() {
+                f64::NAN
+            } else {
+                fly.iter()
+                    .map(|&i| self.max_cable_angle[i])
+                    .fold(0.0, f64::max)
+            },
             window: metrics.window,
             last_phase: self
                 .phase
@@ -187,6 +205,15 @@ pub struct World {
     exposures: Vec<Exposure>,
     /// How the flight ended, once it has.
     outcome: Option<Outcome>,
+    /// Since when each robot's controllers have asked for more thrust than its rotors give.
+    excess_since: Vec<Option<f64>>,
+    /// How long a robot may ask for more than its whole thrust before the flight is stopped,
+    /// s: the payload position loop's time constant `1/√k_p` (its slowest axis). Beyond it
+    /// the loop has lost the authority to correct what the shortfall does.
+    saturation_time: f64,
+    /// Control steps robot 1 has spent in the `Fly` phase, and the trajectory's length, s.
+    fly_steps: u64,
+    trajectory_duration: f64,
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -248,6 +275,18 @@ impl World {
             step: 0,
             exposures: Vec::with_capacity(n),
             outcome: None,
+            excess_since: vec![None; n],
+            saturation_time: 1.0
+                / scenario
+                    .gains
+                    .payload
+                    .kp
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt(),
+            fly_steps: 0,
+            trajectory_duration: crate::agent::trajectory_duration(&scenario.trajectory),
             scenario: scenario.clone(),
             plant,
         })
@@ -419,9 +458,20 @@ impl World {
             return Ok(());
         }
         match self.step_loops(log) {
-            Ok(()) => {
+            Ok(Some(reason)) => {
+                self.end(Outcome::Aborted { reason, time: t }, log);
+                Ok(())
+            }
+            Ok(None) => {
                 if self.agents.iter().all(|a| a.phase() == Phase::Done) {
-                    self.end(Outcome::Completed, log);
+                    let outcome = match self.judge_landing() {
+                        None => Outcome::Completed,
+                        Some(reason) => Outcome::Aborted {
+                            reason,
+                            time: self.plant.state().time,
+                        },
+                    };
+                    self.end(outcome, log);
                 }
                 Ok(())
             }
@@ -435,8 +485,124 @@ impl World {
         }
     }
 
-    /// The loops of one tick; an error comes with the robot whose agent raised it.
-    fn step_loops(&mut self, log: &mut FlightLog) -> Result<(), (Error, Option<usize>)> {
+    /// Share of the trajectory flown so far (robot 1's control steps in the `Fly` phase).
+    #[must_use]
+    pub fn trajectory_flown(&self) -> f64 {
+        let flown = self.fly_steps as f64 / self.scenario.rates.control;
+        if self.trajectory_duration > 0.0 {
+            (flown / self.trajectory_duration).min(1.0)
+        } else {
+            1.0
+        }
+    }
+
+    /// What ends the flight at a control step at time `t`, judged on the truth: a robot that
+    /// lost its tag, a thrust the rotors cannot give for longer than the loop rides out,
+    /// robots too close, a body on the ground where it must not be.
+    fn judge(&mut self, t: f64) -> Option<AbortReason> {
+        let st = self.plant.state();
+        let team = &self.scenario.team;
+        let ground = team.ground_height();
+        for (k, agent) in self.agents.iter().enumerate() {
+            if agent.lost_tag_at().is_some() {
+                return Some(AbortReason::LostTag { robot: k });
+            }
+            let demand = agent.thrust_demand() / team.robots[k].max_thrust();
+            if demand > 1.0 {
+                let since = *self.excess_since[k].get_or_insert(t);
+                if t - since > self.saturation_time {
+                    return Some(AbortReason::InfeasibleThrust {
+                        robot: k,
+                        demand,
+                        lasted: t - since,
+                    });
+                }
+            } else {
+                self.excess_since[k] = None;
+            }
+        }
+        let limit = self.scenario.safety.min_robot_distance;
+        for i in 0..st.robots.len() {
+            for j in i + 1..st.robots.len() {
+                let distance = (st.robots[i].body.position - st.robots[j].body.position).norm();
+                if distance < limit {
+                    return Some(AbortReason::RobotsTooClose {
+                        robots: (i, j),
+                        distance,
+                        limit,
+                    });
+                }
+            }
+        }
+        if !self.scenario.physics.ground {
+            return None;
+        }
+        for (k, (s, r)) in st.robots.iter().zip(&team.robots).enumerate() {
+            if s.body.position.z - r.gear_height - ground <= GROUND_TOUCH {
+                return Some(AbortReason::RobotHitGround { robot: k });
+            }
+        }
+        let phase = self.phase();
+        if matches!(phase, Phase::Transfer | Phase::Fly) {
+            let (lowest, _) = self.payload_contact_heights();
+            if lowest <= GROUND_TOUCH {
+                return Some(AbortReason::PayloadHitGround { phase });
+            }
+        }
+        None
+    }
+
+    /// The lowest of the payload's contact points above the ground, and the largest change
+    /// of a contact point's height from the payload's rest at the start (level), m.
+    fn payload_contact_heights(&self) -> (f64, f64) {
+        let p = &self.plant.state().payload;
+        let ground = self.scenario.team.ground_height();
+        self.scenario
+            .team
+            .payload
+            .contact_points
+            .iter()
+            .map(|c| {
+                let z = (p.position + p.orientation * c).z;
+                (z - ground, (z - c.z).abs())
+            })
+            .fold((f64::INFINITY, 0.0f64), |(lo, moved), (z, dz)| {
+                (lo.min(z), moved.max(dz))
+            })
+    }
+
+    /// What is wrong at the end of a flight whose robots all finished: the payload not on the
+    /// ground, lying tilted, or the trajectory not flown to its end.
+    fn judge_landing(&self) -> Option<AbortReason> {
+        let flown = self.trajectory_flown();
+        // One control step short is the sampling of the phase change, not a shorter flight.
+        let step = 1.0 / (self.scenario.rates.control * self.trajectory_duration.max(1e-9));
+        if flown < 1.0 - 1.5 * step {
+            return Some(AbortReason::TrajectoryNotFlown { flown });
+        }
+        if !(self.scenario.phases.land && self.scenario.physics.ground) {
+            return None;
+        }
+        let (lowest, moved) = self.payload_contact_heights();
+        if lowest > LANDED_TOLERANCE {
+            return Some(AbortReason::PayloadNotLanded { height: lowest });
+        }
+        if moved > LANDED_TOLERANCE {
+            let up = self.plant.state().payload.orientation * Vector3::z();
+            return Some(AbortReason::PayloadTilted {
+                tilt: up.z.clamp(-1.0, 1.0).acos(),
+                height: moved,
+            });
+        }
+        None
+    }
+
+    /// The loops of one tick; an error comes with the robot whose agent raised it, and a
+    /// reason to end the flight is returned.
+    fn step_loops(
+        &mut self,
+        log: &mut FlightLog,
+    ) -> Result<Option<AbortReason>, (Error, Option<usize>)> {
         let t = self.plant.state().time;
         let n = self.agents.len();
         if self.step.is_multiple_of(self.imu_steps) {
@@ -487,13 +653,19 @@ impl World {
                 self.links.send(t, k, message);
             }
             self.record(log);
+            if self.phase() == Phase::Fly {
+                self.fly_steps += 1;
+            }
+            if let Some(reason) = self.judge(t) {
+                return Ok(Some(reason));
+            }
         }
         let steps = self.tick_steps;
         self.plant
             .step(&self.commands, steps as usize)
             .map_err(|e| (e, None))?;
         self.step += steps;
-        Ok(())
+        Ok(None)
     }
 
     /// The true cable of robot `k`: direction (robot to attach point) and rate ξ̇.

@@ -29,6 +29,32 @@ pub enum AbortReason {
     NumericalFailure { detail: String },
     /// The flight had not ended after `limit` s; robot 1 was in `phase`.
     TimeLimit { limit: f64, phase: Phase },
+    /// A robot had not seen its tag for a second in flight and began to land alone.
+    LostTag { robot: usize },
+    /// A robot's controllers asked for more thrust than its rotors give, `demand` times their
+    /// maximum at the end, for longer than the payload loop can ride out (`lasted` s).
+    InfeasibleThrust {
+        robot: usize,
+        demand: f64,
+        lasted: f64,
+    },
+    /// Two robots' centres came within `distance` m of each other, closer than `limit`.
+    RobotsTooClose {
+        robots: (usize, usize),
+        distance: f64,
+        limit: f64,
+    },
+    /// A robot's landing gear touched the ground in flight.
+    RobotHitGround { robot: usize },
+    /// The payload touched the ground during the transfer or the trajectory.
+    PayloadHitGround { phase: Phase },
+    /// At the end the payload was not on the ground: its lowest contact point `height` m up.
+    PayloadNotLanded { height: f64 },
+    /// At the end the payload lay tilted by `tilt` rad: a contact point `height` m off its
+    /// height at rest.
+    PayloadTilted { tilt: f64, height: f64 },
+    /// Every robot finished, but the trajectory was flown for `flown` of its planned length.
+    TrajectoryNotFlown { flown: f64 },
 }
 
 impl Outcome {
@@ -56,14 +82,26 @@ impl AbortReason {
             AbortReason::Diverged { .. } => "diverged",
             AbortReason::NumericalFailure { .. } => "numerical_failure",
             AbortReason::TimeLimit { .. } => "time_limit",
+            AbortReason::LostTag { .. } => "lost_tag",
+            AbortReason::InfeasibleThrust { .. } => "infeasible_thrust",
+            AbortReason::RobotsTooClose { .. } => "robots_too_close",
+            AbortReason::RobotHitGround { .. } => "robot_hit_ground",
+            AbortReason::PayloadHitGround { .. } => "payload_hit_ground",
+            AbortReason::PayloadNotLanded { .. } => "payload_not_landed",
+            AbortReason::PayloadTilted { .. } => "payload_tilted",
+            AbortReason::TrajectoryNotFlown { .. } => "trajectory_not_flown",
         }
     }
 
-    /// The robot it concerns, if one (from 0).
+    /// The robot it concerns, if one (from 0; the first of two robots too close).
     #[must_use]
     pub fn robot(&self) -> Option<usize> {
         match self {
-            AbortReason::Diverged { robot, .. } => Some(*robot),
+            AbortReason::Diverged { robot, .. }
+            | AbortReason::LostTag { robot }
+            | AbortReason::InfeasibleThrust { robot, .. }
+            | AbortReason::RobotHitGround { robot } => Some(*robot),
+            AbortReason::RobotsTooClose { robots, .. } => Some(robots.0),
             _ => None,
         }
     }
@@ -101,6 +139,52 @@ impl fmt::Display for AbortReason {
                 f,
                 "the flight did not end within {limit} s (robot 1 was in phase {})",
                 phase.name()
+            ),
+            AbortReason::LostTag { robot } => write!(
+                f,
+                "robot {} lost its tag (no accepted detection for a second) and began to land",
+                robot + 1
+            ),
+            AbortReason::InfeasibleThrust {
+                robot,
+                demand,
+                lasted,
+            } => write!(
+                f,
+                "robot {}'s controllers asked for {:.0} % of its maximum thrust for {lasted:.2} s",
+                robot + 1,
+                100.0 * demand
+            ),
+            AbortReason::RobotsTooClose {
+                robots,
+                distance,
+                limit,
+            } => write!(
+                f,
+                "robots {} and {} came {distance:.3} m apart (safety.min_robot_distance = \
+                 {limit:.3} m)",
+                robots.0 + 1,
+                robots.1 + 1
+            ),
+            AbortReason::RobotHitGround { robot } => {
+                write!(f, "robot {}'s landing gear hit the ground", robot + 1)
+            }
+            AbortReason::PayloadHitGround { phase } => {
+                write!(f, "the payload hit the ground in phase {}", phase.name())
+            }
+            AbortReason::PayloadNotLanded { height } => write!(
+                f,
+                "the flight ended with the payload {height:.3} m above the ground"
+            ),
+            AbortReason::PayloadTilted { tilt, height } => write!(
+                f,
+                "the flight ended with the payload tilted by {tilt:.3} rad (a contact point \
+                 {height:.3} m off its height at rest)"
+            ),
+            AbortReason::TrajectoryNotFlown { flown } => write!(
+                f,
+                "every robot finished, but only {:.0} % of the trajectory was flown",
+                100.0 * flown
             ),
         }
     }
