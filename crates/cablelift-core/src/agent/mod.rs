@@ -567,7 +567,10 @@ impl Agent {
             ));
         }
         let oracle = if self.oracle_mode { oracle } else { None };
-        let Some(own) = self.own(oracle) else {
+        // What the robot's own sensors say drives its estimation in both modes; the controllers
+        // read the truth instead when the scenario says so, so that the filters' consistency
+        // can be compared across modes.
+        let (Some(sensed), Some(own)) = (self.own(None), self.own(oracle)) else {
             // No reading yet: hold the rotors at hover.
             let speeds = self
                 .mixer
@@ -603,9 +606,9 @@ impl Agent {
             self.on_phase(&own)?;
         }
         if self.mission.phase() == Phase::Calibration {
-            self.calibrate(&own);
+            self.calibrate(&sensed);
         }
-        self.estimate_payload(t, &own)?;
+        self.estimate_payload(t, &sensed)?;
         let thrust = match self.mission.task(t) {
             Task::Hover { climb, since } => {
                 self.attach_accel = Vector3::z() * self.gravity;
@@ -642,7 +645,7 @@ impl Agent {
                 time: t,
             });
         }
-        let attach = self.attach_point(&own);
+        let attach = self.attach_point(&sensed);
         Ok((speeds, self.message(t, attach)))
     }
 

@@ -18,13 +18,13 @@
 //! domain of [`PayloadBounds`] is undone and reported as [`Error::Diverged`].
 //!
 //! The covariance propagation uses the sparsity of the transition (identity plus a few 3 × 3
-//! blocks) and the update that of the measurement matrix (selections of the state), so one
-//! predict and one update together cost a few thousand multiply-adds on fixed-size matrices.
+//! blocks); the updates go through the shared Joseph-form update of `kalman.rs`, on
+//! fixed-size matrices (no heap).
 
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 use super::checks;
-use super::kalman::{chi_square_quantile, Update};
+use super::kalman::{chi_square_quantile, kalman_update, Update};
 use crate::error::{Error, Result};
 use crate::math::hat;
 use crate::model::PayloadFilter;
@@ -413,44 +413,28 @@ impl PayloadEskf {
     }
 
     /// The update for an innovation whose Jacobian selects, for each 3-row half, one block of
-    /// the error state plus optionally a second: P Hᵀ is then a sum of columns and H P Hᵀ a
-    /// sum of blocks.
+    /// the error state plus optionally a second, through the shared update of
+    /// [`kalman_update`]: its Joseph form keeps the covariance symmetric positive
+    /// semi-definite under rounding, which `P − K H P` does not.
     fn fuse(
         &mut self,
         nu: &Vector6<f64>,
         blocks: [(usize, Option<usize>); 2],
         covariance: &Matrix6<f64>,
     ) -> Update {
-        let mut ph = SMatrix::<f64, ERROR_DIM, 6>::zeros();
+        let mut h = SMatrix::<f64, 6, ERROR_DIM>::zeros();
         for (half, (a, b)) in blocks.iter().enumerate() {
-            let mut sum = self.p.fixed_columns::<3>(*a).into_owned();
-            if let Some(b) = b {
-                sum += self.p.fixed_columns::<3>(*b);
+            for i in 0..3 {
+                h[(3 * half + i, a + i)] = 1.0;
+                if let Some(b) = b {
+                    h[(3 * half + i, b + i)] = 1.0;
+                }
             }
-            ph.fixed_columns_mut::<3>(3 * half).copy_from(&sum);
         }
-        let mut hph = Matrix6::zeros();
-        for (half, (a, b)) in blocks.iter().enumerate() {
-            let mut sum = ph.fixed_rows::<3>(*a).into_owned();
-            if let Some(b) = b {
-                sum += ph.fixed_rows::<3>(*b);
-            }
-            hph.fixed_rows_mut::<3>(3 * half).copy_from(&sum);
+        let (outcome, delta) = kalman_update(&mut self.p, nu, &h, covariance, self.gate);
+        if !outcome.applied() {
+            return outcome;
         }
-        let Some(chol) = (hph + covariance).cholesky() else {
-            return Update::Singular;
-        };
-        let nis = nu.dot(&chol.solve(nu));
-        if !nis.is_finite() {
-            return Update::Singular;
-        }
-        if nis > self.gate {
-            return Update::Rejected { nis };
-        }
-        let k = chol.solve(&ph.transpose()).transpose();
-        let delta = k * nu;
-        self.p -= k * ph.transpose();
-        self.p = (self.p + self.p.transpose()) * 0.5;
         // Inject the error into the nominal state, and reset it (Solà, §7.2).
         let s = &mut self.state;
         let d_theta = delta.fixed_rows::<3>(TH).into_owned();
@@ -465,6 +449,6 @@ impl PayloadEskf {
         self.p.fixed_rows_mut::<3>(TH).copy_from(&rows);
         let cols = self.p.fixed_columns::<3>(TH) * g.transpose();
         self.p.fixed_columns_mut::<3>(TH).copy_from(&cols);
-        Update::Applied { nis }
+        outcome
     }
 }
