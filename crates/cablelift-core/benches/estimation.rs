@@ -12,7 +12,7 @@ use cablelift_core::estimation::{
 use cablelift_core::model::{load_scenario, CableFilter, PayloadFilter};
 
 use cablelift_core::world::AgentReplay;
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 
 fn input(t: f64) -> CableInput {
@@ -168,11 +168,30 @@ fn agent(c: &mut Criterion) {
     // (`AgentReplay`): its IMU reading (cable EKF predict), the other robots' messages, every
     // tenth step a detection exposed 32 ms before, then the control step (payload ESKF
     // predict, pose and velocity updates, payload and robot controllers, mixer).
+    // A replay stands for a flight for a window of steps only (its world stands still), so
+    // each timed iteration is one window of 250 steps (a second at 250 Hz) from a fresh copy:
+    // the budget of 10 µs a step is 2.5 ms a window.
     let s = load_scenario("circle").unwrap();
-    let mut replay = AgentReplay::in_flight(&s, 12.0).unwrap();
-    c.bench_function("agent_step/budget_10us", |b| {
-        b.iter(|| black_box(replay.step().unwrap()))
+    let replay = AgentReplay::in_flight(&s, 12.0).unwrap();
+    let mut check = replay.clone();
+    for _ in 0..AgentReplay::WINDOW {
+        check.step().unwrap();
+    }
+    assert!(check.healthy(&replay), "the window stands for a flight");
+    let mut group = c.benchmark_group("agent_step");
+    group.throughput(Throughput::Elements(AgentReplay::WINDOW as u64));
+    group.bench_function("window_of_250/budget_2500us", |b| {
+        b.iter_batched_ref(
+            || replay.clone(),
+            |r| {
+                for _ in 0..AgentReplay::WINDOW {
+                    black_box(r.step().unwrap());
+                }
+            },
+            BatchSize::PerIteration,
+        )
     });
+    group.finish();
 }
 
 criterion_group!(benches, cable, payload, pose, agent);

@@ -30,6 +30,9 @@ fn team_of(n: usize) -> Scenario {
             "[[0.1, 0.0, -0.011], [-0.05, 0.08, -0.011], [-0.05, -0.08, -0.011]]",
         )
         .unwrap()
+        // (18)–(20) presume the paper's three-point numbering; a ring needs the Procrustes fit.
+        .with_override_str("estimation.pose", "kabsch")
+        .unwrap()
         .scenario()
         .unwrap()
 }

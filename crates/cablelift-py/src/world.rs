@@ -487,7 +487,9 @@ const MAX_TIMED_STEPS: usize = 10_000_000;
 /// Wall time of robot 1's whole on-board step in flight, 3 s into the scenario's trajectory
 /// (`AgentReplay`: IMU reading, the others' messages, a detection exposed 32 ms before every
 /// tenth step, estimation and control): seconds per step for each of `repeats` runs of `steps`
-/// steps, GIL released. The same step as `cargo bench --bench estimation`'s `agent_step`.
+/// steps, GIL released, each run in windows of 250 steps from the flight's snapshot (a replay
+/// stands for a flight that long). The same step as `cargo bench --bench estimation`'s
+/// `agent_step`.
 #[pyfunction]
 #[pyo3(signature = (config, steps = Arg(2500), repeats = Arg(5)), text_signature = "(config, steps=2500, repeats=5)")]
 pub fn time_agent_step(
@@ -513,12 +515,8 @@ pub fn time_agent_step(
         let times = py.detach(|| -> cablelift_core::Result<Vec<f64>> {
             let mut out = Vec::with_capacity(repeats);
             for _ in 0..repeats {
-                let mut r = replay.clone();
-                let start = std::time::Instant::now();
-                for _ in 0..steps {
-                    std::hint::black_box(r.step()?);
-                }
-                out.push(start.elapsed().as_secs_f64() / steps.max(1) as f64);
+                let elapsed = replay.time(steps)?;
+                out.push(elapsed.as_secs_f64() / steps.max(1) as f64);
             }
             Ok(out)
         });

@@ -802,6 +802,11 @@ impl World {
 /// robot 1 taken `at` seconds into a flight of the scenario, fed each step its IMU reading at
 /// the frozen true state, the other robots' messages re-stamped, and every tenth step its
 /// camera detection exposed 32 ms before (the camera's latency: the EKF replays its history).
+///
+/// The world stands still while the agent's models expect the payload to go on moving, so
+/// after a few seconds its payload filter gates every measurement and drifts away: a replay
+/// stands for a flight only for a [`AgentReplay::WINDOW`] of steps from its snapshot. Timing
+/// therefore runs windows, each from a fresh copy ([`AgentReplay::time`]).
 #[derive(Debug, Clone)]
 pub struct AgentReplay {
     agent: Agent,
@@ -861,6 +866,40 @@ impl AgentReplay {
             })?;
         }
         Ok(self.agent.control(t, None)?.0)
+    }
+
+    /// Steps a replay stands for a flight from its snapshot (one second at 250 Hz): over them
+    /// its payload filter's 1σ stays within twice its value in flight.
+    pub const WINDOW: usize = 250;
+
+    /// Wall time of `steps` steps, in windows of [`AgentReplay::WINDOW`] each run from a copy
+    /// of this replay made before its clock starts.
+    pub fn time(&self, steps: usize) -> Result<std::time::Duration> {
+        let mut total = std::time::Duration::ZERO;
+        let mut left = steps;
+        while left > 0 {
+            let n = left.min(Self::WINDOW);
+            let mut copy = self.clone();
+            let start = std::time::Instant::now();
+            for _ in 0..n {
+                std::hint::black_box(copy.step()?);
+            }
+            total += start.elapsed();
+            left -= n;
+        }
+        Ok(total)
+    }
+
+    /// Whether the payload filter is still as sure of the payload as in flight: its position
+    /// 1σ within twice the snapshot's (a check of a replay's window).
+    #[must_use]
+    pub fn healthy(&self, snapshot: &AgentReplay) -> bool {
+        let sigma = |r: &AgentReplay| {
+            r.agent
+                .payload_filter()
+                .map_or(f64::INFINITY, |f| f.covariance()[(0, 0)].sqrt())
+        };
+        sigma(self) <= 2.0 * sigma(snapshot)
     }
 
     /// The agent being replayed.
