@@ -262,6 +262,12 @@ def nominal_duration(config: Config) -> float:
     trajectory = config.get("trajectory")
     if "duration" in trajectory:
         flown = float(trajectory["duration"])
+    elif trajectory.get("kind") == "waypoints":
+        points = np.asarray(trajectory["points"], dtype=np.float64)
+        if "durations" in trajectory:
+            flown = float(np.sum(trajectory["durations"]))
+        else:
+            flown = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) / float(trajectory["speed"])
     else:
         flown = float(trajectory.get("period", 0.0)) * float(trajectory.get("periods", 1.0))
     climb = 1.0 + float(phases["start_slack"]) / max(float(phases["takeoff_speed"]), 1e-9)

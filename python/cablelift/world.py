@@ -144,7 +144,7 @@ def _fly_images(
 
     robots = config.robots
     cameras = [CameraModel.from_config(config, k) for k in range(robots)]
-    rho = np.array([config.get(f"team.robots[{k}].attach_point") for k in range(robots)])
+    rho = np.asarray(config.attach_points)  # in L, about the centre of mass
     lengths = [float(config.get(f"team.robots[{k}].cable_length")) for k in range(robots)]
     diameter = float(config.get("payload.tag_diameter"))
     # The smallest ring accepted: three quarters of the tag at 1.2 m, too large for specks of

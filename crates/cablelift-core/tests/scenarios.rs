@@ -3,6 +3,7 @@
 
 use cablelift_core::model::{builtin_names, load_scenario, ScenarioDocument, Trajectory};
 use cablelift_core::Error;
+use nalgebra::Vector3;
 use std::io::Write;
 
 /// A document from the circle with `key` set to `value` (TOML text), validated.
@@ -456,4 +457,125 @@ fn camera_rotation_rows_are_rows() {
     let s = load_scenario("circle").unwrap();
     let z = s.team.robots[0].camera.rotation_body_camera * nalgebra::Vector3::z();
     assert_eq!(z, -nalgebra::Vector3::z());
+}
+
+#[test]
+fn a_shape_gives_the_inertia_and_the_centre_of_mass_and_follows_the_mass() {
+    // An off-centre 0.8 × 0.4 m plate of four: attach points at its corners, written in the
+    // plate's own frame whose origin is a corner; the payload frame L goes to the centroid.
+    let doc = ScenarioDocument::builtin("square4")
+        .unwrap()
+        .with_override_str("payload.inertia", "[1.0, 1.0, 1.0]")
+        .unwrap();
+    let text = "{ kind = 'plate', corners = [[0.0, 0.0], [0.8, 0.0], [0.8, 0.4], [0.0, 0.4]], \
+                thickness = 0.02 }";
+    let mut d = ScenarioDocument::from_table(
+        {
+            let mut t = doc.table().clone();
+            t["payload"].as_table_mut().unwrap().remove("inertia");
+            t
+        },
+        "plate.toml",
+    )
+    .unwrap()
+    .with_override_str("payload.shape", text)
+    .unwrap();
+    for (k, corner) in [
+        "[0.0, 0.4, 0.011]",
+        "[0.8, 0.4, 0.011]",
+        "[0.8, 0.0, 0.011]",
+        "[0.0, 0.0, 0.011]",
+    ]
+    .iter()
+    .enumerate()
+    {
+        d = d
+            .with_override_str(&format!("team.robots[{k}].attach_point"), corner)
+            .unwrap();
+    }
+    d = d
+        .with_override_str(
+            "payload.contact_points",
+            "[[0.0, 0.4, -0.011], [0.8, 0.4, -0.011], [0.8, 0.0, -0.011], [0.0, 0.0, -0.011]]",
+        )
+        .unwrap();
+    let s = d.scenario().unwrap();
+    let m = s.team.payload.mass;
+    assert!((s.team.robots[0].attach_point - Vector3::new(-0.4, 0.2, 0.011)).norm() < 1e-12);
+    assert!((s.team.payload.contact_points[2] - Vector3::new(0.4, -0.2, -0.011)).norm() < 1e-12);
+    let j = s.team.payload.inertia;
+    assert!((j[(2, 2)] - m * (0.64 + 0.16) / 12.0).abs() < 1e-12);
+    // A mass override recomputes the derived inertia.
+    let heavier = d
+        .with_override_str("payload.mass", "0.5")
+        .unwrap()
+        .scenario()
+        .unwrap();
+    assert!((heavier.team.payload.inertia[(2, 2)] - 0.5 * 0.8 / 12.0).abs() < 1e-12);
+    // Neither an inertia nor a shape: the key is named.
+    let bare = ScenarioDocument::from_table(
+        {
+            let mut t = doc.table().clone();
+            t["payload"].as_table_mut().unwrap().remove("inertia");
+            t
+        },
+        "bare.toml",
+    )
+    .unwrap();
+    let e = bare.scenario().unwrap_err().to_string();
+    assert!(e.contains("payload.inertia") && e.contains("shape"), "{e}");
+}
+
+#[test]
+fn a_robots_partial_table_keeps_the_rest_of_the_airframes() {
+    let base = load_scenario("circle").unwrap();
+    let s = circle_with("team.robots[1].rotor", "{ speed_max = 1800.0 }").unwrap();
+    assert_eq!(s.team.robots[1].rotor.speed_max, 1800.0);
+    assert_eq!(
+        s.team.robots[1].rotor.thrust_coefficient,
+        base.team.robots[1].rotor.thrust_coefficient
+    );
+    assert_eq!(s.team.robots[0].rotor, base.team.robots[0].rotor);
+    let e = circle_with("team.robots[1].rotor", "{ speed_maxx = 1800.0 }")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("team.robots[1].rotor") && e.contains("speed_maxx"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_waypoints_trajectory_flies_through_its_points() {
+    use cablelift_core::world::{Outcome, World};
+    let points = "[[0.4, 0.0, 1.0], [0.0, 0.4, 1.2], [-0.4, 0.0, 1.0], [0.4, 0.0, 1.0]]";
+    let s = circle_with(
+        "trajectory",
+        &format!("{{ kind = 'waypoints', points = {points}, speed = 0.3 }}"),
+    )
+    .unwrap();
+    let log = World::new(&s).unwrap().run().unwrap();
+    assert_eq!(log.outcome, Some(Outcome::Completed));
+    let fly = log.window();
+    // It passes within 2 cm of the middle point (it reaches it at rest only at the ends).
+    let closest = fly
+        .iter()
+        .map(|&i| (log.payload_position[i] - Vector3::new(0.0, 0.4, 1.2)).norm())
+        .fold(f64::INFINITY, f64::min);
+    assert!(closest < 0.02, "{closest}");
+    let length = 2.0 * (0.16f64 + 0.16 + 0.04).sqrt() + 0.8;
+    let flown = log.time[*fly.last().unwrap()] - log.time[fly[0]];
+    assert!((flown - length / 0.3).abs() < 0.01, "{flown}");
+    for (set, words) in [
+        ("{ kind = 'waypoints', points = [[0.0, 0.0, 1.0]], speed = 0.3 }", "two points"),
+        ("{ kind = 'waypoints', points = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]] }", "durations"),
+        (
+            "{ kind = 'waypoints', points = [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]], durations = [1.0, 2.0] }",
+            "1 segments",
+        ),
+        ("{ kind = 'waypoints', points = [[0.0, 0.0, -1.0], [1.0, 0.0, 1.0]], speed = 1.0 }", "points[0][2]"),
+    ] {
+        let e = circle_with("trajectory", set).unwrap_err().to_string();
+        assert!(e.contains(words), "{e}");
+    }
 }

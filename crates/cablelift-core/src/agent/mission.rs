@@ -5,7 +5,7 @@
 
 use nalgebra::{Rotation3, Vector3};
 
-use crate::control::{Circle, FlatOutput, Lissajous, MinSnapSegment, Reference};
+use crate::control::{Circle, FlatOutput, Lissajous, MinSnapPath, MinSnapSegment, Reference};
 use crate::model::{Phases, Trajectory};
 
 /// The phases of a flight, in order.
@@ -47,11 +47,12 @@ impl Phase {
 }
 
 /// The scenario's trajectory as a reference.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub(crate) enum Flight {
     Hold(FlatOutput, f64),
     Circle(Circle),
     Lissajous(Lissajous),
+    Path(MinSnapPath),
 }
 
 impl Flight {
@@ -73,6 +74,17 @@ impl Flight {
                 height: l.height,
                 periods: l.periods,
             }),
+            Trajectory::Waypoints(w) => {
+                let points: Vec<Vector3<f64>> =
+                    w.points.iter().map(|p| Vector3::from(*p)).collect();
+                let times = w.times().unwrap_or_default();
+                let yaws = vec![0.0; points.len()];
+                // A validated scenario's points and times always make a path.
+                MinSnapPath::through(&points, &yaws, &times).map_or_else(
+                    || Flight::Hold(FlatOutput::rest(points[0], 0.0), 0.0),
+                    Flight::Path,
+                )
+            }
         }
     }
 }
@@ -83,6 +95,7 @@ impl Reference for Flight {
             Flight::Hold(p, _) => *p,
             Flight::Circle(c) => c.sample(t),
             Flight::Lissajous(l) => l.sample(t),
+            Flight::Path(p) => p.sample(t),
         }
     }
 
@@ -91,6 +104,7 @@ impl Reference for Flight {
             Flight::Hold(_, d) => *d,
             Flight::Circle(c) => c.duration(),
             Flight::Lissajous(l) => l.duration(),
+            Flight::Path(p) => p.duration(),
         }
     }
 }

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use super::scenario::Scenario;
-use super::spec::{CircleTrajectory, HoverTrajectory, LissajousTrajectory, ScenarioSpec};
+use super::spec::{
+    CircleTrajectory, HoverTrajectory, LissajousTrajectory, ScenarioSpec, WaypointsTrajectory,
+};
 use super::value::{
     check_depth, check_finite, depth, depth_present, lookup, merge, overlaps, parse_value, set,
     table_depth, KeyPath,
@@ -172,7 +174,9 @@ impl ScenarioDocument {
 
     /// The document read into the file structs (no physics checks yet).
     pub fn spec(&self) -> Result<ScenarioSpec> {
-        let value = Value::Table(self.merged.clone());
+        let mut merged = self.merged.clone();
+        complete_robot_tables(&mut merged);
+        let value = Value::Table(merged);
         check_finite(&value, "").map_err(|e| self.attribute(e))?;
         self.check_trajectory()?;
         read_at::<ScenarioSpec>(value, "").map_err(|e| self.attribute(e))
@@ -192,6 +196,9 @@ impl ScenarioDocument {
                 "circle" => read_at::<CircleTrajectory>(value(fields), "trajectory").map(drop),
                 "lissajous" => {
                     read_at::<LissajousTrajectory>(value(fields), "trajectory").map(drop)
+                }
+                "waypoints" => {
+                    read_at::<WaypointsTrajectory>(value(fields), "trajectory").map(drop)
                 }
                 _ => Ok(()), // the full read names the unknown kind and lists the known ones
             },
@@ -272,6 +279,37 @@ impl ScenarioDocument {
                 message,
             },
             other => other,
+        }
+    }
+}
+
+/// The airframe tables a robot's entry may override in part.
+const ROBOT_TABLES: [&str; 3] = ["rotor", "drag", "camera"];
+
+/// Completes each robot's partial `rotor`, `drag` and `camera` tables with the airframe's,
+/// key by key (`camera = { rate = 30.0 }` changes one robot's camera rate and keeps the rest
+/// of the airframe's camera).
+fn complete_robot_tables(document: &mut Table) {
+    let Some(Value::Table(team)) = document.get_mut("team") else {
+        return;
+    };
+    let airframe = match team.get("airframe") {
+        Some(Value::Table(a)) => a.clone(),
+        _ => return,
+    };
+    let Some(Value::Array(robots)) = team.get_mut("robots") else {
+        return;
+    };
+    for robot in robots.iter_mut() {
+        let Value::Table(robot) = robot else { continue };
+        for key in ROBOT_TABLES {
+            if let (Some(Value::Table(own)), Some(Value::Table(base))) =
+                (robot.get(key), airframe.get(key))
+            {
+                let mut complete = base.clone();
+                merge(&mut complete, own);
+                robot.insert(key.to_owned(), Value::Table(complete));
+            }
         }
     }
 }

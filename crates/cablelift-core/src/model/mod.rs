@@ -4,6 +4,7 @@
 
 mod document;
 mod scenario;
+pub mod shape;
 pub mod spec;
 mod team;
 pub mod value;

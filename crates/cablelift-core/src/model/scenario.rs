@@ -5,7 +5,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::spec::{
     Airframe, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise, Phases,
     PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, Safety, ScenarioSpec, StateSource, Trajectory,
-    Wind,
+    WaypointsTrajectory, Wind,
 };
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
@@ -65,7 +65,7 @@ impl Scenario {
         let check = Checker { origin };
         check.rates(&spec.rates, &spec.team.airframe, &spec.team.robots)?;
         check.at_least("physics.gravity", spec.physics.gravity, 0.0)?;
-        let contact_points = match &spec.payload.contact_points {
+        let contact_points: Vec<Vector3<f64>> = match &spec.payload.contact_points {
             Some(points) if points.is_empty() => {
                 return Err(check.model(
                     "payload.contact_points",
@@ -80,11 +80,43 @@ impl Scenario {
                 .map(|r| Vector3::from(r.attach_point))
                 .collect(),
         };
+        let mass = check.positive("payload.mass", spec.payload.mass)?;
+        let from_shape = match &spec.payload.shape {
+            Some(shape) => Some(super::shape::mass_properties(shape, mass).ok_or_else(|| {
+                check.model(
+                    "payload.shape",
+                    "the shape has no volume: its sizes must be positive, a plate needs three \
+                     corners that enclose an area and a positive thickness"
+                        .into(),
+                )
+            })?),
+            None => None,
+        };
+        let inertia = match (&spec.payload.inertia, &from_shape) {
+            (Some(inertia), _) => check.inertia("payload.inertia", inertia)?,
+            (None, Some((_, j))) => check.inertia_matrix("payload.shape", *j)?,
+            (None, None) => {
+                return Err(check.model(
+                    "payload.inertia",
+                    "give the payload's inertia about its centre of mass, or its shape \
+                     (payload.shape) to compute it from"
+                        .into(),
+                ))
+            }
+        };
+        // The payload frame L has its origin at the centre of mass: every point written in the
+        // geometric frame moves by it.
+        let com = spec
+            .payload
+            .center_of_mass
+            .map(Vector3::from)
+            .or(from_shape.map(|(c, _)| c))
+            .unwrap_or_else(Vector3::zeros);
         let payload = Payload {
-            mass: check.positive("payload.mass", spec.payload.mass)?,
-            inertia: check.inertia("payload.inertia", &spec.payload.inertia)?,
+            mass,
+            inertia,
             drag: spec.payload.drag,
-            contact_points,
+            contact_points: contact_points.into_iter().map(|c| c - com).collect(),
             tag_diameter: check.positive("payload.tag_diameter", spec.payload.tag_diameter)?,
         };
         check.at_least("payload.drag.linear", payload.drag.linear, 0.0)?;
@@ -99,13 +131,16 @@ impl Scenario {
                 ),
             ));
         }
-        let robots = spec
+        let mut robots = spec
             .team
             .robots
             .iter()
             .enumerate()
             .map(|(k, entry)| check.robot(k, entry, &spec.team.airframe))
             .collect::<Result<Vec<_>>>()?;
+        for robot in &mut robots {
+            robot.attach_point -= com;
+        }
         let team = Team { payload, robots };
         check.attach_geometry(&team)?;
         check.hover(&team, spec)?;
@@ -232,6 +267,10 @@ impl Checker<'_> {
             Inertia::Principal(d) => Matrix3::from_diagonal(&Vector3::from(*d)),
             Inertia::Matrix(rows) => Matrix3::from_fn(|i, j| rows[i][j]),
         };
+        self.inertia_matrix(key, m)
+    }
+
+    fn inertia_matrix(&self, key: &str, m: Matrix3<f64>) -> Result<Matrix3<f64>> {
         let scale = m.abs().max();
         if (m - m.transpose()).abs().max() > 1e-12 * scale {
             return Err(self.model(key, format!("an inertia must be symmetric, got {m}")));
@@ -621,6 +660,72 @@ impl Checker<'_> {
                 self.positive("trajectory.height", t.height)?;
                 self.positive("trajectory.periods", t.periods)?;
             }
+            Trajectory::Waypoints(t) => self.waypoints(t)?,
+        }
+        Ok(())
+    }
+
+    fn waypoints(&self, t: &WaypointsTrajectory) -> Result<()> {
+        if t.points.len() < 2 {
+            return Err(self.model(
+                "trajectory.points",
+                format!("a path needs at least two points, got {}", t.points.len()),
+            ));
+        }
+        for (i, p) in t.points.iter().enumerate() {
+            self.positive(&format!("trajectory.points[{i}][2]"), p[2])?;
+        }
+        match (&t.durations, t.speed) {
+            (Some(_), Some(_)) => {
+                return Err(self.model(
+                    "trajectory.speed",
+                    "give the segments' durations or a speed, not both".into(),
+                ))
+            }
+            (None, None) => {
+                return Err(self.model(
+                    "trajectory.durations",
+                    "give each segment's duration (s) or an average speed (trajectory.speed, \
+                     m/s)"
+                        .into(),
+                ))
+            }
+            (Some(d), None) => {
+                if d.len() + 1 != t.points.len() {
+                    return Err(self.model(
+                        "trajectory.durations",
+                        format!(
+                            "{} points make {} segments, got {} durations",
+                            t.points.len(),
+                            t.points.len() - 1,
+                            d.len()
+                        ),
+                    ));
+                }
+                for (i, &v) in d.iter().enumerate() {
+                    self.positive(&format!("trajectory.durations[{i}]"), v)?;
+                }
+            }
+            (None, Some(v)) => {
+                self.positive("trajectory.speed", v)?;
+                if t.points.windows(2).any(|w| w[0] == w[1]) {
+                    return Err(self.model(
+                        "trajectory.points",
+                        "two consecutive points coincide: their segment has no length to fly \
+                         at a speed (give durations instead)"
+                            .into(),
+                    ));
+                }
+            }
+        }
+        let points: Vec<Vector3<f64>> = t.points.iter().map(|p| Vector3::from(*p)).collect();
+        let times = t.times().unwrap_or_default();
+        if crate::control::MinSnapPath::through(&points, &vec![0.0; points.len()], &times).is_none()
+        {
+            return Err(self.model(
+                "trajectory.points",
+                "no minimum-snap path through these points and times".into(),
+            ));
         }
         Ok(())
     }

@@ -137,13 +137,23 @@ pub struct Drag {
 pub struct PayloadSpec {
     /// Mass m_L, kg.
     pub mass: f64,
-    /// Inertia J_L about the centre of mass, in L, kg m².
-    pub inertia: Inertia,
+    /// Inertia J_L about the centre of mass, in L, kg m². Absent: that of a uniform body of
+    /// the payload's `shape` and mass.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<Inertia>,
+    /// The payload's shape, for an inertia and a centre of mass computed from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<Shape>,
+    /// The centre of mass in the payload's geometric frame (the frame in which attach points,
+    /// contact points and the shape are written), m. Absent: the shape's centroid, or the
+    /// frame's origin. The payload frame L of the equations has its origin there.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center_of_mass: Option<[f64; 3]>,
     #[serde(default)]
     pub drag: Drag,
-    /// Points of the payload that touch the ground, in L, m (the corners of its underside).
-    /// The ground is the plane on which the payload rests at the start, with L = I. Default:
-    /// the attach points.
+    /// Points of the payload that touch the ground, in the geometric frame, m (the corners of
+    /// its underside). The ground is the plane on which the payload rests at the start, with
+    /// L = I. Default: the attach points.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_points: Option<Vec<[f64; 3]>>,
     /// Outer diameter of the roundel tags at the attach points, m (the detector's range check
@@ -154,6 +164,33 @@ pub struct PayloadSpec {
 
 fn default_tag_diameter() -> f64 {
     0.068
+}
+
+/// A uniform body whose inertia and centroid stand for the payload's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Shape {
+    /// A box of edges `size` along x, y, z, centred at `center`.
+    Box {
+        size: [f64; 3],
+        #[serde(default)]
+        center: [f64; 3],
+    },
+    /// A cylinder about z of `radius` and `height`, centred at `center`.
+    Cylinder {
+        radius: f64,
+        height: f64,
+        #[serde(default)]
+        center: [f64; 3],
+    },
+    /// A flat plate: the polygon of `corners` (x, y, counter-clockwise or clockwise) of
+    /// `thickness`, its mid-plane at `z`.
+    Plate {
+        corners: Vec<[f64; 2]>,
+        thickness: f64,
+        #[serde(default)]
+        z: f64,
+    },
 }
 
 /// The robots: one airframe shared by all, and each robot's cable, attach point and overrides.
@@ -219,13 +256,14 @@ pub struct RobotSpec {
     /// This robot's centre-to-rotor distance, m, instead of the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub arm_length: Option<f64>,
-    /// This robot's rotors (whole table, SI units as in [`Rotor`]), instead of the airframe's.
+    /// This robot's rotors (SI units as in [`Rotor`]) instead of the airframe's: the keys given
+    /// replace the airframe's, the others are the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rotor: Option<Rotor>,
-    /// This robot's air drag (whole table, as in [`Drag`]), instead of the airframe's.
+    /// This robot's air drag (as in [`Drag`]), key by key over the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drag: Option<Drag>,
-    /// This robot's camera (whole table, as in [`CameraSpec`]), instead of the airframe's.
+    /// This robot's camera (as in [`CameraSpec`]), key by key over the airframe's.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub camera: Option<CameraSpec>,
 }
@@ -577,6 +615,53 @@ pub enum Trajectory {
     Hover(HoverTrajectory),
     Circle(CircleTrajectory),
     Lissajous(LissajousTrajectory),
+    Waypoints(WaypointsTrajectory),
+}
+
+/// Through `points`, at rest at the first and the last, on the minimum-snap spline (the
+/// piecewise degree-7 polynomial that minimises ∫ snap², continuous to its sixth derivative).
+/// Each segment's duration is given in `durations`, or follows from `speed`: the segment's
+/// length over it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointsTrajectory {
+    /// Payload positions in I, m (at least two).
+    pub points: Vec<[f64; 3]>,
+    /// Seconds from each point to the next (one fewer than the points).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub durations: Option<Vec<f64>>,
+    /// Average speed along each segment, m/s, when `durations` is absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<f64>,
+    /// Payload attitude held along the trajectory, roll–pitch–yaw (rad, yaw applied last);
+    /// level when absent.
+    #[serde(default, skip_serializing_if = "is_level")]
+    pub attitude: [f64; 3],
+}
+
+impl WaypointsTrajectory {
+    /// The times at the points, from 0 (s): the durations, or the segments' lengths over the
+    /// speed; `None` when neither is given.
+    #[must_use]
+    pub fn times(&self) -> Option<Vec<f64>> {
+        let durations: Vec<f64> = match (&self.durations, self.speed) {
+            (Some(d), _) => d.clone(),
+            (None, Some(v)) => self
+                .points
+                .windows(2)
+                .map(|w| {
+                    let d: f64 = (0..3).map(|i| (w[1][i] - w[0][i]).powi(2)).sum();
+                    d.sqrt() / v
+                })
+                .collect(),
+            (None, None) => return None,
+        };
+        let mut t = vec![0.0];
+        for d in durations {
+            t.push(t.last().copied().unwrap_or(0.0) + d);
+        }
+        Some(t)
+    }
 }
 
 /// Hold the payload still at `position` for `duration` seconds.
@@ -643,6 +728,7 @@ impl Trajectory {
             Trajectory::Hover(t) => t.attitude,
             Trajectory::Circle(t) => t.attitude,
             Trajectory::Lissajous(t) => t.attitude,
+            Trajectory::Waypoints(t) => t.attitude,
         }
     }
 
@@ -653,6 +739,7 @@ impl Trajectory {
             Trajectory::Hover(_) => "hover",
             Trajectory::Circle(_) => "circle",
             Trajectory::Lissajous(_) => "lissajous",
+            Trajectory::Waypoints(_) => "waypoints",
         }
     }
 }
