@@ -9,7 +9,7 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from cablelift import interrupts, report
+from cablelift import interrupts, paper, report
 from cablelift._native import CableliftError, Config, InputError, __version__, builtin_scenarios, load_config
 from cablelift.experiment import (
     Experiment,
@@ -259,7 +259,7 @@ def _run(args: argparse.Namespace) -> int:
           f"lowest landing gear: {s['min_gear_clearance']:.3f} m above the ground")
     if config.get("state") == "estimated":
         print()
-        print(report.tables(m, str(config.get("trajectory.kind"))))
+        print(report.tables(m, str(config.get("trajectory.kind")), paper_flew=paper.flew(config)))
         print()
         print(f"payload filter NEES {report.number(m['payload_nees'], '.2f')} (12 dof); cable filters "
               + ", ".join(report.number(c["nees"], ".2f") for c in m["cable"]) + " (4 dof)")

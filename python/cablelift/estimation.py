@@ -27,9 +27,9 @@ import numpy as np
 import numpy.typing as npt
 
 from cablelift import _native
-from cablelift._native import CableEkf, Camera, PayloadEskf
+from cablelift._native import CableEkf, Camera, PayloadEskf, chi_square_quantile
 
-__all__ = ["CableEkf", "Camera", "PayloadEskf", "attach_point_from_pixel", "payload_pose"]
+__all__ = ["CableEkf", "Camera", "PayloadEskf", "attach_point_from_pixel", "chi_square_quantile", "payload_pose"]
 
 Array = npt.NDArray[np.float64]
 

@@ -37,6 +37,9 @@ from cablelift.world import Outcome, drive
 __all__ = ["Experiment", "Frame", "Result", "RunFolderError", "atomic_write_text", "check_run_folder",
            "estimated_run_bytes", "json_safe", "load_log", "nominal_duration"]
 
+#: The files each plot is written as: PNG for reading, PDF for a paper.
+PLOT_FORMATS = ("png", "pdf")
+
 #: Robot 1's camera frames kept for the recording in ``images`` mode, per simulated second.
 RECORDED_FRAMES_PER_S = 5.0
 
@@ -78,7 +81,7 @@ class Result:
     def save(self, directory: str | os.PathLike[str], *, force: bool = False,
              recording: bool = True, plots: bool = True) -> Path:
         """Writes the run folder: ``metrics.json``, ``log.npz``, ``report.md``, ``plots/*.png``
-        and ``recording.rrd``. A folder that exists and is not empty is refused unless
+        and ``plots/*.pdf``, and ``recording.rrd``. A folder that exists and is not empty is refused unless
         ``force``. Every file is written beside its final name and renamed into place, and
         ``metrics.json`` last: an interrupted save leaves no half-written file and no
         ``metrics.json`` that does not match the rest. A folder that cannot be written (see
@@ -101,8 +104,9 @@ class Result:
                 plot_dir.mkdir(exist_ok=True)
                 for name, figure in viz.figures(self):
                     interrupts.check()
-                    with _atomic(plot_dir / f"{name}.png") as tmp:
-                        figure.savefig(tmp, format="png", dpi=120)
+                    for fmt in PLOT_FORMATS:
+                        with _atomic(plot_dir / f"{name}.{fmt}") as tmp:
+                            figure.savefig(tmp, format=fmt, dpi=120)
                     viz.close(figure)
             interrupts.check()
             if recording:

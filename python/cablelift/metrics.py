@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["AXES", "VELOCITY_AXES", "compute", "euler_rpy", "stats"]
+__all__ = ["AXES", "VELOCITY_AXES", "cable_angles", "compute", "euler_rpy", "stats"]
 
 F64 = npt.NDArray[np.float64]
 
@@ -71,7 +71,7 @@ def _wrap(angle: F64) -> F64:
     return out
 
 
-def _cable_angles(xi: F64) -> tuple[F64, F64]:
+def cable_angles(xi: F64) -> tuple[F64, F64]:
     """(33)'s angles φ_x, φ_y of cable directions (…, 3)."""
     return np.arctan(-xi[..., 1] / xi[..., 2]), -np.arctan(-xi[..., 0] / xi[..., 2])
 
@@ -111,8 +111,8 @@ def compute(log: Mapping[str, Any]) -> dict[str, Any]:
     )
 
     xi, xi_est = rows("cable_direction"), rows("est_cable_direction")
-    gx, gy = _cable_angles(xi)
-    vx, vy = _cable_angles(xi_est)
+    gx, gy = cable_angles(xi)
+    vx, vy = cable_angles(xi_est)
     angle_err = 0.5 * (np.abs(gx - vx) + np.abs(gy - vy))
     rate_err = np.linalg.norm(rows("cable_rate") - rows("est_cable_rate"), axis=-1)
     cable_nees = rows("est_cable_nees")

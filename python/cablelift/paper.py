@@ -3,7 +3,7 @@ ground truth), for comparing a run with them."""
 
 from __future__ import annotations
 
-from typing import Final
+from typing import Any, Final
 
 #: Table II, tracking error: axis -> (mean, RMSE), m or rad.
 TRACKING: Final[dict[str, dict[str, tuple[float, float]]]] = {
@@ -65,3 +65,23 @@ def entries(trajectory: str) -> dict[str, float]:
     for axis, value in VELOCITY_RMSE.get(trajectory, {}).items():
         out[f"velocity_estimation.{axis}.rmse"] = value
     return out
+
+
+#: The parts of a scenario that make the flight the paper flew (seed, sensing mode, noise and
+#: the filters' tuning aside).
+FLIGHT_KEYS = ("physics", "payload", "team", "trajectory", "phases")
+
+
+def flew(config: Any) -> bool:
+    """Whether the paper flew the flight of ``config``: its team, payload, trajectory (how
+    many periods aside: the statistics are per sample) and phases are those of the built-in
+    ``circle`` or ``lissajous``. Only such a flight is put beside the paper's figures."""
+    from cablelift._native import load_config
+
+    kind = str(config.get("trajectory.kind"))
+    if kind not in TRACKING:
+        return False
+    mine, theirs = config.to_dict(), load_config(kind).to_dict()
+    for d in (mine, theirs):
+        d["trajectory"] = {k: v for k, v in d["trajectory"].items() if k != "periods"}
+    return all(mine.get(k) == theirs.get(k) for k in FLIGHT_KEYS)

@@ -48,13 +48,20 @@ def _row(cells: list[str]) -> str:
     return "| " + " | ".join(cells) + " |"
 
 
-def tables(metrics: dict[str, Any], trajectory: str) -> str:
+def tables(metrics: dict[str, Any], trajectory: str, *, paper_flew: bool = True) -> str:
     """Tables II–V of ``metrics`` (the layout of ``metrics.json``) as Markdown, beside the
-    paper's figures for ``trajectory`` (its kind: ``circle``, ``lissajous``, …)."""
-    ref = paper.entries(trajectory)
+    paper's figures for ``trajectory`` (its kind: ``circle``, ``lissajous``, …) when
+    ``paper_flew`` (see :func:`cablelift.paper.flew`): only the paper's own team and
+    trajectory are put beside its figures."""
+    ref = paper.entries(trajectory) if paper_flew else {}
     lines: list[str] = []
-    note = ("the paper's figures are its real flights (Vicon); the smaller of each pair is in bold"
-            if ref else f"the paper did not fly a {trajectory} trajectory: this run's figures alone")
+    if ref:
+        note = "the paper's figures are its real flights (Vicon); the smaller of each pair is in bold"
+    elif paper.entries(trajectory):
+        note = (f"the paper flew its {trajectory} with its own team and plan, not this one: this run's "
+                "figures alone")
+    else:
+        note = f"the paper did not fly a {trajectory} trajectory: this run's figures alone"
     lines += [f"_{note}._", ""]
 
     lines += ["### Table II — payload tracking error", "",
@@ -99,6 +106,7 @@ def _parameters(result: Result) -> list[str]:
     return [
         _row(["parameter", "value"]), _row(["---", "---"]),
         _row(["scenario", f"{c.name} ({c.origin})"]),
+        *([_row(["set on top of it", ", ".join(f"`{k}`" for k in c.overrides)])] if c.overrides else []),
         _row(["robots", f"{c.robots}, {', '.join(f'{m:.3f}' for m in c.robot_masses)} kg"]),
         _row(["payload", f"{c.payload_mass:.3f} kg"]),
         _row(["cable lengths", f"{lengths} m"]),
@@ -111,6 +119,28 @@ def _parameters(result: Result) -> list[str]:
         _row(["VIO drift", f"{100 * c.get('noise.vio_drift_per_distance'):.2f} % of distance"]),
         _row(["network", f"latency {c.get('network.latency')} s, loss {c.get('network.loss')}"]),
     ]
+
+
+#: The run folder's plots, in the report's order, with their captions.
+FIGURES = (
+    ("fig5_position", "Fig. 5: payload position against the reference and robot 1's estimate, errors under each axis"),
+    ("fig5_velocity", "Fig. 5: payload velocity"),
+    ("fig5_attitude", "Payload attitude (roll, pitch, yaw)"),
+    ("fig5_angular_velocity", "Payload angular velocity"),
+    ("fig6_path3d", "Fig. 6: the 3-D path on equal axes, with the team at four instants"),
+    ("fig7_cables", "Fig. 7: cable directions and rates, angle errors with the filters' 3σ, slack marked"),
+    ("tensions", "Cable tensions and each cable's share of the payload at rest"),
+    ("rotor_speeds", "Rotor speeds and their limits"),
+    ("estimation_error", "Robot 1's payload estimation error with the ESKF's ±3σ"),
+    ("nees", "Every filter's NEES over time with the 95 % χ² band"),
+)
+
+
+def _figures() -> list[str]:
+    lines: list[str] = []
+    for name, caption in FIGURES:
+        lines += [f"![{caption}](plots/{name}.png)", "", f"_{caption} ([PDF](plots/{name}.pdf))._", ""]
+    return lines
 
 
 def markdown(result: Result) -> str:
@@ -129,8 +159,9 @@ def markdown(result: Result) -> str:
                 f"({m['samples']} control steps); estimates are robot 1's.")
     else:
         over = "The trajectory was never reached: no error statistic exists (— below)."
+    title = c.name if not c.overrides else f"{c.name}, modified ({', '.join(c.overrides)})"
     lines = [
-        f"# {c.name}: {c.description}",
+        f"# {title}: {c.description}",
         "",
         verdict,
         "",
@@ -139,7 +170,7 @@ def markdown(result: Result) -> str:
         "",
         "## Tables II–V",
         "",
-        tables(m, trajectory),
+        tables(m, trajectory, paper_flew=paper.flew(c)),
         "",
         "## Consistency",
         "",
@@ -163,6 +194,9 @@ def markdown(result: Result) -> str:
         f"closest robots {s['min_robot_distance']:.3f} m; lowest landing gear "
         f"{s['min_gear_clearance']:.3f} m.",
         "",
+        "## Figures",
+        "",
+        *_figures(),
         "## Parameters",
         "",
         *_parameters(result),

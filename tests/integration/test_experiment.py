@@ -48,9 +48,15 @@ def test_the_run_folder_holds_every_file_of_the_contract(folder: Path) -> None:
     names = {p.name for p in folder.iterdir()}
     assert names == {"metrics.json", "log.npz", "report.md", "plots", "recording.rrd"}
     plots = {p.name for p in (folder / "plots").iterdir()}
-    assert {"fig5_position.png", "fig5_velocity.png", "fig6_path3d.png", "fig7_cables.png",
-            "tensions.png", "rotor_speeds.png", "estimation_error.png"} <= plots
-    assert all((folder / "plots" / p).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" for p in plots)
+    from cablelift.report import FIGURES
+
+    assert plots == {f"{name}.{fmt}" for name, _ in FIGURES for fmt in ("png", "pdf")}
+    for p in plots:
+        head = (folder / "plots" / p).read_bytes()[:8]
+        assert head == (b"\x89PNG\r\n\x1a\n" if p.endswith(".png") else b"%PDF-1.4"[:5] + head[5:8]), p
+    # The report shows every figure.
+    report = (folder / "report.md").read_text()
+    assert all(f"(plots/{name}.png)" in report for name, _ in FIGURES)
     assert not any(p.name.endswith(".part") for p in folder.rglob("*"))
 
 

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use cablelift_core::model::{self, Scenario, ScenarioDocument};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 
@@ -156,6 +156,12 @@ impl Config {
         self.scenario.seed
     }
 
+    /// The key paths set on top of the scenario's files (`with_overrides`, `--set`), in order.
+    #[getter]
+    fn overrides(&self) -> Vec<String> {
+        self.document.overrides()
+    }
+
     /// Where the scenario was read from (file or built-in scenario).
     #[getter]
     fn origin(&self) -> &str {
@@ -209,6 +215,19 @@ impl Config {
                 py,
                 robots.iter().map(|r| r.cable_length),
             ))
+        })
+    }
+
+    /// Each robot's rotor speed limits `[speed_min, speed_max]`, (n, 2), rad/s.
+    #[getter]
+    fn rotor_speed_limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let robots = &self.scenario.team.robots;
+        guard(py, || {
+            let flat: Vec<f64> = robots
+                .iter()
+                .flat_map(|r| [r.rotor.speed_min, r.rotor.speed_max])
+                .collect();
+            PyArray1::from_vec(py, flat).reshape([robots.len(), 2])
         })
     }
 

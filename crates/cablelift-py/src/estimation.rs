@@ -333,3 +333,20 @@ pub fn attach_point_from_pixel<'py>(
         )
     })
 }
+
+/// The value below which a χ² variable of `dof` degrees of freedom falls with probability `p`
+/// (the inverse of its distribution function), as the filters' gates and the consistency
+/// bands use it.
+#[pyfunction]
+pub fn chi_square_quantile(py: Python<'_>, dof: Arg<usize>, p: Arg<f64>) -> PyResult<f64> {
+    let (dof, p) = (dof.0, p.0);
+    guard(py, || {
+        if dof == 0 || !(p > 0.0 && p < 1.0) {
+            return Err(input_error(
+                py,
+                format!("needs dof ≥ 1 and a probability in (0, 1), got dof = {dof}, p = {p}"),
+            ));
+        }
+        Ok(estimation::chi_square_quantile(dof, p))
+    })
+}

@@ -38,6 +38,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<filters::PayloadEskf>()?;
     m.add_function(wrap_pyfunction!(estimation::payload_pose, m)?)?;
     m.add_function(wrap_pyfunction!(estimation::attach_point_from_pixel, m)?)?;
+    m.add_function(wrap_pyfunction!(estimation::chi_square_quantile, m)?)?;
     m.add_function(wrap_pyfunction!(config::load_config, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(config::builtin_scenario_text, m)?)?;

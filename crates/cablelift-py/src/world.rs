@@ -397,6 +397,19 @@ fn log_arrays<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDi
         )?,
     )?;
     d.set_item(
+        "est_cable_std",
+        per_robot(
+            py,
+            robots,
+            2,
+            log.est_cable_std
+                .iter()
+                .flatten()
+                .flat_map(|&(a, b)| [a, b])
+                .collect(),
+        )?,
+    )?;
+    d.set_item(
         "robot_position",
         per_robot(py, robots, 3, per3(&log.robot_position))?,
     )?;

@@ -315,6 +315,19 @@ impl CableEkf {
         self.p
     }
 
+    /// 1σ of the direction (rad) and of the rate (1/s) per axis of the tangent plane: the
+    /// root of the mean of each block's two non-zero variances.
+    #[must_use]
+    pub fn sigmas(&self) -> (f64, f64) {
+        let p = &self.p;
+        let block = |i: usize| {
+            ((p[(i, i)] + p[(i + 1, i + 1)] + p[(i + 2, i + 2)]) / 2.0)
+                .max(0.0)
+                .sqrt()
+        };
+        (block(0), block(3))
+    }
+
     /// The state as `[ξ; ξ̇]`.
     #[must_use]
     pub fn state(&self) -> Vector6<f64> {

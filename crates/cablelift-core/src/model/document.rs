@@ -123,6 +123,20 @@ impl ScenarioDocument {
             merge(&mut merged, &layer.table);
         }
         merged.remove("extends");
+        // A file that extends another and names nothing of its own is its own scenario: its
+        // name is the file's, not the base's.
+        if let Some(first) = layers.first() {
+            if layers.len() > 1 && !first.table.contains_key("name") {
+                if let Some(stem) = Path::new(&first.origin)
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                {
+                    if !stem.is_empty() && !first.origin.starts_with("built-in") {
+                        merged.insert("name".into(), Value::String(stem.to_owned()));
+                    }
+                }
+            }
+        }
         Self {
             layers,
             overrides: Vec::new(),
@@ -148,6 +162,12 @@ impl ScenarioDocument {
     #[must_use]
     pub fn to_toml_string(&self) -> String {
         toml::to_string(&self.merged).unwrap_or_else(|e| format!("# not representable: {e}"))
+    }
+
+    /// The key paths set by overrides on top of the files, in order (`payload.mass`, …).
+    #[must_use]
+    pub fn overrides(&self) -> Vec<String> {
+        self.overrides.iter().map(ToString::to_string).collect()
     }
 
     /// Where the document comes from: the most derived file or built-in scenario.

@@ -74,6 +74,8 @@ pub struct FlightLog {
     pub est_cable_rate: Vec<Vec<Vector3<f64>>>,
     /// Per robot: NEES of the cable EKF (4 degrees of freedom) against the truth.
     pub cable_nees: Vec<Vec<f64>>,
+    /// Per robot: the cable EKF's 1σ of its direction (rad) and rate (1/s), per tangent axis.
+    pub est_cable_std: Vec<Vec<(f64, f64)>>,
     /// NEES of robot 1's payload ESKF (12 degrees of freedom), once it runs.
     pub payload_nees: Vec<Option<f64>>,
     /// Standard deviations of robot 1's payload ESKF, `[δx, δΘ, δv, δΩ]` (m, rad, m/s, rad/s),
@@ -744,6 +746,12 @@ impl World {
                 .iter()
                 .zip(&cables)
                 .map(|(a, (xi, rate))| a.cable_filter().nees(xi, rate))
+                .collect(),
+        );
+        log.est_cable_std.push(
+            self.agents
+                .iter()
+                .map(|a| a.cable_filter().sigmas())
                 .collect(),
         );
         log.cable_direction
