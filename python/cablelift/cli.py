@@ -144,7 +144,8 @@ def _parser() -> argparse.ArgumentParser:
         help="print a scenario with every key resolved",
         description=(
             "Load a scenario, resolve `extends` and --set overrides, validate it, and print it\n"
-            "as TOML: every key and its value, ready to save and edit."
+            "as TOML: every key and its value with the comments of the files it comes from\n"
+            "(units, sources), ready to save and edit."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -320,7 +321,7 @@ def _show(args: argparse.Namespace) -> int:
     config = _load(args)
     print(f"# {config.name}: {config.description}")
     print(f"# from {config.origin}")
-    print(config.to_toml(), end="")
+    print(config.to_toml(comments=True), end="")
     return 0
 
 

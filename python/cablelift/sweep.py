@@ -27,7 +27,7 @@ import multiprocessing
 import os
 import signal
 import sys
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -276,7 +276,8 @@ def _run_local(toml: str, origin: str, seeds: list[int], workers: int | None, sh
         max_workers=min(count, len(seeds)), mp_context=context,
         initializer=_worker_start, initargs=(os.getpid(),))
     try:
-        futures = {pool.submit(_fly_one, toml, origin, s): s for s in seeds}
+        with _caller_hidden():
+            futures = {pool.submit(_fly_one, toml, origin, s): s for s in seeds}
         for f in concurrent.futures.as_completed(futures):
             try:
                 run = f.result()
@@ -292,6 +293,31 @@ def _run_local(toml: str, origin: str, seeds: list[int], workers: int | None, sh
         raise
     pool.shutdown(wait=True)
     return out
+
+
+@contextlib.contextmanager
+def _caller_hidden() -> Iterator[None]:
+    """While the workers start: a spawned process runs the parent's ``__main__`` again (a
+    script, or ``python -m``) before its first task, so a script that calls :func:`run` at its
+    top level, without an ``if __name__ == "__main__":`` guard, would start a sweep in every
+    worker. The workers need only cablelift; with the main module's ``__file__`` and
+    ``__spec__`` hidden from multiprocessing for the moment they start, they do not import it."""
+    main = sys.modules.get("__main__")
+    if main is None:
+        yield
+        return
+    saved = {name: getattr(main, name) for name in ("__file__", "__spec__") if hasattr(main, name)}
+    try:
+        if "__file__" in saved:
+            del main.__file__
+        main.__spec__ = None
+        yield
+    finally:
+        for name, value in saved.items():
+            setattr(main, name, value)
+        if "__spec__" not in saved:
+            with contextlib.suppress(AttributeError):
+                del main.__spec__
 
 
 def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:

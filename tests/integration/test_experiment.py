@@ -242,3 +242,29 @@ def test_nan_never_reaches_metrics_json(result: Result, tmp_path: Path) -> None:
     broken = Result(result.config, {**result.metrics, "payload_nees": math.nan}, result.log, result.summary)
     broken.save(tmp_path / "r", recording=False, plots=False)
     assert json.loads((tmp_path / "r" / "metrics.json").read_text())["payload_nees"] is None
+
+
+def test_a_script_without_a_main_guard_can_sweep_on_workers(tmp_path: Path) -> None:
+    # Spawned workers would run such a script again; the sweep keeps them from importing it.
+    script = tmp_path / "study.py"
+    script.write_text(
+        "import cablelift\n"
+        "config = cablelift.load_config('circle').with_overrides({'trajectory.periods': 0.2})\n"
+        "study = cablelift.sweep.run(config, seeds=2, workers=2, progress=False)\n"
+        "print('runs', [r['ok'] for r in study.runs])\n"
+    )
+    done = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300,
+                          cwd=tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.strip().splitlines() == ["runs [True, True]"]
+
+
+def test_output_to_a_closed_pipe_is_not_an_error() -> None:
+    proc = subprocess.Popen([sys.executable, "-m", "cablelift", "run", "circle", "--set", "trajectory.periods=0.2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.readline()
+    proc.stdout.close()  # what `| head -1` does
+    err = proc.stderr.read()
+    proc.wait(timeout=120)
+    assert "Traceback" not in err and "BrokenPipeError" not in err, err

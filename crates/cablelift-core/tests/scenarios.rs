@@ -579,3 +579,42 @@ fn a_waypoints_trajectory_flies_through_its_points() {
         assert!(e.contains(words), "{e}");
     }
 }
+
+#[test]
+fn the_commented_text_means_the_document_and_keeps_the_files_comments() {
+    for name in builtin_names() {
+        for sets in [
+            vec![],
+            vec![
+                ("payload.mass", "0.3"),
+                ("team.robots[*].cable_length", "0.7"),
+            ],
+            vec![
+                (
+                    "trajectory",
+                    "{ kind = 'hover', position = [0.0, 0.0, 1.0], duration = 5.0 }",
+                ),
+                ("safety.min_robot_distance", "0.3"),
+            ],
+        ] {
+            let mut d = ScenarioDocument::builtin(name).unwrap();
+            for (k, v) in &sets {
+                d = d.with_override_str(k, v).unwrap();
+            }
+            let text = d.to_toml_commented();
+            let back: toml::Table = toml::from_str(&text).unwrap();
+            assert_eq!(&back, d.table(), "{name} {sets:?}");
+            assert_ne!(text, d.to_toml_string(), "{name}: the comments are there");
+            assert!(text.contains("# kg"), "{name}: the units' comments");
+            assert!(
+                !text.lines().any(|l| l.trim_start().starts_with("extends")),
+                "{name}"
+            );
+        }
+    }
+    // A derived file's own comment replaces the base's for the key it sets.
+    let square = ScenarioDocument::builtin("square4")
+        .unwrap()
+        .to_toml_commented();
+    assert!(square.contains("The square's yaw mode is lightly damped"));
+}

@@ -133,9 +133,17 @@ impl Config {
         guard(py, || table_to_dict(py, self.document.table()))
     }
 
-    /// The whole scenario as TOML text, loadable again.
-    fn to_toml(&self, py: Python<'_>) -> PyResult<String> {
-        guard(py, || Ok(self.document.to_toml_string()))
+    /// The whole scenario as TOML text, loadable again; with `comments`, each key keeps the
+    /// comment of the file it comes from (units, sources).
+    #[pyo3(signature = (*, comments = Arg(false)), text_signature = "($self, *, comments=False)")]
+    fn to_toml(&self, py: Python<'_>, comments: Arg<bool>) -> PyResult<String> {
+        guard(py, || {
+            Ok(if comments.0 {
+                self.document.to_toml_commented()
+            } else {
+                self.document.to_toml_string()
+            })
+        })
     }
 
     /// The scenario's name.
@@ -297,7 +305,7 @@ impl Config {
     }
 
     fn __str__(&self, py: Python<'_>) -> PyResult<String> {
-        self.to_toml(py)
+        self.to_toml(py, Arg(false))
     }
 }
 

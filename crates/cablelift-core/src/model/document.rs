@@ -45,6 +45,8 @@ const MAX_EXTENDS_DEPTH: usize = 16;
 struct Layer {
     origin: String,
     table: Table,
+    /// The text it was read from, comments and all (a table given in code: its TOML).
+    text: String,
 }
 
 /// A scenario document: the merged TOML of a file and everything it extends, plus overrides.
@@ -101,9 +103,11 @@ impl ScenarioDocument {
     /// A scenario given as a TOML table (for instance built in Python).
     pub fn from_table(table: Table, origin: &str) -> Result<Self> {
         check_depth(table_depth(&table), origin, "")?;
+        let text = toml::to_string(&table).unwrap_or_default();
         let mut layers = vec![Layer {
             origin: origin.to_owned(),
             table,
+            text,
         }];
         extend_chain(&mut layers, Path::new("."))?;
         Ok(Self::from_layers(layers))
@@ -112,7 +116,11 @@ impl ScenarioDocument {
     fn from_chain(source: Source) -> Result<Self> {
         let (origin, text, dir) = source.read()?;
         let table = parse_toml(&text, &origin)?;
-        let mut layers = vec![Layer { origin, table }];
+        let mut layers = vec![Layer {
+            origin,
+            table,
+            text,
+        }];
         extend_chain(&mut layers, &dir)?;
         Ok(Self::from_layers(layers))
     }
@@ -162,6 +170,19 @@ impl ScenarioDocument {
     #[must_use]
     pub fn to_toml_string(&self) -> String {
         toml::to_string(&self.merged).unwrap_or_else(|e| format!("# not representable: {e}"))
+    }
+
+    /// The merged document as TOML text with the comments of the files it comes from (units,
+    /// sources, reasons): each key keeps the comment of the file that set it, or of the file
+    /// below when that one has none. Falls back to [`Self::to_toml_string`] should the
+    /// commented text not read back as the merged document.
+    #[must_use]
+    pub fn to_toml_commented(&self) -> String {
+        commented::render(
+            self.layers.iter().rev().map(|l| l.text.as_str()),
+            &self.merged,
+        )
+        .unwrap_or_else(|| self.to_toml_string())
     }
 
     /// The key paths set by overrides on top of the files, in order (`payload.mass`, …).
@@ -471,8 +492,192 @@ fn extend_chain(layers: &mut Vec<Layer>, dir: &Path) -> Result<()> {
         layers.push(Layer {
             origin: base_origin,
             table,
+            text,
         });
         dir = base_dir;
+    }
+}
+
+/// The merged document's text with its files' comments (see
+/// [`ScenarioDocument::to_toml_commented`]), on toml_edit's format-preserving documents.
+mod commented {
+    use toml::{Table, Value};
+    use toml_edit::{DocumentMut, Item, TableLike};
+
+    /// The layers' texts, the base first, laid one over the other as `merge` does, then made to
+    /// hold exactly `merged` (overrides, a derived name, `extends` removed); `None` when a text
+    /// does not parse or the result does not read back as `merged`.
+    pub(super) fn render<'a>(
+        mut texts: impl Iterator<Item = &'a str>,
+        merged: &Table,
+    ) -> Option<String> {
+        let mut out: DocumentMut = texts.next()?.parse().ok()?;
+        for text in texts {
+            let layer: DocumentMut = text.parse().ok()?;
+            apply(out.as_table_mut(), layer.as_table());
+            // The file's own opening comment (on its first key, often `extends`) opens the
+            // text instead of the base's.
+            let opening = layer
+                .as_table()
+                .iter()
+                .next()
+                .and_then(|(k, _)| layer.as_table().key(k))
+                .and_then(|k| k.leaf_decor().prefix()?.as_str().map(str::to_owned))
+                .filter(|p| p.contains('#'));
+            let first = out.as_table().iter().next().map(|(k, _)| k.to_owned());
+            if let (Some(opening), Some(first)) = (opening, first) {
+                if let Some(mut key) = out.as_table_mut().key_mut(&first) {
+                    key.leaf_decor_mut().set_prefix(opening);
+                }
+            }
+        }
+        out.as_table_mut().remove("extends");
+        sync(out.as_table_mut(), merged)?;
+        let text = out.to_string();
+        (toml::from_str::<Table>(&text).ok()? == *merged).then_some(text)
+    }
+
+    fn kind(item: &Item) -> Option<&str> {
+        item.as_table_like()?.get("kind")?.as_str()
+    }
+
+    fn has_comment(item: &Item) -> bool {
+        let decor = match item {
+            Item::Value(v) => v.decor(),
+            Item::Table(t) => t.decor(),
+            _ => return false,
+        };
+        [decor.prefix(), decor.suffix()]
+            .iter()
+            .any(|d| d.and_then(|r| r.as_str()).is_some_and(|s| s.contains('#')))
+    }
+
+    /// `src` over `dst`: tables (of the same `kind`) key by key, everything else replaced,
+    /// keeping the comment below when the replacement has none. An inline table is a value
+    /// written on one line with its comment: it is replaced whole.
+    fn apply(dst: &mut dyn TableLike, src: &dyn TableLike) {
+        let keys: Vec<String> = src.iter().map(|(k, _)| k.to_owned()).collect();
+        for key in keys {
+            let Some(item) = src.get(&key) else { continue };
+            if key == "extends" {
+                continue;
+            }
+            match dst.get_mut(&key) {
+                Some(d) if d.is_table() && item.is_table() && kind(d) == kind(item) => {
+                    apply(
+                        d.as_table_like_mut().expect("checked"),
+                        item.as_table_like().expect("checked"),
+                    );
+                }
+                Some(d) => {
+                    let replaced_comment = has_comment(item);
+                    let mut new = item.clone();
+                    if !replaced_comment && has_comment(d) {
+                        copy_decor(d, &mut new);
+                    }
+                    *d = new;
+                    if replaced_comment {
+                        drop_continuation(dst, &key);
+                    }
+                }
+                None => {
+                    dst.insert(&key, item.clone());
+                }
+            }
+        }
+    }
+
+    /// A comment that runs on over the next lines (indented, under the first) belongs to the
+    /// key before: when that key's comment is replaced, its continuation lines go too.
+    fn drop_continuation(table: &mut dyn TableLike, key: &str) {
+        let next = table
+            .iter()
+            .map(|(k, _)| k.to_owned())
+            .skip_while(|k| k != key)
+            .nth(1);
+        let Some(next) = next else { return };
+        let Some(mut k) = table.key_mut(&next) else {
+            return;
+        };
+        let Some(prefix) = k
+            .leaf_decor()
+            .prefix()
+            .and_then(|p| p.as_str())
+            .map(str::to_owned)
+        else {
+            return;
+        };
+        let kept: Vec<&str> = prefix
+            .split_inclusive('\n')
+            .skip_while(|line| line.starts_with([' ', '\t']) && line.trim_start().starts_with('#'))
+            .collect();
+        k.leaf_decor_mut().set_prefix(kept.concat());
+    }
+
+    fn copy_decor(from: &Item, to: &mut Item) {
+        match (from, to) {
+            (Item::Value(a), Item::Value(b)) => *b.decor_mut() = a.decor().clone(),
+            (Item::Table(a), Item::Table(b)) => *b.decor_mut() = a.decor().clone(),
+            _ => {}
+        }
+    }
+
+    /// The item of `value` as `toml` writes it under `key`.
+    fn item_of(key: &str, value: &Value) -> Option<Item> {
+        let mut table = Table::new();
+        table.insert(key.to_owned(), value.clone());
+        let mut doc: DocumentMut = toml::to_string(&table).ok()?.parse().ok()?;
+        doc.as_table_mut().remove(key)
+    }
+
+    fn means(item: &Item, value: &Value) -> bool {
+        let mut doc = DocumentMut::new();
+        doc.insert("v", item.clone());
+        toml::from_str::<Table>(&doc.to_string())
+            .ok()
+            .and_then(|t| t.get("v").cloned())
+            .is_some_and(|v| v == *value)
+    }
+
+    /// Makes `dst` hold `merged`, keeping the comments of what it keeps.
+    fn sync(dst: &mut dyn TableLike, merged: &Table) -> Option<()> {
+        let stale: Vec<String> = dst
+            .iter()
+            .map(|(k, _)| k.to_owned())
+            .filter(|k| !merged.contains_key(k))
+            .collect();
+        for k in stale {
+            dst.remove(&k);
+        }
+        for (key, value) in merged {
+            let Some(item) = dst.get_mut(key) else {
+                dst.insert(key, item_of(key, value)?);
+                continue;
+            };
+            match value {
+                Value::Table(m) if item.is_table_like() => {
+                    sync(item.as_table_like_mut()?, m)?;
+                }
+                Value::Array(values)
+                    if item
+                        .as_array_of_tables()
+                        .is_some_and(|a| a.len() == values.len())
+                        && values.iter().all(Value::is_table) =>
+                {
+                    let tables = item.as_array_of_tables_mut()?;
+                    for (t, v) in tables.iter_mut().zip(values) {
+                        sync(t, v.as_table()?)?;
+                    }
+                }
+                _ if means(item, value) => {}
+                _ => {
+                    let mut new = item_of(key, value)?;
+                    copy_decor(item, &mut new);
+                    *item = new;
+                }
+            }
+        }
+        Some(())
     }
 }
 
