@@ -217,18 +217,18 @@ fn robots_that_lose_their_tags_land_and_the_flight_is_aborted() {
     assert_eq!(world.trajectory_flown(), 0.0);
 }
 
-#[test]
-fn the_payload_filter_is_consistent_over_seeds() {
-    // 10 seeds of the default circle: the NEES of robot 1's payload ESKF (12 dof) and of
-    // every cable EKF (4 dof), averaged over the seeds at each step and then over the
-    // trajectory, must lie in the two-sided 95 % band of a 10-run average. The 20-seed study
-    // is `cargo run --release --example consistency`.
-    let runs = 10;
+/// The NEES of robot 1's payload ESKF (12 dof) and of every cable EKF (4 dof) over the
+/// trajectories of seeds `0..runs` of the circle with `sets`, each averaged over the seeds at each
+/// step and then over the trajectory, against the two-sided 95 % band of a `runs`-run average.
+fn consistency(runs: usize, sets: &[(&str, &str)]) {
     let mut payload = 0.0;
     let mut cable = 0.0;
     let mut count = 0.0;
     for seed in 0..runs {
-        let s = scenario("circle", &[("seed", &seed.to_string())]);
+        let seed = seed.to_string();
+        let mut all = sets.to_vec();
+        all.push(("seed", &seed));
+        let s = scenario("circle", &all);
         let log = World::new(&s).unwrap().run().unwrap();
         let window = log.window();
         for &i in &window {
@@ -245,10 +245,29 @@ fn the_payload_filter_is_consistent_over_seeds() {
         )
     };
     let (lo, hi) = band(12);
-    eprintln!("payload ESKF NEES {payload:.2} in [{lo:.2}, {hi:.2}]; cable EKF NEES {cable:.2}");
-    assert!((lo..=hi).contains(&payload));
+    eprintln!(
+        "{sets:?}: payload ESKF NEES {payload:.2} in [{lo:.2}, {hi:.2}]; cable EKF NEES {cable:.2}"
+    );
+    assert!(
+        (lo..=hi).contains(&payload),
+        "{payload} outside [{lo}, {hi}]"
+    );
     let (lo, hi) = band(4);
     assert!((lo..=hi).contains(&cable), "{cable} outside [{lo}, {hi}]");
+}
+
+#[test]
+fn the_payload_filter_is_consistent_over_seeds() {
+    // 10 seeds of the default circle. The 20-seed study is `cargo run --release --example
+    // consistency`.
+    consistency(10, &[]);
+}
+
+#[test]
+fn in_truth_mode_the_filters_run_on_their_sensors_and_stay_consistent() {
+    // Only the controllers read the truth: the filters are those of estimated mode, fed by the
+    // robots' own sensors, and their NEES means the same.
+    consistency(10, &[("state", "truth")]);
 }
 
 #[test]
