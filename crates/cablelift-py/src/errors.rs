@@ -188,6 +188,29 @@ pub fn quiet_panics() {
     }
 }
 
+/// The state behind `mutex`, or an `InputError` when another thread holds it now: a native
+/// object flown or stepped by one thread at a time refuses a second one instead of blocking
+/// it (and the GIL with it) or raising a bare `RuntimeError`. `what` names the object.
+pub fn lock<'a, T>(
+    py: Python<'_>,
+    mutex: &'a std::sync::Mutex<T>,
+    what: &str,
+) -> PyResult<std::sync::MutexGuard<'a, T>> {
+    match mutex.try_lock() {
+        Ok(guard) => Ok(guard),
+        // A panic inside a call is turned into InternalError by `guard`; the state is still
+        // that of its last whole step.
+        Err(std::sync::TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
+        Err(std::sync::TryLockError::WouldBlock) => Err(input_error(
+            py,
+            format!(
+                "this {what} is in use by another thread: one belongs to one thread at a time \
+                 (give each thread its own)"
+            ),
+        )),
+    }
+}
+
 /// Runs `f`, turning a panic into `InternalError` so that no panic crosses into Python.
 pub fn guard<T>(py: Python<'_>, f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {

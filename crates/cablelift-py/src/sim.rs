@@ -4,7 +4,7 @@ use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
-use std::sync::{Mutex, MutexGuard, TryLockError};
+use std::sync::{Mutex, MutexGuard};
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -28,15 +28,7 @@ pub struct Simulator {
 
 impl Simulator {
     fn lock(&self, py: Python<'_>) -> PyResult<MutexGuard<'_, Stepping>> {
-        match self.inner.try_lock() {
-            Ok(guard) => Ok(guard),
-            Err(TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
-            Err(TryLockError::WouldBlock) => Err(input_error(
-                py,
-                "this Simulator is being stepped by another thread: give each thread its own"
-                    .into(),
-            )),
-        }
+        crate::errors::lock(py, &self.inner, "Simulator")
     }
 }
 

@@ -2,7 +2,7 @@
 //! with the GIL released in `pixels` mode, at its camera instants in `images` mode; its
 //! summary with the paper's statistics, and its log.
 
-use std::sync::{Mutex, MutexGuard, TryLockError};
+use std::sync::{Mutex, MutexGuard};
 
 use cablelift_core::sim::Plant;
 use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Outcome, Stats, World};
@@ -92,18 +92,7 @@ pub struct Flight {
 impl Flight {
     /// The flight, or an `InputError` when another thread is flying it now.
     fn lock(&self, py: Python<'_>) -> PyResult<MutexGuard<'_, Flying>> {
-        match self.flying.try_lock() {
-            Ok(guard) => Ok(guard),
-            // A panic inside a call is turned into InternalError by `guard`; the flight's
-            // numbers are still those of its last whole tick.
-            Err(TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
-            Err(TryLockError::WouldBlock) => Err(input_error(
-                py,
-                "this Flight is being flown by another thread: a Flight belongs to one thread \
-                 at a time (give each thread its own)"
-                    .into(),
-            )),
-        }
+        crate::errors::lock(py, &self.flying, "Flight")
     }
 }
 

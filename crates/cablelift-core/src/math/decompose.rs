@@ -59,31 +59,28 @@ pub fn svd3(m: &Matrix3<f64>) -> Option<SVD<f64, Const<3>, Const<3>>> {
         .filter(|s| s.singular_values.iter().all(|v| v.is_finite()))
 }
 
-/// The Moore–Penrose pseudo-inverse of `m` (singular values below `tolerance` taken as zero),
-/// by nalgebra's SVD as `Matrix::pseudo_inverse` computes it, or `None` when `m` is not finite
-/// or the iteration does not converge.
-#[must_use]
-pub fn pseudo_inverse6(m: &Matrix6<f64>, tolerance: f64) -> Option<Matrix6<f64>> {
-    if !finite(m) {
-        return None;
-    }
-    SVD::try_new_unordered(*m, true, true, SVD_EPSILON, MAX_ITERATIONS)?
-        .pseudo_inverse(tolerance)
-        .ok()
-        .filter(finite)
+/// Bounded pseudo-inverses of one static size (as [`symmetric_eigen_of_size`]).
+macro_rules! pseudo_inverse_of_size {
+    ($name:ident, $matrix:ty, $n:literal) => {
+        #[doc = concat!("The Moore–Penrose pseudo-inverse of the ", $n, "×", $n, " matrix `m` (singular")]
+        /// values below `tolerance` taken as zero), by nalgebra's SVD as
+        /// `Matrix::pseudo_inverse` computes it, or `None` when `m` is not finite or the
+        /// iteration does not converge.
+        #[must_use]
+        pub fn $name(m: &$matrix, tolerance: f64) -> Option<$matrix> {
+            if !finite(m) {
+                return None;
+            }
+            SVD::try_new_unordered(*m, true, true, SVD_EPSILON, MAX_ITERATIONS)?
+                .pseudo_inverse(tolerance)
+                .ok()
+                .filter(finite)
+        }
+    };
 }
 
-/// [`pseudo_inverse6`] of a 3×3 matrix.
-#[must_use]
-pub fn pseudo_inverse3(m: &Matrix3<f64>, tolerance: f64) -> Option<Matrix3<f64>> {
-    if !finite(m) {
-        return None;
-    }
-    SVD::try_new_unordered(*m, true, true, SVD_EPSILON, MAX_ITERATIONS)?
-        .pseudo_inverse(tolerance)
-        .ok()
-        .filter(finite)
-}
+pseudo_inverse_of_size!(pseudo_inverse3, Matrix3<f64>, 3);
+pseudo_inverse_of_size!(pseudo_inverse6, Matrix6<f64>, 6);
 
 #[cfg(test)]
 mod tests {
