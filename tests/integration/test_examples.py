@@ -7,7 +7,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+import cablelift
 
 EXAMPLES = Path(__file__).parents[2] / "examples"
 
@@ -51,23 +54,24 @@ def test_five_robots(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("n", [3, 4, 5, 8])
-def test_the_plate_inertia_of_a_regular_polygon(n: int) -> None:
+def test_a_plate_shape_has_the_inertia_of_its_regular_polygon(n: int) -> None:
     import math
 
-    sys.path.insert(0, str(EXAMPLES))
-    try:
-        from five_robots import plate_inertia
-    finally:
-        sys.path.pop(0)
-    radius, mass = 0.3, 0.7
-    corners = [(radius * math.cos(2 * math.pi * k / n + 0.3) + 0.1, radius * math.sin(2 * math.pi * k / n + 0.3))
+    radius, mass, thickness, shift = 0.3, 0.3, 0.01, 0.02
+    corners = [[radius * math.cos(2 * math.pi * k / n + 0.3) + shift, radius * math.sin(2 * math.pi * k / n + 0.3)]
                for k in range(n)]
-    centroid, inertia = plate_inertia(corners, mass)
+    data = cablelift.load_config("square4").to_dict()
+    del data["payload"]["inertia"]
+    data["payload"].update(mass=mass, shape={"kind": "plate", "corners": corners, "thickness": thickness})
+    config = cablelift.Config.from_dict(data)
+    inertia = np.asarray(config.payload_inertia)
     # About its centre a regular n-gon of circumradius R has J = m R² (1 + 2 cos²(π/n)) / 6, half
-    # of it about any axis in the plane, and no product of inertia.
+    # of it about any axis in the plane (plus the thickness's m t²/12), no product of inertia;
+    # the payload frame sits at the centroid, so the attach points move by it.
     polar = mass * radius**2 * (1 + 2 * math.cos(math.pi / n) ** 2) / 6
-    assert centroid == pytest.approx([0.1, 0.0], abs=1e-12)
     assert inertia[2, 2] == pytest.approx(polar, rel=1e-12)
-    assert inertia[0, 0] == pytest.approx(polar / 2, rel=1e-12)
-    assert inertia[1, 1] == pytest.approx(polar / 2, rel=1e-12)
+    assert inertia[0, 0] == pytest.approx(polar / 2 + mass * thickness**2 / 12, rel=1e-12)
+    assert inertia[1, 1] == pytest.approx(polar / 2 + mass * thickness**2 / 12, rel=1e-12)
     assert abs(inertia[0, 1]) < 1e-12
+    written = np.asarray(data["team"]["robots"][0]["attach_point"])
+    assert config.attach_points[0] == pytest.approx(written - [shift, 0.0, 0.0], abs=1e-12)
