@@ -93,7 +93,7 @@ fn measurement(
 /// refuse a few of the thousands of detections of a Monte-Carlo study).
 fn filter_tuning(q: f64) -> CableFilter {
     CableFilter {
-        process_noise: q,
+        process_noise: q.into(),
         gate: 1.0 - 1e-12,
         ..CableFilter::default()
     }
@@ -213,7 +213,7 @@ fn a_late_detection_lands_where_it_belongs() {
 #[test]
 fn a_detection_older_than_the_history_is_refused_and_an_outlier_gated() {
     let tuning = CableFilter {
-        process_noise: 1.0,
+        process_noise: 1.0.into(),
         ..CableFilter::default()
     };
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);

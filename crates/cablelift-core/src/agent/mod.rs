@@ -35,6 +35,7 @@ use crate::control::robot::{
 };
 use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, PayloadTarget};
 use crate::error::{Error, Result};
+use crate::estimation::cable::payload_mode_frequency;
 use crate::estimation::{
     attach_point_from_pixel, passes_range_gate, payload_pose, pose_covariance, rigid_velocity,
     AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod, Update,
@@ -231,14 +232,30 @@ impl Agent {
         let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
         let imu_dt = 1.0 / scenario.rates.imu;
         let gravity = scenario.physics.gravity;
+        let mut cable = CableEkf::new(
+            robot.mass,
+            robot.cable_length,
+            &scenario.estimation.cable,
+            imu_dt,
+        )?;
+        // The payload's fastest pendulum mode, which the cable EKF's gain must follow (it is
+        // in no a_k,c), and how well one detection tells the cable's direction: the pixel
+        // noise over the focal length (rad per px at the image's centre) and the floor over l.
+        let lengths: Vec<f64> = team.robots.iter().map(|r| r.cable_length).collect();
+        let mode = payload_mode_frequency(
+            team.payload.mass,
+            team.payload.inertia[(2, 2)],
+            &rho,
+            &lengths,
+            gravity,
+        );
+        let focal = robot.camera.fx.min(robot.camera.fy);
+        let sigma_direction = (scenario.noise.pixel / focal)
+            .hypot(scenario.estimation.cable.position_floor / robot.cable_length);
+        cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.rate)?;
         Ok(Self {
             id,
-            cable: CableEkf::new(
-                robot.mass,
-                robot.cable_length,
-                &scenario.estimation.cable,
-                imu_dt,
-            )?,
+            cable,
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.rate,
             share: team.payload.mass * gravity / n as f64,
@@ -583,6 +600,12 @@ impl Agent {
         if self.mission.phase() == Phase::Calibration {
             self.calibrate(&own);
         }
+        // The cable EKF's process noise adapts while (29) describes the cable: taut, from the
+        // calibration until the landing (where the payload touches down and the cable slackens).
+        let phase = self.mission.phase();
+        self.cable.set_adapting(
+            self.taut_since.is_some() && phase >= Phase::Calibration && phase < Phase::Land,
+        );
         self.estimate_payload(t, &own)?;
         let thrust = match self.mission.task(t) {
             Task::Hover { climb, since } => {

@@ -28,10 +28,10 @@ use std::collections::VecDeque;
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
 
 use super::checks;
-use super::kalman::{chi_square_quantile, kalman_update, Update};
+use super::kalman::{chi_square_quantile, kalman_update, kalman_update_with_gain, Update};
 use crate::error::{Error, Result};
 use crate::math::{hat, pseudo_inverse3, pseudo_inverse6};
-use crate::model::CableFilter;
+use crate::model::{CableFilter, Tuning};
 
 /// The fastest cable rate ‖ξ̇‖ the filter holds, 1/s: the attach point turning about its robot
 /// at 1000 rad/s (100 m/s on a 0.1 m cable) is no flight. A state or a 1σ rate uncertainty
@@ -79,7 +79,98 @@ struct Step {
     end: f64,
     x: Vector6<f64>,
     p: Matrix6<f64>,
+    p_gain: Matrix6<f64>,
     input: CableInput,
+}
+
+/// The attach point's unmodelled acceleration the filter starts from with
+/// `process_noise = "auto"`, m/s² per √Hz; divided by the cable's length it is the density of
+/// white ξ̈ noise, `q₀ = σ_a / l` (a ξ̈ error is an attach-point acceleration error over l, (29)).
+/// This is the density of the paper's team (0.035 1/s² per √Hz on 0.5 m cables, at which its
+/// filters are consistent); other teams start from it and adapt.
+pub const NOMINAL_ATTACH_ACCELERATION: f64 = 0.0175;
+
+/// Time over which the adaptation averages the normalised innovations, s: 25 detections at
+/// 25 Hz, so that the mean of a consistent filter's NIS/dof (χ² of 4 dof) has a spread of
+/// ±14 %, while a mode of the payload of about 1 Hz is still seen within its own period.
+pub const NIS_WINDOW: f64 = 1.0;
+/// Time constant of the noise scale's adaptation to that mean, s: slower than the window,
+/// so the scale does not chase the window's spread, and fast enough to follow a team's
+/// oscillation building up (several periods of a 1 Hz mode).
+pub const ADAPTATION_TIME: f64 = 0.5;
+/// Memory of the gain's noise, s: the gain keeps the largest error density of the last
+/// half-minute (decaying with this time constant). A payload mode that the filter once had
+/// to follow stays followed, rather than being let back in as the error density falls.
+pub const GAIN_MEMORY: f64 = 30.0;
+/// Bounds of the adapted density, as factors on the nominal one: from a quarter (a team
+/// much calmer than the paper's) to fifty times (cables of a team swinging at several 1/s²).
+pub const ADAPTED_RANGE: (f64, f64) = (0.25, 50.0);
+/// The most one detection's NIS/dof counts in the mean: one outlier (or one gated
+/// detection) moves it by at most this over the window's count.
+const NIS_RATIO_CAP: f64 = 25.0;
+/// The longest gap between detections that counts as adaptation time, s.
+const MAX_ADAPTATION_GAP: f64 = 0.2;
+
+/// How much faster than the payload's fastest pendulum mode an adaptive filter's gain follows
+/// the cable: its steady-state bandwidth ω_f is at least this times the mode's frequency. The
+/// filter's position response to what its model misses is that of a second-order loop
+/// `(2ζω_f s + ω_f²)/(s² + 2ζω_f s + ω_f²)`, ζ = 1/√2; at a third of ω_f it lags the mode by
+/// about 3° and overshoots it by 10 %, at a half by 8° and 30 %: a cable controller acting on
+/// such estimates feeds the mode instead of damping it.
+pub const BANDWIDTH_FACTOR: f64 = 3.0;
+
+/// The white ξ̈ density (1/s² per √Hz) for which the steady-state filter of one tangent axis
+/// (a double integrator, white ξ̈ of density q, its direction measured with 1σ
+/// `sigma_direction` rad every `frame` s) has bandwidth `omega` (rad/s):
+/// `ω_f⁴ = q² / (σ² Δ)`, so `q = ω_f² σ √Δ`.
+#[must_use]
+pub fn noise_for_bandwidth(omega: f64, sigma_direction: f64, frame: f64) -> f64 {
+    omega * omega * sigma_direction * frame.sqrt()
+}
+
+/// The fastest pendulum mode of a payload hanging on taut cables from robots that hold still,
+/// rad/s: the larger of its swing, `√(g / l_min)`, and its yaw about its vertical axis,
+/// `ω² = (m_L g / n) Σ_k r_k² / l_k / J_zz`, with r_k the horizontal distance of attach point
+/// k from the centre of mass (each cable carries m_L g / n; turned by ψ, attach point k moves
+/// by r_k ψ, its cable leans by r_k ψ / l_k and pulls it back with (m_L g / n) r_k ψ / l_k).
+/// These are the motions of the payload that no controller's a_k,c contains and every cable
+/// EKF must follow from its detections.
+#[must_use]
+pub fn payload_mode_frequency(
+    payload_mass: f64,
+    yaw_inertia: f64,
+    attach_points: &[Vector3<f64>],
+    cable_lengths: &[f64],
+    gravity: f64,
+) -> f64 {
+    let n = attach_points.len().max(1) as f64;
+    let shortest = cable_lengths.iter().copied().fold(f64::INFINITY, f64::min);
+    let swing = (gravity / shortest).sqrt();
+    let stiffness: f64 = attach_points
+        .iter()
+        .zip(cable_lengths)
+        .map(|(r, l)| r.xy().norm_squared() / l)
+        .sum::<f64>()
+        * payload_mass
+        * gravity
+        / n;
+    let yaw = (stiffness / yaw_inertia).sqrt();
+    swing.max(yaw)
+}
+
+/// The state of `process_noise = "auto"`.
+#[derive(Debug, Clone, Copy)]
+struct Adaptation {
+    /// q₀, 1/s² per √Hz.
+    nominal: f64,
+    /// (q / q₀)² of the error model.
+    scale: f64,
+    /// Running mean of the tangent-plane NIS over its degrees of freedom.
+    nis_ratio: f64,
+    /// Exposure of the last detection counted.
+    last: Option<f64>,
+    /// Whether innovations move the noise (while the cable is taut and the model holds).
+    active: bool,
 }
 
 /// The cable EKF of the module documentation.
@@ -87,8 +178,18 @@ struct Step {
 pub struct CableEkf {
     mass: f64,
     length: f64,
-    /// Process noise density on ξ̈, 1/s² per √Hz.
+    /// Process noise density on ξ̈, 1/s² per √Hz: the error model, whose covariance `p` is.
     q: f64,
+    /// The density the gain is computed with (≥ q; equal to it with a fixed tuning).
+    q_gain: f64,
+    /// The covariance the gain is computed with (`p` itself with a fixed tuning).
+    p_gain: Matrix6<f64>,
+    adaptation: Option<Adaptation>,
+    /// The least density of the gain (adaptive filters): that of [`BANDWIDTH_FACTOR`] times the
+    /// payload's fastest mode (see [`Self::follow_mode`]).
+    gain_floor: f64,
+    /// Sums of the detections' tangent-plane NIS/dof (position part, whole) and their count.
+    innovations: (f64, f64, usize),
     gate3: f64,
     gate6: f64,
     time: f64,
@@ -98,7 +199,7 @@ pub struct CableEkf {
     capacity: usize,
     last_input: Option<CableInput>,
     /// The history's states before an update rewrites them, to undo an update that diverges.
-    undo: Vec<(Vector6<f64>, Matrix6<f64>)>,
+    undo: Vec<(Vector6<f64>, Matrix6<f64>, Matrix6<f64>)>,
 }
 
 impl Clone for CableEkf {
@@ -111,6 +212,11 @@ impl Clone for CableEkf {
             mass: self.mass,
             length: self.length,
             q: self.q,
+            q_gain: self.q_gain,
+            p_gain: self.p_gain,
+            adaptation: self.adaptation,
+            innovations: self.innovations,
+            gain_floor: self.gain_floor,
             gate3: self.gate3,
             gate6: self.gate6,
             time: self.time,
@@ -159,12 +265,23 @@ impl CableEkf {
         checks::positive("mass", mass)?;
         checks::positive("cable_length", length)?;
         checks::positive("imu_dt", imu_dt)?;
-        checks::sigma(
-            "process_noise",
-            filter.process_noise,
-            MAX_CABLE_RATE,
-            "1/s² per √Hz",
-        )?;
+        let (q, adaptation) = match filter.process_noise {
+            Tuning::Fixed(q) => (
+                checks::sigma("process_noise", q, MAX_CABLE_RATE, "1/s² per √Hz")?,
+                None,
+            ),
+            Tuning::Auto => {
+                let q = NOMINAL_ATTACH_ACCELERATION / length;
+                let adaptation = Adaptation {
+                    nominal: q,
+                    scale: 1.0,
+                    nis_ratio: 1.0,
+                    last: None,
+                    active: false,
+                };
+                (q, Some(adaptation))
+            }
+        };
         checks::probability("gate", filter.gate)?;
         checks::positive("history", filter.history)?;
         let steps = filter.history / imu_dt;
@@ -178,7 +295,12 @@ impl CableEkf {
         let mut ekf = Self {
             mass,
             length,
-            q: filter.process_noise,
+            q,
+            q_gain: q,
+            p_gain: Matrix6::zeros(),
+            adaptation,
+            innovations: (0.0, 0.0, 0),
+            gain_floor: 0.0,
             gate3: chi_square_quantile(3, filter.gate),
             gate6: chi_square_quantile(6, filter.gate),
             time: 0.0,
@@ -249,6 +371,7 @@ impl CableEkf {
         );
         let p = Matrix6::from_diagonal(&d.component_mul(&d));
         self.p = j * p * j.transpose();
+        self.p_gain = self.p;
         self.history.clear();
         self.last_input = None;
         Ok(())
@@ -314,6 +437,62 @@ impl CableEkf {
         self.p
     }
 
+    /// The process noise densities in use, 1/s² per √Hz: the error model's (that of
+    /// [`Self::covariance`]) and the gain's (the same with a fixed tuning).
+    #[must_use]
+    pub fn process_noise(&self) -> (f64, f64) {
+        (self.q, self.q_gain)
+    }
+
+    /// Of the detections measured so far (fused or gated): the mean NIS over its degrees of
+    /// freedom in the tangent plane of the position alone and of the whole measurement, and
+    /// their number. For analysis.
+    #[must_use]
+    pub fn innovation_statistics(&self) -> (f64, f64, usize) {
+        let (p, a, n) = self.innovations;
+        let k = n.max(1) as f64;
+        (p / k, a / k, n)
+    }
+
+    /// An adaptive filter's gain follows a payload mode of `omega` (rad/s), with its direction
+    /// detected with 1σ `sigma_direction` (rad) every `frame` (s): its density is at least
+    /// [`noise_for_bandwidth`] of [`BANDWIDTH_FACTOR`] × `omega`. Nothing for a fixed tuning.
+    /// Non-finite or negative numbers are refused.
+    pub fn follow_mode(&mut self, omega: f64, sigma_direction: f64, frame: f64) -> Result<()> {
+        for (what, v) in [
+            ("omega", omega),
+            ("sigma_direction", sigma_direction),
+            ("frame", frame),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidInput(format!(
+                    "{what} must be finite and not negative, got {v}"
+                )));
+            }
+        }
+        if self.adaptation.is_some() {
+            let floor = noise_for_bandwidth(BANDWIDTH_FACTOR * omega, sigma_direction, frame);
+            self.gain_floor = floor.min(MAX_CABLE_RATE);
+            self.q_gain = self.q_gain.max(self.gain_floor);
+        }
+        Ok(())
+    }
+
+    /// Whether the process noise adapts to the innovations (`process_noise = "auto"`).
+    #[must_use]
+    pub fn adaptive(&self) -> bool {
+        self.adaptation.is_some()
+    }
+
+    /// Lets the innovations move the process noise (`true`) or holds it (`false`), for an
+    /// adaptive filter; nothing otherwise. The caller holds it while (29) does not describe
+    /// its cable: slack, before take-off and after landing.
+    pub fn set_adapting(&mut self, on: bool) {
+        if let Some(a) = self.adaptation.as_mut() {
+            a.active = on;
+        }
+    }
+
     /// The state as `[ξ; ξ̇]`.
     #[must_use]
     pub fn state(&self) -> Vector6<f64> {
@@ -377,8 +556,21 @@ impl CableEkf {
         d
     }
 
-    /// One process step of `dt` from `(x, p)` with `input` held.
-    fn propagate(&self, x: &mut Vector6<f64>, p: &mut Matrix6<f64>, input: &CableInput, dt: f64) {
+    /// Whether the gain has a covariance of its own (an adaptive filter).
+    fn dual(&self) -> bool {
+        self.adaptation.is_some()
+    }
+
+    /// One process step of `dt` from `(x, p)` with `input` held; the gain's covariance `pg`
+    /// too when it has its own.
+    fn propagate(
+        &self,
+        x: &mut Vector6<f64>,
+        p: &mut Matrix6<f64>,
+        pg: &mut Matrix6<f64>,
+        input: &CableInput,
+        dt: f64,
+    ) {
         if dt <= 0.0 {
             return;
         }
@@ -403,19 +595,66 @@ impl CableEkf {
         *x += k2 * dt;
         // White ξ̈ noise in the tangent plane, integrated over the step.
         let pi = Matrix3::identity() - xi * xi.transpose();
-        let q2 = self.q * self.q;
-        let mut qd = Matrix6::zeros();
-        qd.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(pi * (q2 * dt.powi(3) / 3.0)));
-        qd.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(pi * (q2 * dt * dt / 2.0)));
-        qd.fixed_view_mut::<3, 3>(3, 0)
-            .copy_from(&(pi * (q2 * dt * dt / 2.0)));
-        qd.fixed_view_mut::<3, 3>(3, 3).copy_from(&(pi * (q2 * dt)));
         let j = retract(x);
-        let next = phi * *p * phi.transpose() + qd;
+        let next = phi * *p * phi.transpose() + white_noise(&pi, self.q, dt);
         *p = j * next * j.transpose();
         *p = (*p + p.transpose()) * 0.5;
+        if self.dual() {
+            let next = phi * *pg * phi.transpose() + white_noise(&pi, self.q_gain, dt);
+            *pg = j * next * j.transpose();
+            *pg = (*pg + pg.transpose()) * 0.5;
+        }
+    }
+
+    /// `process_noise = "auto"`: one detection's normalised innovation (`ratio`, NIS over its
+    /// degrees of freedom, in the tangent plane) moves the noise.
+    ///
+    /// Covariance matching: the error model's density q is scaled so that the running mean
+    /// of NIS/dof over [`NIS_WINDOW`] is one, by `(q/q₀)² ← (q/q₀)² · mean^(Δt/τ)` with
+    /// τ = [`ADAPTATION_TIME`], within [`ADAPTED_RANGE`]. A filter whose model misses more
+    /// of ξ̈ than q says sees larger innovations and raises q; one that overstates it lowers
+    /// it. Detections outside the gate count too (capped): a filter that has lost its cable
+    /// must widen, not ignore what it sees.
+    ///
+    /// The gain is computed with its own density, the largest error density of the last
+    /// [`GAIN_MEMORY`] seconds. Why two: the error that (29) misses on a team whose payload
+    /// has a fast yaw (or swing) mode is the attach point's acceleration in that mode, which
+    /// the controller's a_k,c does not contain. A filter with the error density of a calm,
+    /// well-damped flight follows the mode with a lag, the cable controllers act late, and
+    /// the mode is fed, not damped, until it oscillates and the error is large (the density
+    /// that is consistent then is 10–20 times the calm one). With the gain of that larger
+    /// density the cable estimates follow the mode and the flight is calm again; the error
+    /// density falls back, and with it the covariance the filter reports, which is the error
+    /// covariance of the filter with that (now suboptimal) gain: both covariances are updated
+    /// with the same gain in Joseph form, which is exact for any gain.
+    fn adapt(&mut self, stamp: f64, ratios: Option<(f64, f64)>) {
+        let Some((ratio, position_ratio)) = ratios else {
+            return;
+        };
+        if ratio.is_finite() && position_ratio.is_finite() {
+            self.innovations.0 += position_ratio.min(NIS_RATIO_CAP);
+            self.innovations.1 += ratio.min(NIS_RATIO_CAP);
+            self.innovations.2 += 1;
+        }
+        let Some(a) = self.adaptation.as_mut() else {
+            return;
+        };
+        let dt = a
+            .last
+            .map_or(0.0, |last| (stamp - last).clamp(0.0, MAX_ADAPTATION_GAP));
+        a.last = Some(stamp);
+        if !a.active || !position_ratio.is_finite() {
+            return;
+        }
+        a.nis_ratio +=
+            (position_ratio.min(NIS_RATIO_CAP) - a.nis_ratio) * (dt / NIS_WINDOW).min(1.0);
+        let (low, high) = ADAPTED_RANGE;
+        a.scale = (a.scale * a.nis_ratio.powf(dt / ADAPTATION_TIME)).clamp(low * low, high * high);
+        self.q = a.nominal * a.scale.sqrt();
+        self.q_gain = self
+            .q
+            .max(self.q_gain * (-dt / GAIN_MEMORY).exp())
+            .max(self.gain_floor);
     }
 
     /// The process update from the filter's time to `t` with `input`, which holds until the
@@ -434,9 +673,10 @@ impl CableEkf {
             return Ok(());
         }
         let held = self.last_input.unwrap_or(*input);
-        let (mut x, mut p) = (self.x, self.p);
-        self.propagate(&mut x, &mut p, &held, dt);
+        let (mut x, mut p, mut pg) = (self.x, self.p, self.p_gain);
+        self.propagate(&mut x, &mut p, &mut pg, &held, dt);
         Self::check_step(&x, &p, t, "process update")?;
+        Self::check_step(&x, &pg, t, "process update")?;
         if self.history.len() == self.capacity {
             self.history.pop_front();
         }
@@ -445,10 +685,12 @@ impl CableEkf {
             end: t,
             x: self.x,
             p: self.p,
+            p_gain: self.p_gain,
             input: held,
         });
         self.x = x;
         self.p = p;
+        self.p_gain = pg;
         self.time = t;
         self.last_input = Some(*input);
         Ok(())
@@ -477,59 +719,69 @@ impl CableEkf {
             .history
             .iter()
             .rposition(|s| s.start <= m.stamp && m.stamp < s.end);
-        let (mut x, mut p, input, start_of_replay) = match index {
+        let (mut x, mut p, mut pg, input, start_of_replay) = match index {
             None if m.stamp >= self.time => match self.last_input {
-                Some(input) => (self.x, self.p, input, None),
+                Some(input) => (self.x, self.p, self.p_gain, input, None),
                 None => return Ok(Update::TooOld),
             },
             None => return Ok(Update::TooOld),
             Some(i) => {
                 let s = self.history[i];
-                let (mut x, mut p) = (s.x, s.p);
-                self.propagate(&mut x, &mut p, &s.input, m.stamp - s.start);
-                (x, p, s.input, Some(i))
+                let (mut x, mut p, mut pg) = (s.x, s.p, s.p_gain);
+                self.propagate(&mut x, &mut p, &mut pg, &s.input, m.stamp - s.start);
+                (x, p, pg, s.input, Some(i))
             }
         };
-        let outcome = self.measure(&mut x, &mut p, m, &input);
+        let (outcome, ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
         if !outcome.applied() {
+            self.adapt(m.stamp, ratio);
             return Ok(outcome);
         }
         if let Some(i) = start_of_replay {
             // Finish the step that contained the stamp, then repeat the later ones, keeping
             // what they held to undo them if the result cannot be held.
             let end = self.history[i].end;
-            self.propagate(&mut x, &mut p, &input, end - m.stamp);
+            self.propagate(&mut x, &mut p, &mut pg, &input, end - m.stamp);
             self.undo.clear();
             for j in i + 1..self.history.len() {
                 let s = self.history[j];
-                self.undo.push((s.x, s.p));
+                self.undo.push((s.x, s.p, s.p_gain));
                 self.history[j].x = x;
                 self.history[j].p = p;
-                self.propagate(&mut x, &mut p, &s.input, s.end - s.start);
+                self.history[j].p_gain = pg;
+                self.propagate(&mut x, &mut p, &mut pg, &s.input, s.end - s.start);
             }
-            if let Err(e) = Self::check_step(&x, &p, self.time, "measurement update") {
-                for (j, (x, p)) in (i + 1..).zip(self.undo.drain(..)) {
+            let checked = Self::check_step(&x, &p, self.time, "measurement update")
+                .and_then(|()| Self::check_step(&x, &pg, self.time, "measurement update"));
+            if let Err(e) = checked {
+                for (j, (x, p, pg)) in (i + 1..).zip(self.undo.drain(..)) {
                     self.history[j].x = x;
                     self.history[j].p = p;
+                    self.history[j].p_gain = pg;
                 }
                 return Err(e);
             }
         } else {
             Self::check_step(&x, &p, self.time, "measurement update")?;
+            Self::check_step(&x, &pg, self.time, "measurement update")?;
         }
         self.x = x;
         self.p = p;
+        self.p_gain = pg;
+        self.adapt(m.stamp, ratio);
         Ok(outcome)
     }
 
-    /// (30) at `(x, p)` with the attitude and rate of `input`.
+    /// (30) at `(x, p)` with the attitude and rate of `input`; with an adaptive filter also the
+    /// detection's NIS over its degrees of freedom in the tangent plane (see [`Self::adapt`]).
     fn measure(
         &self,
         x: &mut Vector6<f64>,
         p: &mut Matrix6<f64>,
+        pg: &mut Matrix6<f64>,
         m: &AttachMeasurement,
         input: &CableInput,
-    ) -> Update {
+    ) -> (Update, Option<(f64, f64)>) {
         let l = self.length;
         let rt = input.attitude.inverse().into_inner();
         let xi = x.fixed_rows::<3>(0).into_owned();
@@ -549,11 +801,24 @@ impl CableEkf {
                 None => Vector3::zeros(),
             }
         };
-        let (outcome, delta) = match m.rate {
+        // The tangent plane of the sphere at the prediction, in B: both the position
+        // innovation and the attach point's rate lie in it, the radial axis carries no error.
+        let tangent = tangent_basis(&(hp / l));
+        let position_ratio;
+        let (outcome, delta, ratio) = match m.rate {
             None => {
                 let mut h = SMatrix::<f64, 3, 6>::zeros();
                 h.fixed_view_mut::<3, 3>(0, 0).copy_from(&(rt * l));
-                kalman_update(p, &nu_p, &h, &m.position_covariance, self.gate3)
+                let r = &m.position_covariance;
+                let ratio = tangent_nis(&nu_p, &(h * *p * h.transpose() + r), &tangent);
+                position_ratio = ratio;
+                if self.dual() {
+                    let (o, d) = kalman_update_with_gain(p, pg, &nu_p, &h, r, self.gate3);
+                    (o, d, Some(ratio))
+                } else {
+                    let (o, d) = kalman_update(p, &nu_p, &h, r, self.gate3);
+                    (o, d, Some(ratio))
+                }
             }
             Some((rate, rate_cov, cross)) => {
                 let omega = hat(&input.rate);
@@ -572,14 +837,75 @@ impl CableEkf {
                 r.fixed_view_mut::<3, 3>(3, 3).copy_from(&rate_cov);
                 r.fixed_view_mut::<3, 3>(0, 3).copy_from(&cross);
                 r.fixed_view_mut::<3, 3>(3, 0).copy_from(&cross.transpose());
-                kalman_update(p, &nu, &h, &r, self.gate6)
+                let mut t = SMatrix::<f64, 4, 6>::zeros();
+                t.fixed_view_mut::<2, 3>(0, 0).copy_from(&tangent);
+                t.fixed_view_mut::<2, 3>(2, 3).copy_from(&tangent);
+                let s_e = h * *p * h.transpose() + r;
+                let ratio = tangent_nis(&nu, &s_e, &t);
+                position_ratio =
+                    tangent_nis(&nu_p, &s_e.fixed_view::<3, 3>(0, 0).into_owned(), &tangent);
+                if self.dual() {
+                    let (o, d) = kalman_update_with_gain(p, pg, &nu, &h, &r, self.gate6);
+                    (o, d, Some(ratio))
+                } else {
+                    let (o, d) = kalman_update(p, &nu, &h, &r, self.gate6);
+                    (o, d, Some(ratio))
+                }
             }
         };
         if outcome.applied() {
             *x += delta;
             let j = retract(x);
             *p = j * *p * j.transpose();
+            if self.dual() {
+                *pg = j * *pg * j.transpose();
+            }
         }
-        outcome
+        (outcome, ratio.map(|r| (r, position_ratio)))
     }
+}
+
+/// The covariance that white ξ̈ noise of density `q` in the tangent plane (projector `pi`)
+/// adds over `dt`: `q² [[Π dt³/3, Π dt²/2], [Π dt²/2, Π dt]]`.
+fn white_noise(pi: &Matrix3<f64>, q: f64, dt: f64) -> Matrix6<f64> {
+    let q2 = q * q;
+    let mut qd = Matrix6::zeros();
+    qd.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(pi * (q2 * dt.powi(3) / 3.0)));
+    qd.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&(pi * (q2 * dt * dt / 2.0)));
+    qd.fixed_view_mut::<3, 3>(3, 0)
+        .copy_from(&(pi * (q2 * dt * dt / 2.0)));
+    qd.fixed_view_mut::<3, 3>(3, 3).copy_from(&(pi * (q2 * dt)));
+    qd
+}
+
+/// Two orthonormal rows spanning the plane orthogonal to the unit vector `n`.
+fn tangent_basis(n: &Vector3<f64>) -> SMatrix<f64, 2, 3> {
+    let axis = if n.x.abs() <= n.y.abs() && n.x.abs() <= n.z.abs() {
+        Vector3::x()
+    } else if n.y.abs() <= n.z.abs() {
+        Vector3::y()
+    } else {
+        Vector3::z()
+    };
+    let b1 = n.cross(&axis).normalize();
+    let b2 = n.cross(&b1);
+    let mut t = SMatrix::<f64, 2, 3>::zeros();
+    t.row_mut(0).copy_from(&b1.transpose());
+    t.row_mut(1).copy_from(&b2.transpose());
+    t
+}
+
+/// `(Tν)ᵀ (T S Tᵀ)⁻¹ (Tν) / D`: the NIS of the innovation `nu` (covariance `s`) in the subspace
+/// of the rows of `t`, over its dimension D; NaN when that covariance is singular.
+fn tangent_nis<const M: usize, const D: usize>(
+    nu: &SVector<f64, M>,
+    s: &SMatrix<f64, M, M>,
+    t: &SMatrix<f64, D, M>,
+) -> f64 {
+    let v = t * nu;
+    (t * s * t.transpose())
+        .cholesky()
+        .map_or(f64::NAN, |c| v.dot(&c.solve(&v)) / D as f64)
 }

@@ -63,6 +63,44 @@ pub fn kalman_update<const N: usize, const M: usize>(
     (Update::Applied { nis }, k * nu)
 }
 
+/// The update of a filter whose gain comes from a covariance of its own, `p_gain`, while `p`
+/// is the covariance of the estimate's error: the innovation is weighed (and gated) with
+/// `p`'s `S = H P Hᵀ + R`, the gain is `K = P_g Hᵀ (H P_g Hᵀ + R)⁻¹`, and both covariances
+/// take the Joseph form with that gain, `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, which is the
+/// error covariance of an estimate corrected with any gain K (optimal for `p_gain`, not for
+/// `p`). With `p_gain = p` this is [`kalman_update`].
+pub fn kalman_update_with_gain<const N: usize, const M: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    p_gain: &mut SMatrix<f64, N, N>,
+    nu: &SVector<f64, M>,
+    h: &SMatrix<f64, M, N>,
+    r: &SMatrix<f64, M, M>,
+    gate: f64,
+) -> (Update, SVector<f64, N>) {
+    let Some(chol) = (h * *p * h.transpose() + r).cholesky() else {
+        return (Update::Singular, SVector::zeros());
+    };
+    let nis = nu.dot(&chol.solve(nu));
+    if !nis.is_finite() {
+        return (Update::Singular, SVector::zeros());
+    }
+    if nis > gate {
+        return (Update::Rejected { nis }, SVector::zeros());
+    }
+    let ph = *p_gain * h.transpose();
+    let Some(chol_gain) = (h * ph + r).cholesky() else {
+        return (Update::Singular, SVector::zeros());
+    };
+    let k = chol_gain.solve(&ph.transpose()).transpose();
+    let a = SMatrix::<f64, N, N>::identity() - k * h;
+    let krk = k * r * k.transpose();
+    for m in [&mut *p, &mut *p_gain] {
+        let joseph = a * *m * a.transpose() + krk;
+        *m = (joseph + joseph.transpose()) * 0.5;
+    }
+    (Update::Applied { nis }, k * nu)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -480,13 +480,15 @@ impl Checker<'_> {
             }
         }
         let c = &estimation.cable;
-        self.within(
-            "estimation.cable.process_noise",
-            c.process_noise,
-            MAX_CABLE_RATE,
-            "1/s² per √Hz: more makes one second without a detection carry the rate's \
+        if let Some(q) = c.process_noise.fixed() {
+            self.within(
+                "estimation.cable.process_noise",
+                q,
+                MAX_CABLE_RATE,
+                "1/s² per √Hz: more makes one second without a detection carry the rate's \
              uncertainty past the fastest cable rate the filter holds",
-        )?;
+            )?;
+        }
         self.within(
             "estimation.cable.initial_direction",
             c.initial_direction,

@@ -385,13 +385,85 @@ pub enum PoseMethodSpec {
     Kabsch,
 }
 
+/// A filter's process noise: a fixed density, or `"auto"`: derived from the team and adapted
+/// in flight to the filter's innovations.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Tuning {
+    /// Derived from the team and adapted on line (the default).
+    #[default]
+    Auto,
+    /// This density, held.
+    Fixed(f64),
+}
+
+impl Tuning {
+    /// The fixed value, if any.
+    #[must_use]
+    pub fn fixed(&self) -> Option<f64> {
+        match self {
+            Tuning::Auto => None,
+            Tuning::Fixed(v) => Some(*v),
+        }
+    }
+}
+
+impl From<f64> for Tuning {
+    fn from(v: f64) -> Self {
+        Tuning::Fixed(v)
+    }
+}
+
+impl Serialize for Tuning {
+    fn serialize<S: serde::Serializer>(
+        &self,
+        serializer: S,
+    ) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Tuning::Auto => serializer.serialize_str("auto"),
+            Tuning::Fixed(v) => serializer.serialize_f64(*v),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Tuning {
+    fn deserialize<D: serde::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Tuning;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or \"auto\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Tuning, E> {
+                Ok(Tuning::Fixed(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Tuning, E> {
+                Ok(Tuning::Fixed(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Tuning, E> {
+                Ok(Tuning::Fixed(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> std::result::Result<Tuning, E> {
+                if v == "auto" {
+                    Ok(Tuning::Auto)
+                } else {
+                    Err(E::invalid_value(serde::de::Unexpected::Str(v), &self))
+                }
+            }
+        }
+        deserializer.deserialize_any(Visitor)
+    }
+}
+
 /// The cable EKF (27)–(30) of every robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CableFilter {
     /// White noise on ξ̈ (errors of the thrust and of the attach point's acceleration), 1/s² per
-    /// √Hz.
-    pub process_noise: f64,
+    /// √Hz: a number fixes it; `"auto"` (the default) derives it from the cable's length and
+    /// adapts it in flight to the filter's innovations (see `estimation::cable`).
+    pub process_noise: Tuning,
     /// 1σ of the cable direction before the first detection, rad.
     pub initial_direction: f64,
     /// 1σ of the cable rate ξ̇ before the first detection, 1/s.
@@ -414,7 +486,7 @@ pub struct CableFilter {
 impl Default for CableFilter {
     fn default() -> Self {
         Self {
-            process_noise: 0.035,
+            process_noise: Tuning::Auto,
             initial_direction: 0.1,
             initial_rate: 0.2,
             position_floor: 0.0005,

@@ -1,0 +1,64 @@
+"""Writes the research test teams (research/teams/*.toml). Plain Python, no numpy.
+
+Rings of n robots: a thin regular n-gon plate, robots at its corners, neighbours 0.45 m apart
+(as in hexagon6), 0.0833 kg of payload per robot (the paper's share, 250 g / 3), inertia of a
+thin regular polygon plate: J_zz = m R²/6 (1 + 2 cos²(π/n)), J_xx = J_yy = J_zz/2.
+"""
+import math, os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = os.path.join(HERE, "teams")
+T = 0.011  # half thickness: attach points on top, contacts below
+
+
+def polygon(n, R, mass, name, desc, drag):
+    jz = mass * R * R / 6.0 * (1 + 2 * math.cos(math.pi / n) ** 2)
+    # corners counter-clockwise, robots clockwise seen from above
+    corners = [(R * math.cos(2 * math.pi * k / n), R * math.sin(2 * math.pi * k / n)) for k in range(n)]
+    cw = corners[::-1]
+    lines = [f'extends = "circle"', f'name = "{name}"', f'description = "{desc}"', "",
+             "[estimation]", 'pose = "kabsch"', "", "[payload]", f"mass = {mass}",
+             f"inertia = [{math.ceil(jz/2*1e6)/1e6:.6f}, {math.ceil(jz/2*1e6)/1e6:.6f}, {math.floor(jz*1e6)/1e6:.6f}]   # thin regular {n}-gon plate, R = {R:.4f} m",
+             f"drag = {{ linear = 0.0, quadratic = {drag} }}",
+             "contact_points = [" + ", ".join(f"[{x:.6f}, {y:.6f}, {-T}]" for x, y in cw) + "]", ""]
+    for x, y in cw:
+        lines += ["[[team.robots]]", f"attach_point = [{x:.6f}, {y:.6f}, {T}]", "cable_length = 0.5", ""]
+    return "\n".join(lines)
+
+
+def write(name, text):
+    with open(os.path.join(OUT, name + ".toml"), "w") as f:
+        f.write(text)
+
+
+# The five-robot pentagon of examples/five_robots.py: 0.45 kg, corner radius 0.4 m.
+write("pentagon5", polygon(5, 0.4, 0.45, "pentagon5", "examples/five_robots.py: 0.45 kg pentagonal plate, 0.4 m corner radius", 0.02))
+for n, drag in [(8, 0.06), (12, 0.1), (24, 0.2)]:
+    R = 0.45 / (2 * math.sin(math.pi / n))
+    mass = round(0.25 / 3 * n, 3)
+    write(f"ring{n}", polygon(n, R, mass, f"ring{n}", f"{n} robots at the corners of a {mass} kg regular {n}-gon plate", drag))
+
+def circle_robots(lengths, masses=None):
+    rho = [(-0.154, 0.267, 0.011), (0.308, 0.0, 0.011), (-0.154, -0.267, 0.011)]
+    out = []
+    for k, (r, l) in enumerate(zip(rho, lengths)):
+        out += ["[[team.robots]]", f"attach_point = [{r[0]}, {r[1]}, {r[2]}]", f"cable_length = {l}"]
+        if masses and masses[k] is not None:
+            m = masses[k]
+            s = m / 0.25
+            out += [f"mass = {m}", f"inertia = [{0.000601*s:.7f}, {0.000589*s:.7f}, {0.001076*s:.7f}]"]
+        out.append("")
+    return "\n".join(out)
+
+for l in (0.35, 0.7):
+    tag = str(l).replace(".", "")
+    write(f"circle_l{tag}", f'extends = "circle"\nname = "circle_l{tag}"\n\n' + circle_robots([l] * 3))
+write("circle_l05", 'extends = "circle"\nname = "circle_l05"\n')
+write("heavy_robot", 'extends = "circle"\nname = "heavy_robot"\n# robot 1 30 % heavier (mass and inertia)\n\n' + circle_robots([0.5] * 3, [0.325, None, None]))
+write("payload045", 'extends = "circle"\nname = "payload045"\n\n[payload]\nmass = 0.45\n'
+      f'inertia = [{0.00625*1.8:.6f}, {0.00625*1.8:.6f}, {0.01246*1.8:.6f}]   # the triangle, denser\n')
+write("double_speed", 'extends = "circle"\nname = "double_speed"\n\n[trajectory]\nperiod = 3.0\nperiods = 4.0\n')
+write("circle_r15", 'extends = "circle"\nname = "circle_r15"\n\n[trajectory]\nradius = 1.5\n')
+# square4 on the defaults (the built-in sets its own process noise): the test set uses this file
+write("square4_default", 'extends = "square4"\nname = "square4_default"\n\n[estimation.cable]\nprocess_noise = 0.035\n')
+write("hexagon6", 'extends = "hexagon6"\nname = "hexagon6"\n')
