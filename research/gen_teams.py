@@ -60,5 +60,34 @@ write("payload045", 'extends = "circle"\nname = "payload045"\n\n[payload]\nmass 
 write("double_speed", 'extends = "circle"\nname = "double_speed"\n\n[trajectory]\nperiod = 3.0\nperiods = 4.0\n')
 write("circle_r15", 'extends = "circle"\nname = "circle_r15"\n\n[trajectory]\nradius = 1.5\n')
 # square4 on the defaults (the built-in sets its own process noise): the test set uses this file
-write("square4_default", 'extends = "square4"\nname = "square4_default"\n\n[estimation.cable]\nprocess_noise = 0.035\n')
+write("square4_default", 'extends = "square4"\nname = "square4_default"\n')
 write("hexagon6", 'extends = "hexagon6"\nname = "hexagon6"\n')
+
+# Hold-out teams: not looked at while designing the tuning, flown once at the end.
+HOLD = os.path.join(HERE, "holdout")
+os.makedirs(HOLD, exist_ok=True)
+def hold(name, text):
+    with open(os.path.join(HOLD, name + ".toml"), "w") as f:
+        f.write(text)
+
+# The issue's off-centre plate: 0.8 × 0.4 m, 0.25 kg uniform plus 0.1 kg at (0.3, 0) from its
+# centre; frame at the centre of mass (0.0857, 0), principal axes along the edges.
+cx = 0.1 * 0.3 / 0.35
+ixx = 0.25 * 0.4**2 / 12
+iyy = 0.25 * 0.8**2 / 12 + 0.25 * cx**2 + 0.1 * (0.3 - cx) ** 2
+pts = [(-0.4 - cx, 0.2), (0.4 - cx, 0.2), (0.4 - cx, -0.2), (-0.4 - cx, -0.2)]
+lines = ['extends = "circle"', 'name = "offcentre4"', "", "[estimation]", 'pose = "kabsch"', "", "[payload]",
+         "mass = 0.35", f"inertia = [{ixx:.6f}, {iyy:.6f}, {ixx+iyy:.6f}]", "drag = { linear = 0.0, quadratic = 0.03 }",
+         "contact_points = [" + ", ".join(f"[{x:.4f}, {y:.4f}, -0.011]" for x, y in pts) + "]", ""]
+for x, y in pts:
+    lines += ["[[team.robots]]", f"attach_point = [{x:.4f}, {y:.4f}, 0.011]", "cable_length = 0.5", ""]
+hold("offcentre4", "\n".join(lines))
+# The paper's payload at 0.45 kg with its inertia unchanged (the mass near the centre): yaw 1.3 Hz.
+hold("payload045_compact", 'extends = "circle"\nname = "payload045_compact"\n\n[payload]\nmass = 0.45\n')
+# 1 m cables, and unequal cables.
+hold("circle_l10", 'extends = "circle"\nname = "circle_l10"\n\n' + circle_robots([1.0] * 3))
+hold("circle_unequal", 'extends = "circle"\nname = "circle_unequal"\n\n' + circle_robots([0.4, 0.55, 0.7]))
+# A true thin hexagon (J_zz = 5/12 m R², hexagon6.toml has 5/8): yaw 1.09 Hz.
+hold("hexagon6_thin", 'extends = "hexagon6"\nname = "hexagon6_thin"\n\n[payload]\ninertia = [0.042188, 0.042188, 0.084375]\n'.replace("0.042188, 0.042188, 0.084375", f"{0.5*0.2025*5/24:.6f}, {0.5*0.2025*5/24:.6f}, {0.5*0.2025*5/12:.6f}"))
+# Lissajous with the pentagon.
+hold("pentagon5_lissajous", 'extends = "../teams/pentagon5.toml"\nname = "pentagon5_lissajous"\n\n[trajectory]\nkind = "lissajous"\nax = 1.2\nay = 0.8\nperiod = 16.0\nheight = 0.3\nperiods = 1.0\n')

@@ -165,6 +165,107 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
 }
 
 #[test]
+fn an_adaptive_cable_ekf_finds_the_noise_of_its_cable() {
+    // `process_noise = "auto"` starts at 0.0175 m/s² per √Hz over l = 0.035 1/s² per √Hz and
+    // must find the truth's density ten times larger from its innovations alone, and be
+    // consistent once it has (after 4 s of the 8); told three times too much, it must lower it.
+    for q_true in [0.35, 0.012] {
+        let runs = 20;
+        let steps = 2000;
+        let mut total = vec![0.0; steps];
+        let mut adapted = 0.0;
+        for seed in 0..runs {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(100 + seed);
+            let mut truth = Truth {
+                xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
+                v: Vector3::zeros(),
+            };
+            let tuning = CableFilter {
+                gate: 1.0 - 1e-12,
+                ..CableFilter::default()
+            };
+            let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
+            assert!(ekf.adaptive());
+            assert!((ekf.process_noise().0 - 0.035).abs() < 1e-12);
+            ekf.reset(0.0, &truth.xi, &Vector3::zeros(), 1e-3, 1e-2)
+                .unwrap();
+            ekf.set_adapting(true);
+            let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
+            for i in 0..steps {
+                let u = input(i);
+                truth.advance(&u, q_true, &mut rng);
+                let t = (i + 1) as f64 * IMU_DT;
+                ekf.predict(t, &input(i + 1)).unwrap();
+                if (i + 1) % FRAME_STEPS == 0 {
+                    pending.push((
+                        i + 1 + LATENCY_STEPS,
+                        measurement(&truth, &input(i + 1), t, &mut rng),
+                    ));
+                }
+                pending.retain(|(due, m)| {
+                    if *due == i + 1 {
+                        // Until it has adapted, a filter told a tenth of the noise gates some
+                        // detections (which count in its adaptation); afterwards none.
+                        let applied = ekf.update(m).unwrap().applied();
+                        assert!(applied || i < 1000, "gated at step {i}");
+                        false
+                    } else {
+                        true
+                    }
+                });
+                total[i] += ekf.nees(&truth.xi, &truth.v);
+            }
+            adapted += ekf.process_noise().0.ln() / runs as f64;
+        }
+        let adapted = adapted.exp();
+        eprintln!("truth q {q_true}: adapted to {adapted:.4} (geometric mean over the runs)");
+        let (mean, _) = nees_summary("adaptive cable EKF", &total[1000..], runs as usize, 4);
+        if q_true > 0.035 {
+            assert!(
+                (0.6 * q_true..=1.6 * q_true).contains(&adapted),
+                "adapted {adapted}, truth {q_true}"
+            );
+            assert!((3.4..=4.6).contains(&mean), "mean NEES {mean}");
+        } else {
+            // Down is slower: where the detections' noise dominates the innovations, a
+            // smaller q changes them little. The filter moves the right way and stays on the
+            // safe side (measured: 0.022 after 8 s, NEES 2.4).
+            assert!(adapted < 0.75 * 0.035, "adapted {adapted}");
+            assert!((1.5..=4.4).contains(&mean), "mean NEES {mean}");
+        }
+    }
+}
+
+#[test]
+fn a_cable_ekf_follows_the_payloads_mode_with_its_gain_only() {
+    // The gain's density has the floor of three times the mode's bandwidth, the covariance it
+    // reports does not; a fixed tuning is left alone.
+    let mut ekf = CableEkf::new(MASS, LENGTH, &CableFilter::default(), IMU_DT).unwrap();
+    ekf.follow_mode(7.0, 0.002, 0.04).unwrap();
+    let (q, gain) = ekf.process_noise();
+    let floor = cablelift_core::estimation::cable::noise_for_bandwidth(21.0, 0.002, 0.04);
+    assert!(
+        (gain - floor).abs() < 1e-12 && q < gain,
+        "{q} {gain} {floor}"
+    );
+    let mut fixed = CableEkf::new(MASS, LENGTH, &filter_tuning(0.1), IMU_DT).unwrap();
+    fixed.follow_mode(7.0, 0.002, 0.04).unwrap();
+    assert_eq!(fixed.process_noise(), (0.1, 0.1));
+    assert!(!fixed.adaptive());
+    assert!(ekf.follow_mode(f64::NAN, 0.002, 0.04).is_err());
+    // The paper's team: yaw √(m g Σ r²/l / (n J)) = 6.1 rad/s, faster than its swing √(g/l).
+    let rho = [
+        Vector3::new(-0.154, 0.267, 0.011),
+        Vector3::new(0.308, 0.0, 0.011),
+        Vector3::new(-0.154, -0.267, 0.011),
+    ];
+    let omega = cablelift_core::estimation::cable::payload_mode_frequency(
+        0.25, 0.01246, &rho, &[0.5; 3], 9.81,
+    );
+    assert!((omega - 6.11).abs() < 0.01, "{omega}");
+}
+
+#[test]
 fn a_late_detection_lands_where_it_belongs() {
     // Two filters see the same inputs and detections; one gets each detection on time, the
     // other 32 ms later. Replaying the history must make them agree to rounding.

@@ -457,3 +457,30 @@ fn camera_rotation_rows_are_rows() {
     let z = s.team.robots[0].camera.rotation_body_camera * nalgebra::Vector3::z();
     assert_eq!(z, -nalgebra::Vector3::z());
 }
+
+#[test]
+fn the_cable_process_noise_is_auto_unless_a_number_is_given() {
+    use cablelift_core::model::Tuning;
+    for name in builtin_names() {
+        let s = load_scenario(name).unwrap();
+        assert_eq!(s.estimation.cable.process_noise, Tuning::Auto, "{name}");
+    }
+    let s = circle_with("estimation.cable.process_noise", "0.2").unwrap();
+    assert_eq!(s.estimation.cable.process_noise, Tuning::Fixed(0.2));
+    let s = circle_with("estimation.cable.process_noise", "1").unwrap();
+    assert_eq!(s.estimation.cable.process_noise, Tuning::Fixed(1.0));
+    let s = circle_with("estimation.cable.process_noise", "\"auto\"").unwrap();
+    assert_eq!(s.estimation.cable.process_noise, Tuning::Auto);
+    let (_, key, message) = config_error(circle_with("estimation.cable.process_noise", "\"fast\""));
+    assert_eq!(key, "estimation.cable.process_noise");
+    assert!(message.contains("a number or \"auto\""), "{message}");
+    let (key, _) = model_error(circle_with("estimation.cable.process_noise", "-0.1"));
+    assert_eq!(key, "estimation.cable.process_noise");
+    // A number survives the round trip through TOML text, and so does "auto".
+    let doc = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("estimation.cable.process_noise", "0.05")
+        .unwrap();
+    let again = ScenarioDocument::from_toml_str(&doc.to_toml_string(), "copy").unwrap();
+    assert_eq!(doc.scenario().unwrap(), again.scenario().unwrap());
+}

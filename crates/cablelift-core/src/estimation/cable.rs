@@ -93,11 +93,11 @@ pub const NOMINAL_ATTACH_ACCELERATION: f64 = 0.0175;
 /// Time over which the adaptation averages the normalised innovations, s: 25 detections at
 /// 25 Hz, so that the mean of a consistent filter's NIS/dof (χ² of 4 dof) has a spread of
 /// ±14 %, while a mode of the payload of about 1 Hz is still seen within its own period.
-pub const NIS_WINDOW: f64 = 1.0;
+pub const NIS_WINDOW: f64 = 0.5;
 /// Time constant of the noise scale's adaptation to that mean, s: slower than the window,
 /// so the scale does not chase the window's spread, and fast enough to follow a team's
 /// oscillation building up (several periods of a 1 Hz mode).
-pub const ADAPTATION_TIME: f64 = 0.5;
+pub const ADAPTATION_TIME: f64 = 1.0;
 /// Memory of the gain's noise, s: the gain keeps the largest error density of the last
 /// half-minute (decaying with this time constant). A payload mode that the filter once had
 /// to follow stays followed, rather than being let back in as the error density falls.
@@ -107,7 +107,7 @@ pub const GAIN_MEMORY: f64 = 30.0;
 pub const ADAPTED_RANGE: (f64, f64) = (0.25, 50.0);
 /// The most one detection's NIS/dof counts in the mean: one outlier (or one gated
 /// detection) moves it by at most this over the window's count.
-const NIS_RATIO_CAP: f64 = 25.0;
+const NIS_RATIO_CAP: f64 = 10.0;
 /// The longest gap between detections that counts as adaptation time, s.
 const MAX_ADAPTATION_GAP: f64 = 0.2;
 
