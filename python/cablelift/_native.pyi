@@ -228,7 +228,7 @@ class CableEkf:
         cable_length: float,
         *,
         imu_dt: float = 0.004,
-        process_noise: float = ...,
+        process_noise: float | None = ...,
         initial_direction: float = ...,
         initial_rate: float = ...,
         gate: float = ...,

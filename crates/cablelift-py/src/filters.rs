@@ -8,7 +8,7 @@ use cablelift_core::estimation::{
 use cablelift_core::math::{
     eigenvalue_range3, eigenvalue_range6, quaternion_from_wxyz, rotation_from_matrix,
 };
-use cablelift_core::model::{CableFilter, PayloadFilter};
+use cablelift_core::model::{CableFilter, PayloadFilter, Tuning};
 use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3};
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
 use pyo3::prelude::*;
@@ -201,7 +201,8 @@ impl CableEkf {
 #[pymethods]
 impl CableEkf {
     /// A robot of `mass` (kg) on a cable of `cable_length` (m), with process steps of
-    /// `imu_dt` (s). `process_noise` is the white noise on ξ̈ (1/s² per √Hz),
+    /// `imu_dt` (s). `process_noise` is the white noise on ξ̈ (1/s² per √Hz; by default a
+    /// scenario's `"auto"`: 0.0175 m/s² per √Hz over the cable length, adapted only in flight),
     /// `initial_direction` (rad) and `initial_rate` (1/s) the 1σ of the start, `gate` the
     /// probability inside the χ² gate and `history` (s) how far back detections are fused;
     /// their defaults are those of a scenario's `estimation.cable`. It starts at time 0 with
@@ -211,13 +212,13 @@ impl CableEkf {
     #[pyo3(
         text_signature = "(mass, cable_length, *, imu_dt=0.004, process_noise=..., initial_direction=..., initial_rate=..., gate=..., history=...)"
     )]
-    #[pyo3(signature = (mass, cable_length, *, imu_dt = Arg(0.004), process_noise = Arg(CableFilter::default().process_noise), initial_direction = Arg(CableFilter::default().initial_direction), initial_rate = Arg(CableFilter::default().initial_rate), gate = Arg(CableFilter::default().gate), history = Arg(CableFilter::default().history)))]
+    #[pyo3(signature = (mass, cable_length, *, imu_dt = Arg(0.004), process_noise = None, initial_direction = Arg(CableFilter::default().initial_direction), initial_rate = Arg(CableFilter::default().initial_rate), gate = Arg(CableFilter::default().gate), history = Arg(CableFilter::default().history)))]
     fn new(
         py: Python<'_>,
         mass: Arg<f64>,
         cable_length: Arg<f64>,
         imu_dt: Arg<f64>,
-        process_noise: Arg<f64>,
+        process_noise: Option<Arg<f64>>,
         initial_direction: Arg<f64>,
         initial_rate: Arg<f64>,
         gate: Arg<f64>,
@@ -225,7 +226,7 @@ impl CableEkf {
     ) -> PyResult<Self> {
         guard(py, || {
             let filter = CableFilter {
-                process_noise: process_noise.0,
+                process_noise: process_noise.map_or(Tuning::Auto, |q| Tuning::Fixed(q.0)),
                 initial_direction: initial_direction.0,
                 initial_rate: initial_rate.0,
                 gate: gate.0,

@@ -3,7 +3,10 @@
 //! - **Process** (29), at the IMU rate: `ξ̈ = ξ̂² (u − m a)/(m l) − ‖ξ̇‖² ξ`, where `a` is the
 //!   attach point's acceleration plus `g e3` (on board: the controller's `a_k,c` of (16)) and
 //!   `u` the thrust vector from the measured rotor speeds (28). White noise of density `q`
-//!   drives ξ̈ in the tangent plane.
+//!   drives ξ̈ in the tangent plane: a fixed tuning, or (`process_noise = "auto"`) a density
+//!   that starts at [`NOMINAL_ATTACH_ACCELERATION`]` / l` and adapts to the innovations, with
+//!   a gain of its own that follows the payload's fastest pendulum mode (see `adapt`,
+//!   [`payload_mode_frequency`] and [`BANDWIDTH_FACTOR`]).
 //! - **Measurement** (30): the attach point in the body frame `l Rᵀ ξ` and, optionally, its rate
 //!   `l (Rᵀ ξ̇ − Ω × Rᵀ ξ)`; both are linear in X given the robot's attitude R and rate Ω. The
 //!   position innovation is taken along the sphere ‖p‖ = l (the geodesic, not the chord).
