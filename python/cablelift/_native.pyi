@@ -25,6 +25,7 @@ __all__ = [
     "attach_point_from_pixel",
     "builtin_scenario_text",
     "builtin_scenarios",
+    "chi_square_quantile",
     "distribute_wrench",
     "fly",
     "load_config",

@@ -169,7 +169,7 @@ def figures(result: Result) -> Iterator[tuple[str, Figure]]:
     q_all = np.asarray(log["payload_quaternion_wxyz"])
     shown = [p]
     # Four instants over the first half of the window (a closed path returns to its start).
-    instants = index[np.linspace(0, index.size / 2, 4, endpoint=False).astype(int)] if index.size else []
+    instants = index[np.linspace(0, index.size / 2, 4, endpoint=False).astype(int)] if index.size else index
     for j, i in enumerate(instants):
         attach = np.asarray(log["payload_position"])[i] + rotate(np.broadcast_to(q_all[i], (n, 4)), rho)
         ring = np.vstack([attach, attach[:1]])
@@ -209,7 +209,7 @@ def figures(result: Result) -> Iterator[tuple[str, Figure]]:
     vx, vy = cable_angles(xi_est)
     angle_error = 0.5 * (np.abs(gx - vx) + np.abs(gy - vy))
     for k in range(n):
-        for j, (truth, est, symbol, unit, components) in enumerate(
+        for j, (true_key, est_key, symbol, unit, components) in enumerate(
             (("cable_direction", "est_cable_direction", "ξ", "", 2),
              ("cable_rate", "est_cable_rate", "ξ̇", " (1/s)", 3))
         ):
@@ -218,8 +218,8 @@ def figures(result: Result) -> Iterator[tuple[str, Figure]]:
             _slack(ax, t, taut[:, k])
             for i in range(components):
                 c = "xyz"[i]
-                ax.plot(t, log[truth][:, k, i], f"C{i}", lw=1.1, label=f"{symbol}_{c} true")
-                ax.plot(t, log[est][:, k, i], f"C{i}", lw=0.8, ls="--", label=f"{symbol}_{c} estimated")
+                ax.plot(t, log[true_key][:, k, i], f"C{i}", lw=1.1, label=f"{symbol}_{c} true")
+                ax.plot(t, log[est_key][:, k, i], f"C{i}", lw=0.8, ls="--", label=f"{symbol}_{c} estimated")
             ax.set_ylabel(f"robot {k + 1}: {symbol}{unit}")
             ax.grid(alpha=0.3)
             if k == 0:
@@ -285,10 +285,10 @@ def figures(result: Result) -> Iterator[tuple[str, Figure]]:
     pstd = np.asarray(log["est_payload_std"])
     fig = Figure(figsize=(10, 6), layout="constrained")
     axs = fig.subplots(2, 3, sharex=True)
-    for row, (truth, est, col0, unit) in enumerate(
+    for row, (true_key, est_key, col0, unit) in enumerate(
         (("payload_position", "est_payload_position", 0, "m"), ("payload_velocity", "est_payload_velocity", 6, "m/s"))
     ):
-        err = log[truth] - log[est]
+        err = log[true_key] - log[est_key]
         for i in range(3):
             a = axs[row, i]
             sig = 3.0 * pstd[:, col0 + i]
@@ -306,14 +306,14 @@ def figures(result: Result) -> Iterator[tuple[str, Figure]]:
     # Every filter's NEES over time with the two-sided 95 % band of one run's χ².
     fig = Figure(figsize=(10, 2.0 * (n + 1) + 1), layout="constrained")
     axs = fig.subplots(n + 1, 1, sharex=True, squeeze=False)
-    series = [("robot 1's payload ESKF", np.asarray(log["est_payload_nees"]), 12)]
+    series: list[tuple[str, F64, int]] = [("robot 1's payload ESKF", np.asarray(log["est_payload_nees"]), 12)]
     series += [(f"robot {k + 1}'s cable EKF", np.asarray(log["est_cable_nees"])[:, k], 4) for k in range(n)]
-    for a, (what, values, dof) in zip(axs[:, 0], series, strict=True):
+    for a, (what, nees_values, dof) in zip(axs[:, 0], series, strict=True):
         _shade(a, window)
         lo, hi = chi_square_quantile(dof, 0.025), chi_square_quantile(dof, 0.975)
         a.axhspan(lo, hi, color="C2", alpha=0.15, lw=0, label=f"95 % band of χ²({dof})")
         a.axhline(dof, color="C2", lw=0.8)
-        shown_values = np.where(np.isfinite(values) & (values > 0), values, np.nan)
+        shown_values = np.where(np.isfinite(nees_values) & (nees_values > 0), nees_values, np.nan)
         a.plot(t, shown_values, "C0", lw=0.6, label="NEES")
         if np.isfinite(shown_values).any():
             a.set_yscale("log")

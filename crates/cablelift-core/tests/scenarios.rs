@@ -111,11 +111,12 @@ fn a_user_file_extends_a_builtin_and_overrides_keys() {
         "untouched keys come from the base"
     );
     assert!(matches!(&s.trajectory, Trajectory::Circle(c) if c.radius == 0.8 && c.period == 6.0));
-    // A file can extend another file, by a path relative to itself.
+    // A file can extend another file, by a path relative to itself; naming nothing of its own,
+    // it is its own scenario and takes the file's name.
     let child = dir.path().join("child.toml");
     std::fs::write(&child, "extends = \"heavy.toml\"\n[payload]\nmass = 0.3\n").unwrap();
     let s = load_scenario(child.to_str().unwrap()).unwrap();
-    assert_eq!((s.name.as_str(), s.team.payload.mass), ("heavy", 0.3));
+    assert_eq!((s.name.as_str(), s.team.payload.mass), ("child", 0.3));
 }
 
 #[test]
