@@ -2,7 +2,8 @@
 //! consistency of every filter, one row per team.
 //!
 //! `cargo run --release --example teams -- [--seeds N] [--threads T] [--set key=value …]
-//! FILE_OR_NAME …`
+//! [--attitude-ff on|off] FILE_OR_NAME …` (`--attitude-ff` sets the agents' attitude-rate
+//! feed-forward, `AgentOptions::attitude_rate_feedforward`).
 //!
 //! A flight counts as completed when its outcome is `completed`, robot 1 reached `Done` and its
 //! `Fly` window lasted the trajectory's planned length. Per team it prints: completions,
@@ -10,8 +11,8 @@
 //! the NEES of each robot's cable EKF (4 dof; the worst robot and the range over robots) and of
 //! robot 1's payload ESKF (12 dof), each averaged over the completed flights at every step of
 //! the window and then over the window, against the two-sided 95 % χ² band of an average of
-//! that many runs (as `examples/consistency.rs` computes it). `--detail` adds the NEES parts
-//! of every filter.
+//! that many runs (as `examples/consistency.rs` computes it). `examples/payload_parts.rs` gives
+//! the payload filter's NEES by block.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -31,13 +32,18 @@ struct Run {
     rate_rmse: f64,
 }
 
-fn fly(document: &ScenarioDocument, seed: usize) -> Result<Run, String> {
+fn fly(document: &ScenarioDocument, seed: usize, attitude_ff: Option<bool>) -> Result<Run, String> {
     let scenario = document
         .with_override_str("seed", &seed.to_string())
         .and_then(|d| d.scenario())
         .map_err(|e| e.to_string())?;
     let dt = 1.0 / scenario.rates.control;
     let mut world = World::new(&scenario).map_err(|e| e.to_string())?;
+    match attitude_ff {
+        Some(true) => world = world.with_attitude_rate_feedforward(),
+        Some(false) => world = world.without_attitude_rate_feedforward(),
+        None => {}
+    }
     let log = world.run().map_err(|e| e.to_string())?;
     let counts: Vec<String> = world
         .agents()
@@ -101,6 +107,7 @@ fn consistency(series: &[&Vec<f64>], dof: usize) -> (f64, f64, f64) {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut seeds = 20usize;
+    let mut attitude_ff = None;
     let mut threads = 2usize;
     let mut sets: Vec<(String, String)> = Vec::new();
     let mut files: Vec<String> = Vec::new();
@@ -108,6 +115,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     while let Some(a) = args.next() {
         match a.as_str() {
             "--seeds" => seeds = args.next().ok_or("--seeds N")?.parse()?,
+            "--attitude-ff" => {
+                attitude_ff = Some(args.next().ok_or("--attitude-ff on|off")? == "on")
+            }
             "--threads" => threads = args.next().ok_or("--threads T")?.parse()?,
             "--set" => {
                 let s = args.next().ok_or("--set key=value")?;
@@ -135,7 +145,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     if seed >= seeds {
                         break;
                     }
-                    let run = fly(&document, seed);
+                    let run = fly(&document, seed, attitude_ff);
                     runs.lock().unwrap().push((seed, run));
                 });
             }

@@ -110,19 +110,18 @@ fn the_null_space_option_flies_in_closed_loop() {
 
 #[test]
 fn the_attitude_rate_feed_forward_is_measured() {
-    // Ω_k,des, Ω̇_k,des in (13): zero (the default) or differentiated from R_k,des between
-    // control steps. The attitude loop is fast enough that either tracks within the bounds;
-    // the test reports what the feed-forward changes.
+    // Ω_k,des, Ω̇_k,des in (13): fed forward from the trajectory (the default) or zero. Either
+    // tracks within the bounds; the test reports what the feed-forward changes.
     let s = truth("lissajous");
-    let zero = World::new(&s).unwrap().run().unwrap().summary();
-    let fed = World::new(&s)
+    let zero = World::new(&s)
         .unwrap()
-        .with_attitude_rate_feedforward()
+        .without_attitude_rate_feedforward()
         .run()
         .unwrap()
         .summary();
+    let fed = World::new(&s).unwrap().run().unwrap().summary();
     eprintln!(
-        "lissajous RMSE x/y/z: {:.4}/{:.4}/{:.4} m with Ω_des = 0, {:.4}/{:.4}/{:.4} m with it differentiated",
+        "lissajous RMSE x/y/z: {:.4}/{:.4}/{:.4} m with Ω_des = 0, {:.4}/{:.4}/{:.4} m with it fed forward",
         zero.rmse[0], zero.rmse[1], zero.rmse[2], fed.rmse[0], fed.rmse[1], fed.rmse[2]
     );
     for summary in [zero, fed] {

@@ -42,7 +42,8 @@ use crate::estimation::{
 };
 use crate::math::hat;
 use crate::model::{
-    Camera, Estimation, Gains, Noise, PayloadModel, PoseMethodSpec, Robot, Scenario, StateSource,
+    Camera, Drag, Estimation, Gains, Noise, PayloadModel, PoseMethodSpec, Robot, Scenario,
+    StateSource, Tuning,
 };
 pub use crate::sim::{Detection, ImuReading};
 
@@ -69,6 +70,10 @@ pub struct SharedPoint {
     /// `ẋ_k + l ξ̇`, m/s, and its covariance, (m/s)².
     pub velocity: Vector3<f64>,
     pub velocity_covariance: Matrix3<f64>,
+    /// The cable EKF's share of those covariances, `l² P_ξ` and `l² P_ξ̇`: errors that change
+    /// only when the sender's camera sees its tag (the rest, the VIO's noise, is white).
+    pub cable_position_covariance: Matrix3<f64>,
+    pub cable_velocity_covariance: Matrix3<f64>,
 }
 
 /// The true state of one robot's world, offered by the simulator when the scenario's controllers
@@ -91,8 +96,8 @@ pub struct Oracle {
 pub struct AgentOptions {
     /// ξ̇_des and ω̇_des fed forward from the trajectory's jerk and snap (else zero).
     pub cable_feedforward: bool,
-    /// Ω_des and Ω̇_des in (13) from the change of the desired attitude between control steps
-    /// (else zero).
+    /// Ω_des and Ω̇_des in (13) from the trajectory's feed-forward of the thrust vector's rates
+    /// (the flatness of the thrust direction, in the payload phases; else zero).
     pub attitude_rate_feedforward: bool,
     /// Ω̇_L in (16) from the payload controller's moment (else the desired one).
     pub implied_payload_alpha: bool,
@@ -102,7 +107,7 @@ impl Default for AgentOptions {
     fn default() -> Self {
         Self {
             cable_feedforward: true,
-            attitude_rate_feedforward: false,
+            attitude_rate_feedforward: true,
             implied_payload_alpha: false,
         }
     }
@@ -161,10 +166,14 @@ pub struct Agent {
     share: f64,
     payload_mass: f64,
     payload_inertia: Matrix3<f64>,
+    payload_drag: Drag,
     gains: Gains,
     estimation: Estimation,
     noise: Noise,
     camera_period: f64,
+    /// Every robot's camera period over the control period: the control steps that see one
+    /// detection's cable error.
+    steps_per_frame: Vec<f64>,
     oracle_mode: bool,
     options: AgentOptions,
     mission: Mission,
@@ -192,7 +201,9 @@ pub struct Agent {
     payload_controller: PayloadController,
     allocation: Allocation,
     mixer: Mixer,
-    attitude_history: (Option<Rotation3<f64>>, Vector3<f64>),
+    /// The feed-forward part of the thrust vector's first and second derivatives (N/s, N/s²,
+    /// I) from the trajectory, in the payload phases: what Ω_des and Ω̇_des in (13) follow.
+    thrust_rates: Option<(Vector3<f64>, Vector3<f64>)>,
     mu: Vec<Vector3<f64>>,
     mu_dot: Vec<Vector3<f64>>,
     mu_ddot: Vec<Vector3<f64>>,
@@ -262,9 +273,15 @@ impl Agent {
             cable,
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.rate,
+            steps_per_frame: team
+                .robots
+                .iter()
+                .map(|r| (scenario.rates.control / r.camera.rate).max(1.0))
+                .collect(),
             share: team.payload.mass * gravity / n as f64,
             payload_mass: team.payload.mass,
             payload_inertia: team.payload.inertia,
+            payload_drag: team.payload.drag,
             payload_controller: PayloadController::new(
                 &scenario.gains.payload,
                 team.payload.mass,
@@ -291,7 +308,7 @@ impl Agent {
             expected_acceleration: (Vector3::zeros(), Vector3::zeros()),
             received: vec![None; n],
             counts: DetectionCounts::default(),
-            attitude_history: (None, Vector3::zeros()),
+            thrust_rates: None,
             mu: vec![Vector3::zeros(); n],
             mu_dot: vec![Vector3::zeros(); n],
             mu_ddot: vec![Vector3::zeros(); n],
@@ -389,6 +406,13 @@ impl Agent {
     #[must_use]
     pub fn thrust_demand(&self) -> f64 {
         self.thrust_demand
+    }
+
+    /// The attach point this robot would share now (its VIO and cable EKF), once calibrated:
+    /// for analysis of the payload filter's measurements.
+    #[must_use]
+    pub fn shared_point(&self) -> Option<SharedPoint> {
+        self.attach_point(&self.own(None)?)
     }
 
     /// What became of the detections so far.
@@ -635,6 +659,7 @@ impl Agent {
         let thrust = match self.mission.task(t) {
             Task::Hover { climb, since } => {
                 self.attach_accel = Vector3::z() * self.gravity;
+                self.thrust_rates = None;
                 self.hover_thrust(&own, climb, since)
             }
             Task::Payload {
@@ -692,13 +717,15 @@ impl Agent {
         let l = self.robot.cable_length;
         let p = self.cable.covariance();
         let n = &self.noise;
+        let cable_position = p.fixed_view::<3, 3>(0, 0) * (l * l);
+        let cable_velocity = p.fixed_view::<3, 3>(3, 3) * (l * l);
         SharedPoint {
             position: own.position + self.cable.direction() * l,
-            position_covariance: p.fixed_view::<3, 3>(0, 0) * (l * l)
-                + Matrix3::identity() * n.vio_position.powi(2),
+            position_covariance: cable_position + Matrix3::identity() * n.vio_position.powi(2),
             velocity: own.velocity + self.cable.direction_rate() * l,
-            velocity_covariance: p.fixed_view::<3, 3>(3, 3) * (l * l)
-                + Matrix3::identity() * n.vio_velocity.powi(2),
+            velocity_covariance: cable_velocity + Matrix3::identity() * n.vio_velocity.powi(2),
+            cable_position_covariance: cable_position,
+            cable_velocity_covariance: cable_velocity,
         }
     }
 
@@ -741,12 +768,22 @@ impl Agent {
                     velocity: Vector3::zeros(),
                     angular_velocity: Vector3::zeros(),
                 };
-                self.payload = Some(PayloadEskf::new(
+                let mut eskf = PayloadEskf::new(
                     self.last_time,
                     &start,
                     [0.005, 0.01, 0.01, 0.02],
                     &self.estimation.payload,
-                )?);
+                )?;
+                // The mean of the n robots' heading random walks (σ_ψ² per second each) turns
+                // the pose and the velocities they share about the payload's start; it has
+                // drifted since the robots' VIOs started (their clocks' zero).
+                let growth = self.noise.vio_yaw_drift.powi(2) / self.rho.len() as f64;
+                eskf.set_heading_drift(
+                    growth,
+                    &Vector3::zeros(),
+                    growth * self.last_time.max(0.0),
+                )?;
+                self.payload = Some(eskf);
             }
             Phase::Done => self.hold = Some(own.position),
             _ => {}
@@ -779,6 +816,7 @@ impl Agent {
         let r_l = state.attitude.to_rotation_matrix();
         let n = &self.noise;
         let speed = state.velocity.norm().max(DRIFT_SPEED_FLOOR);
+        let accel = self.expected_acceleration.0;
         self.point_velocity.clear();
         self.velocity_cov.clear();
         for j in 0..self.rho.len() {
@@ -789,12 +827,17 @@ impl Agent {
                     let age = t - m.stamp;
                     let point = m.attach?;
                     (age <= timeout).then(|| {
-                        // Moved on to now with its own velocity.
-                        let spread = MESSAGE_AGE_SPEED * age.max(0.0);
+                        // Moved on to now with its own velocity and the payload's commanded
+                        // acceleration (the attach point's, but for the payload's turning).
+                        let age = age.max(0.0);
+                        let spread = MESSAGE_AGE_SPEED * age;
                         SharedPoint {
-                            position: point.position + point.velocity * age,
+                            position: point.position
+                                + point.velocity * age
+                                + accel * (0.5 * age * age),
                             position_covariance: point.position_covariance
                                 + Matrix3::identity() * (spread * spread),
+                            velocity: point.velocity + accel * age,
                             ..point
                         }
                     })
@@ -804,16 +847,33 @@ impl Agent {
                 let p = point.position;
                 self.points.push(p);
                 self.point_rho.push(self.rho[j]);
-                self.point_cov
-                    .push(point.position_covariance * self.estimation.payload.correlation);
+                let steps = self.steps_per_frame[j];
+                let counted =
+                    |tuning: Tuning, total: Matrix3<f64>, cable: Matrix3<f64>| match tuning {
+                        Tuning::Fixed(factor) => total * factor,
+                        Tuning::Auto => total + cable * (steps - 1.0),
+                    };
+                let e = &self.estimation.payload;
+                self.point_cov.push(counted(
+                    e.correlation,
+                    point.position_covariance,
+                    point.cable_position_covariance,
+                ));
                 self.point_velocity.push(point.velocity);
-                self.velocity_cov
-                    .push(point.velocity_covariance * self.estimation.payload.velocity_correlation);
+                self.velocity_cov.push(counted(
+                    e.velocity_correlation,
+                    point.velocity_covariance,
+                    point.cable_velocity_covariance,
+                ));
                 // Drift per second of this robot's VIO: its random walk in distance, and its
                 // yaw error turning its frame about its start.
+                // The robots' mean heading error is a state of the filter's own (ψ̄), so only
+                // each heading's departure from the mean, (1 − 1/n) of its variance, is left
+                // to the bias.
                 let reach = (p - self.rho[j]).xy().norm() + self.rho[j].xy().norm();
+                let own_share = 1.0 - 1.0 / self.rho.len() as f64;
                 let rate = n.vio_drift_per_distance.powi(2) * n.vio_drift_scale / 3.0 * speed
-                    + (n.vio_yaw_drift * reach).powi(2);
+                    + (n.vio_yaw_drift * reach).powi(2) * own_share;
                 self.drift_cov.push(Matrix3::identity() * rate);
             }
         }
@@ -913,9 +973,14 @@ impl Agent {
             angular_velocity: attitude.1,
             angular_acceleration: attitude.2,
         };
-        let cmd = self
+        let mut cmd = self
             .payload_controller
             .update(&pose, &target, self.control_dt);
+        // The air drag the payload meets at its desired velocity (still air), which the cables'
+        // force must overcome: fed forward from the plan, as the payload's mass is. It is a
+        // force, not an acceleration: the payload's motion (a_L,c in (16), the robots' own
+        // share m_k a_k,c, the filters' inputs) stays the commanded one.
+        cmd.force += drag_force(&self.payload_drag, &reference.velocity);
         let m_l = self.payload_mass;
         match self.gains.allocation.max_cable_angle {
             Some(angle) => {
@@ -976,15 +1041,27 @@ impl Agent {
                 });
             self.expected_acceleration = (cmd.acceleration - Vector3::z() * self.gravity, angular);
         }
+        // The robot's thrust is its cable's pull plus what moves the robot itself,
+        // u ≈ μ_k + m_k (ẍ + g e3); the robot moves with the payload, so the trajectory gives
+        // the feed-forward of its rates: u̇ = μ̇_k + m_k x⃛_des, ü = μ̈_k + m_k x⃜_des.
+        let m = self.robot.mass;
+        self.thrust_rates = Some((
+            self.mu_dot[k] + jerk / m_l * m,
+            self.mu_ddot[k] + snap / m_l * m,
+        ));
+        // The robot's own drag at the payload's desired velocity, which its thrust overcomes.
+        let own_drag = drag_force(&self.robot.drag, &reference.velocity);
         match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
-            Some(target) => cable_thrust(
-                &self.gains.cable,
-                self.robot.mass,
-                self.robot.cable_length,
-                cable,
-                &target,
-                &a_kc,
-            ),
+            Some(target) => {
+                cable_thrust(
+                    &self.gains.cable,
+                    self.robot.mass,
+                    self.robot.cable_length,
+                    cable,
+                    &target,
+                    &a_kc,
+                ) + own_drag
+            }
             None => Vector3::z() * self.robot.mass * self.gravity,
         }
     }
@@ -993,20 +1070,9 @@ impl Agent {
     fn rotor_speeds(&mut self, own: &Own, u: &Vector3<f64>) -> [f64; 4] {
         let target = attitude_for_thrust(u, 0.0);
         let thrust = u.dot(&(own.attitude * Vector3::z()));
-        let (rate, rate_dot) = if self.options.attitude_rate_feedforward {
-            // Ω_des = log(R_prevᵀ R_des)^∨ / dt and its difference, both in R_des's frame.
-            let dt = self.control_dt;
-            let (previous, previous_rate) = self.attitude_history;
-            // Through the quaternion: `Rotation3::scaled_axis` of a rotation within rounding of
-            // the identity can take the arccosine of a number just above 1.
-            let rate = previous.map_or(Vector3::zeros(), |p: Rotation3<f64>| {
-                UnitQuaternion::from_rotation_matrix(&(p.inverse() * target)).scaled_axis() / dt
-            });
-            let rate_dot = previous.map_or(Vector3::zeros(), |_| (rate - previous_rate) / dt);
-            self.attitude_history = (Some(target), rate);
-            (rate, rate_dot)
-        } else {
-            (Vector3::zeros(), Vector3::zeros())
+        let (rate, rate_dot) = match (self.options.attitude_rate_feedforward, self.thrust_rates) {
+            (true, Some((u_dot, u_ddot))) => desired_body_rates(u, &u_dot, &u_ddot, &target),
+            _ => (Vector3::zeros(), Vector3::zeros()),
         };
         let moment = attitude_moment(
             &self.gains.robot,
@@ -1019,4 +1085,39 @@ impl Agent {
         );
         self.mixer.speeds(thrust, &moment)
     }
+}
+
+/// Ω_des and Ω̇_des of (13) (rad/s, rad/s², in R_des's frame) for the attitude `target`
+/// (b3 = u/‖u‖, its heading held), from the thrust vector `u` and the feed-forward of its
+/// derivatives: by the flatness of the thrust direction, ḃ3 = P u̇/‖u‖ with P = I − b3 b3ᵀ, and
+/// ḃ3 = R_des (Ω × e3) gives Ω_x = −b2·ḃ3, Ω_y = b1·ḃ3; differentiating once more (with the
+/// heading held, Ω_z = 0 and ḃ1·ḃ3 = ḃ2·ḃ3 = 0), Ω̇_x = −b2·b̈3, Ω̇_y = b1·b̈3 with
+/// b̈3 = (P ü − (ḃ3 b3ᵀ + b3 ḃ3ᵀ) u̇)/‖u‖ − ḃ3 (b3·u̇)/‖u‖. Analytic rates, unlike differences
+/// of R_des between control steps, carry none of the estimates' noise.
+fn desired_body_rates(
+    u: &Vector3<f64>,
+    u_dot: &Vector3<f64>,
+    u_ddot: &Vector3<f64>,
+    target: &Rotation3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let n = u.norm();
+    if n.is_nan() || n <= 1e-9 {
+        return (Vector3::zeros(), Vector3::zeros());
+    }
+    let m = target.matrix();
+    let (b1, b2, b3) = (m.column(0), m.column(1), m.column(2));
+    let p = Matrix3::identity() - b3 * b3.transpose();
+    let b3_dot = p * u_dot / n;
+    let b3_ddot = (p * u_ddot - (b3_dot * b3.transpose() + b3 * b3_dot.transpose()) * u_dot) / n
+        - b3_dot * (b3.dot(u_dot) / n);
+    (
+        Vector3::new(-b2.dot(&b3_dot), b1.dot(&b3_dot), 0.0),
+        Vector3::new(-b2.dot(&b3_ddot), b1.dot(&b3_ddot), 0.0),
+    )
+}
+
+/// The force (N, I) that overcomes air drag `drag` at velocity `v` in still air: the opposite
+/// of the drag force, `(c₁ + c₂‖v‖) v`.
+fn drag_force(drag: &Drag, v: &Vector3<f64>) -> Vector3<f64> {
+    v * (drag.linear + drag.quadratic * v.norm())
 }

@@ -8,9 +8,11 @@
 //!   of `ξ_des = −μ/‖μ‖` follow in closed form.
 //! - `Ω̇_L` in (16) is the desired payload angular acceleration (zero for a level payload).
 //! - `R_k,des` has `b3 = u_k/‖u_k‖` and its heading from the desired yaw. `Ω_k,des` and
-//!   `Ω̇_k,des` are zero by default (the attitude loop is an order of magnitude faster than the
-//!   cable loop); the world loop can differentiate `R_k,des` numerically instead
-//!   (`World::with_attitude_rate_feedforward`), and a test measures the difference.
+//!   `Ω̇_k,des` follow from the trajectory's feed-forward of `u̇_k`, `ü_k` by the flatness of
+//!   the thrust direction (the agent's `desired_body_rates`): without them the attitude loop
+//!   (ω_n ≈ 20 rad/s, ζ ≈ 1) lets the thrust direction lag a turning one by ≈ 2ζ/ω_n ≈ 0.1 s,
+//!   which on the 3 s circle is 6 cm of tracking. `World::without_attitude_rate_feedforward`
+//!   sets them to zero, as the paper leaves them, and a test measures the difference.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 

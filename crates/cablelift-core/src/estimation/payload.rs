@@ -14,6 +14,12 @@
 //! uncertainty. The bias is not observable on its own: the filter tracks `pose + bias` and
 //! knows how little it knows of each part.
 //!
+//! One more error state, the robots' mean VIO heading error ψ̄ (see
+//! [`PayloadEskf::set_heading_drift`]), carries what that drift does to both measurements at
+//! once: a VIO frame turned by ψ turns the displacements and the velocities it reports alike,
+//! so the velocity measurement is not free of the drift, and integrating it does not pin the
+//! position.
+//!
 //! Every call refuses non-finite inputs, and a step whose result is not finite or leaves the
 //! domain of [`PayloadBounds`] is undone and reported as [`Error::Diverged`].
 //!
@@ -49,13 +55,15 @@ impl PayloadBounds {
 const NAME: &str = "payload ESKF";
 
 /// Size of the error state.
-pub const ERROR_DIM: usize = 18;
+pub const ERROR_DIM: usize = 19;
 const X: usize = 0;
 const TH: usize = 3;
 const V: usize = 6;
 const W: usize = 9;
 const BX: usize = 12;
 const BT: usize = 15;
+/// The robots' mean VIO heading error ψ̄ (rad, about e3).
+const PSI: usize = 18;
 
 type Cov = SMatrix<f64, ERROR_DIM, ERROR_DIM>;
 
@@ -79,6 +87,11 @@ pub struct PayloadEskf {
     state: PayloadState,
     bias_position: Vector3<f64>,
     bias_attitude: Vector3<f64>,
+    heading: f64,
+    /// Variance ψ̄ gains per second, rad²/s, and the point about which the VIOs' headings turn
+    /// their reports (the payload's position when they started), m in I.
+    heading_growth: f64,
+    heading_origin: Vector3<f64>,
     p: Cov,
     sigma_a: f64,
     sigma_alpha: f64,
@@ -155,6 +168,9 @@ impl PayloadEskf {
             state: *state,
             bias_position: Vector3::zeros(),
             bias_attitude: Vector3::zeros(),
+            heading: 0.0,
+            heading_growth: 0.0,
+            heading_origin: Vector3::zeros(),
             p,
             sigma_a: filter.process_acceleration,
             sigma_alpha: filter.process_angular_acceleration,
@@ -228,6 +244,43 @@ impl PayloadEskf {
         })
     }
 
+    /// The robots' VIO heading drift: `growth` (rad²/s) is the variance their mean heading
+    /// error ψ̄ gains per second, `origin` (m, I) the payload's position when their VIOs
+    /// started. A VIO whose frame has turned by ψ about e3 reports its displacement from its
+    /// start turned by ψ, and its velocity too: the pose measurement is off by
+    /// `ψ̄ e3 × (x_L − origin)` and the velocity measurement by `ψ̄ e3 × ẋ_L` (the payload's
+    /// translation; what its rotation adds is of second order). The filter carries ψ̄ as an
+    /// error state of its own, so that the velocities, which would otherwise pin the position
+    /// they integrate, share the heading's uncertainty with it. Zero growth (the default)
+    /// leaves ψ̄ at zero.
+    /// `variance` (rad²) is ψ̄'s variance now (what the headings drifted before the filter
+    /// started).
+    pub fn set_heading_drift(
+        &mut self,
+        growth: f64,
+        origin: &Vector3<f64>,
+        variance: f64,
+    ) -> Result<()> {
+        checks::vector("origin", origin)?;
+        for (what, v) in [("growth", growth), ("variance", variance)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidInput(format!(
+                    "the heading drift's {what} must be finite and not negative, not {v}"
+                )));
+            }
+        }
+        self.heading_growth = growth;
+        self.heading_origin = *origin;
+        self.p[(PSI, PSI)] = variance;
+        Ok(())
+    }
+
+    /// The estimated mean VIO heading error ψ̄, rad.
+    #[must_use]
+    pub fn heading_bias(&self) -> f64 {
+        self.heading
+    }
+
     /// The filter's time, s.
     #[must_use]
     pub fn time(&self) -> f64 {
@@ -249,7 +302,7 @@ impl PayloadEskf {
         b
     }
 
-    /// The error state's covariance, `[δx, δΘ, δv, δΩ, β_x, β_Θ]`.
+    /// The error state's covariance, `[δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄]`.
     #[must_use]
     pub fn covariance(&self) -> &Cov {
         &self.p
@@ -348,6 +401,7 @@ impl PayloadEskf {
         }
         let mut bias = self.p.fixed_view_mut::<6, 6>(BX, BX);
         bias += bias_growth * dt;
+        self.p[(PSI, PSI)] += self.heading_growth * dt;
         self.time = t;
     }
 
@@ -366,13 +420,14 @@ impl PayloadEskf {
         checks::matrix("covariance", covariance)?;
         let s = &self.state;
         let mut nu = Vector6::zeros();
+        let turn = Vector3::z().cross(&(s.position - self.heading_origin));
         nu.fixed_rows_mut::<3>(0)
-            .copy_from(&(position - s.position - self.bias_position));
+            .copy_from(&(position - s.position - self.bias_position - turn * self.heading));
         let predicted = s.attitude * UnitQuaternion::from_scaled_axis(self.bias_attitude);
         nu.fixed_rows_mut::<3>(3)
             .copy_from(&(predicted.inverse() * attitude).scaled_axis());
-        // H selects [δx + β_x; δΘ + β_Θ] (first order in the bias).
-        self.fuse_checked(&nu, [(X, Some(BX)), (TH, Some(BT))], covariance)
+        // H selects [δx + β_x + (e3 × (x − origin)) δψ; δΘ + β_Θ] (first order in the bias).
+        self.fuse_checked(&nu, [(X, Some(BX)), (TH, Some(BT))], &turn, covariance)
     }
 
     /// A measurement of the payload's velocity `ẋ_L` (m/s, I) and angular velocity `Ω_L`
@@ -389,11 +444,12 @@ impl PayloadEskf {
         checks::matrix("covariance", covariance)?;
         let s = &self.state;
         let mut nu = Vector6::zeros();
+        let turn = Vector3::z().cross(&s.velocity);
         nu.fixed_rows_mut::<3>(0)
-            .copy_from(&(velocity - s.velocity));
+            .copy_from(&(velocity - s.velocity - turn * self.heading));
         nu.fixed_rows_mut::<3>(3)
             .copy_from(&(angular_velocity - s.angular_velocity));
-        self.fuse_checked(&nu, [(V, None), (W, None)], covariance)
+        self.fuse_checked(&nu, [(V, None), (W, None)], &turn, covariance)
     }
 
     /// [`Self::fuse`], undone when its result cannot be held.
@@ -401,10 +457,11 @@ impl PayloadEskf {
         &mut self,
         nu: &Vector6<f64>,
         blocks: [(usize, Option<usize>); 2],
+        heading: &Vector3<f64>,
         covariance: &Matrix6<f64>,
     ) -> Result<Update> {
         let before = self.clone();
-        let outcome = self.fuse(nu, blocks, covariance);
+        let outcome = self.fuse(nu, blocks, heading, covariance);
         if outcome.applied() {
             self.check_step("measurement update")
                 .inspect_err(|_| *self = before)?;
@@ -413,13 +470,15 @@ impl PayloadEskf {
     }
 
     /// The update for an innovation whose Jacobian selects, for each 3-row half, one block of
-    /// the error state plus optionally a second, through the shared update of
+    /// the error state plus optionally a second (and, for the first half, the heading error
+    /// ψ̄ with the column `heading`), through the shared update of
     /// [`kalman_update`]: its Joseph form keeps the covariance symmetric positive
     /// semi-definite under rounding, which `P − K H P` does not.
     fn fuse(
         &mut self,
         nu: &Vector6<f64>,
         blocks: [(usize, Option<usize>); 2],
+        heading: &Vector3<f64>,
         covariance: &Matrix6<f64>,
     ) -> Update {
         let mut h = SMatrix::<f64, 6, ERROR_DIM>::zeros();
@@ -429,6 +488,12 @@ impl PayloadEskf {
                 if let Some(b) = b {
                     h[(3 * half + i, b + i)] = 1.0;
                 }
+            }
+        }
+        // The first half's dependence on the heading error ψ̄ (none while it cannot grow).
+        if self.heading_growth > 0.0 || self.p[(PSI, PSI)] > 0.0 {
+            for i in 0..3 {
+                h[(i, PSI)] = heading[i];
             }
         }
         let (outcome, delta) = kalman_update(&mut self.p, nu, &h, covariance, self.gate);
@@ -444,6 +509,7 @@ impl PayloadEskf {
         s.angular_velocity += delta.fixed_rows::<3>(W);
         self.bias_position += delta.fixed_rows::<3>(BX);
         self.bias_attitude += delta.fixed_rows::<3>(BT);
+        self.heading += delta[PSI];
         let g = Matrix3::identity() - hat(&d_theta) * 0.5;
         let rows = g * self.p.fixed_rows::<3>(TH);
         self.p.fixed_rows_mut::<3>(TH).copy_from(&rows);

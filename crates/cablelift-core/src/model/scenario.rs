@@ -598,12 +598,12 @@ impl Checker<'_> {
             PayloadBounds::ANGULAR_SPEED,
             "rad/s² per √Hz, the payload filter's largest angular speed",
         )?;
-        self.at_least("estimation.payload.correlation", p.correlation, 1.0)?;
-        self.at_least(
-            "estimation.payload.velocity_correlation",
-            p.velocity_correlation,
-            1.0,
-        )?;
+        if let Some(c) = p.correlation.fixed() {
+            self.at_least("estimation.payload.correlation", c, 1.0)?;
+        }
+        if let Some(c) = p.velocity_correlation.fixed() {
+            self.at_least("estimation.payload.velocity_correlation", c, 1.0)?;
+        }
         self.positive("estimation.payload.message_timeout", p.message_timeout)?;
         Ok(())
     }

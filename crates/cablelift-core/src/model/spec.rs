@@ -594,12 +594,15 @@ pub struct PayloadFilter {
     pub process_acceleration: f64,
     /// White noise on Ω̇_L, rad/s² per √Hz.
     pub process_angular_acceleration: f64,
-    /// Factor on the pose measurement's covariance: where the shared attach points' errors are
-    /// correlated from one update to the next, about the number of updates they last.
-    pub correlation: f64,
-    /// The same factor for the velocity measurement, whose errors come mostly from the cable
-    /// filters' rates and last about as long as those filters' time constants.
-    pub velocity_correlation: f64,
+    /// How the pose measurement's covariance counts errors that last from one update to the
+    /// next. `"auto"` (the default): each shared attach point's cable part (`l² P_ξ` of its
+    /// cable EKF) changes only when that robot's camera sees its tag, so the control steps
+    /// between two detections see one error: that part is counted once per frame, a factor of
+    /// control rate over camera rate on it (the VIO's white noise counts as it is). A number
+    /// is a factor on the whole covariance instead (at least 1).
+    pub correlation: Tuning,
+    /// The same for the velocity measurement, whose cable part is `l² P_ξ̇`.
+    pub velocity_correlation: Tuning,
     /// Attach points older than this are not used, s.
     pub message_timeout: f64,
     /// Probability mass inside the Mahalanobis gate on the pose measurement (χ², 6 dof).
@@ -613,8 +616,8 @@ impl Default for PayloadFilter {
             velocity_measurement: true,
             process_acceleration: 0.5,
             process_angular_acceleration: 1.0,
-            correlation: 1.0,
-            velocity_correlation: 2.2,
+            correlation: Tuning::Auto,
+            velocity_correlation: Tuning::Auto,
             message_timeout: 0.1,
             gate: 0.9999,
         }

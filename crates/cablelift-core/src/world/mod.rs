@@ -311,11 +311,18 @@ impl World {
         self.with_agent_options(|o| o.cable_feedforward = false)
     }
 
-    /// The same flight with each robot's desired body rate and its derivative in (13) taken
-    /// from the change of its desired attitude between control steps, instead of zero.
+    /// The same flight with each robot's desired body rate and its derivative in (13) fed
+    /// forward from the trajectory (the default).
     #[must_use]
     pub fn with_attitude_rate_feedforward(self) -> Self {
         self.with_agent_options(|o| o.attitude_rate_feedforward = true)
+    }
+
+    /// The same flight with each robot's desired body rate and its derivative in (13) set to
+    /// zero, as the paper leaves them: for measuring what the feed-forward is worth.
+    #[must_use]
+    pub fn without_attitude_rate_feedforward(self) -> Self {
+        self.with_agent_options(|o| o.attitude_rate_feedforward = false)
     }
 
     /// The same flight with Ω̇_L in (16) taken from the payload controller's moment,
