@@ -68,13 +68,22 @@ def test_the_doubled_circle_reports_what_it_flew() -> None:
         assert summary.outcome.trajectory_flown < 1.0
 
 
-def test_a_sweep_counts_aborted_runs_and_averages_only_completed_ones() -> None:
-    # 5 mm above the ground, seed 1's payload touches it in flight; seed 0's does not.
-    config = cablelift.load_config("circle").with_overrides({"trajectory.height": 0.005, "trajectory.periods": 1})
+def test_a_sweep_counts_aborted_runs_and_averages_only_completed_ones(monkeypatch: pytest.MonkeyPatch) -> None:
+    # Seed 1's flight is made to abort for real (its robots start closer than a separation it
+    # is given); seed 0's completes.
+    original = cablelift.Experiment.run
+
+    def run(self: cablelift.Experiment, progress: bool | None = None) -> cablelift.Result:
+        if self.config.seed == 1:
+            self.config = self.config.with_overrides({"safety.min_robot_distance": 0.6})
+        return original(self, progress)
+
+    monkeypatch.setattr(cablelift.Experiment, "run", run)
+    config = cablelift.load_config("circle").with_overrides({"trajectory.periods": 0.3})
     result = sweep.run(config, [0, 1], workers=1, progress=False)
     assert [r["seed"] for r in result.failures] == [1]
     failed = result.failures[0]
-    assert failed["outcome"]["reason"] == "payload_hit_ground" and "did not complete" in failed["error"]
+    assert failed["outcome"]["reason"] == "robots_too_close" and "did not complete" in failed["error"]
     assert result.summary["tracking.x.rmse"]["n"] == 1
     completed = next(r for r in result.runs if r["ok"])
     assert result.summary["tracking.x.rmse"]["mean"] == completed["metrics"]["tracking"]["x"]["rmse"]

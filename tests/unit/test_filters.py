@@ -510,8 +510,13 @@ def test_payload_converges_to_a_constant_velocity() -> None:
     np.testing.assert_array_equal(eskf.measurement_bias, np.zeros(6))
 
 
+#: The payload ESKF's error state: [δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄] (ψ̄, the robots' mean VIO
+#: heading error, has no variance unless its drift is set).
+ERROR_DIM = 19
+
+
 def transition(w: Array, dt: float) -> Array:
-    phi = np.eye(18)
+    phi = np.eye(ERROR_DIM)
     phi[0:3, 6:9] = dt * np.eye(3)
     phi[3:6, 3:6] = rotation(-w * dt)
     phi[3:6, 9:12] = dt * np.eye(3)
@@ -526,18 +531,18 @@ def test_payload_predict_is_the_error_state_transition() -> None:
     eskf = PayloadEskf(1.0, X0, Q0, v0, w0, process_acceleration=0.7,
                        process_angular_acceleration=1.3)
     P0 = eskf.covariance
-    np.testing.assert_array_equal(np.diag(P0), [0.005**2] * 3 + [0.01**2] * 6 + [0.02**2] * 3 + [0.0] * 6)
+    np.testing.assert_array_equal(np.diag(P0), [0.005**2] * 3 + [0.01**2] * 6 + [0.02**2] * 3 + [0.0] * 7)
     dt = 0.05
     eskf.predict(1.0 + dt, a, alpha, growth)
     w = w0 + 0.5 * dt * alpha
     phi = transition(w, dt)
-    Q = np.zeros((18, 18))
+    Q = np.zeros((ERROR_DIM, ERROR_DIM))
     for pos, vel, sigma in ((0, 6, 0.7), (3, 9, 1.3)):
         for i in range(3):
             Q[pos + i, pos + i] = sigma**2 * dt**3 / 3
             Q[pos + i, vel + i] = Q[vel + i, pos + i] = sigma**2 * dt**2 / 2
             Q[vel + i, vel + i] = sigma**2 * dt
-    Q[12:, 12:] = growth * dt
+    Q[12:18, 12:18] = growth * dt
     np.testing.assert_allclose(eskf.covariance, phi @ P0 @ phi.T + Q, rtol=0, atol=1e-15)
     np.testing.assert_allclose(eskf.position, X0 + v0 * dt + 0.5 * a * dt**2, atol=1e-15)
     np.testing.assert_allclose(eskf.velocity, v0 + a * dt, atol=1e-15)
@@ -557,7 +562,7 @@ def test_payload_update_is_the_kalman_update_with_the_bias() -> None:
     x_meas = eskf.position + np.array([0.004, -0.003, 0.002])
     q_meas = qmul(eskf.attitude_wxyz, qexp(np.array([0.005, 0.002, -0.004])))
     R = np.diag([4e-6, 4e-6, 4e-6, 1e-5, 1e-5, 1e-5])
-    H = np.zeros((6, 18))
+    H = np.zeros((6, ERROR_DIM))
     H[:, 0:6] = np.eye(6)
     H[:, 12:18] = np.eye(6)
     nu = np.concatenate([x_meas - eskf.position, qlog(qmul(qinv(eskf.attitude_wxyz), q_meas))])
@@ -572,7 +577,7 @@ def test_payload_update_is_the_kalman_update_with_the_bias() -> None:
     np.testing.assert_allclose(eskf.velocity, v_before + delta[6:9], atol=1e-14)
     np.testing.assert_allclose(eskf.measurement_bias, delta[12:18], atol=1e-14)
     # The attitude's reset (Solà §7.2): G = I − [δθ]×/2 on its rows and columns.
-    G = np.eye(18)
+    G = np.eye(ERROR_DIM)
     G[3:6, 3:6] -= 0.5 * hat(delta[3:6])
     np.testing.assert_allclose(eskf.covariance, G @ (P - K @ S @ K.T) @ G.T, rtol=0, atol=1e-13)
 

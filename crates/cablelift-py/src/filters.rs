@@ -643,7 +643,8 @@ impl PayloadEskf {
         vector3(py, &self.eskf.state().angular_velocity)
     }
 
-    /// Covariance of the error state `[δx, δΘ, δv, δΩ, β_x, β_Θ]`, (18, 18).
+    /// Covariance of the error state `[δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄]`, (19, 19): ψ̄ is the
+    /// robots' mean VIO heading error (no variance unless its drift is set, as agents do).
     #[getter]
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(py, || matrix_array(py, self.eskf.covariance()))
