@@ -215,11 +215,37 @@ def _toml_case(rng: random.Random, cablelift: Any) -> Case:
     return "toml", f"{name}: {', '.join(ops)}", lambda: cablelift.Config.from_toml(doc, origin="fuzz.toml")
 
 
+#: Keys a built-in does not set, with the values that make them tables or kinds.
+STRUCTURED = [
+    ("payload.shape", ["{ kind = 'box', size = [0.5, 0.5, 0.02] }", "{ kind = 'box', size = [0.0, 1.0, 1.0] }",
+                       "{ kind = 'cylinder', radius = 0.3, height = -1.0 }",
+                       "{ kind = 'plate', corners = [[0.0, 0.0], [1.0, 0.0]], thickness = 0.01 }",
+                       "{ kind = 'plate', corners = [[0.0, 0.0], [0.5, 0.0], [0.0, 0.5]], thickness = 0.01 }",
+                       "{ kind = 'sphere', radius = 1.0 }", "{ kind = 'box' }"]),
+    ("payload.center_of_mass", ["[0.0, 0.0, 0.0]", "[0.1, -0.1, 0.0]", "[1e300, 0.0, 0.0]", "[0.0]"]),
+    ("trajectory", ["{ kind = 'waypoints', points = [[0.0, 0.0, 1.0], [0.5, 0.0, 1.0]], speed = 0.3 }",
+                    "{ kind = 'waypoints', points = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]], speed = 0.3 }",
+                    "{ kind = 'waypoints', points = [[0.0, 0.0, 1.0], [0.5, 0.0, 1.0]], durations = [0.0] }",
+                    "{ kind = 'waypoints', points = [], speed = 1.0 }",
+                    "{ kind = 'waypoints', points = [[0.0, 0.0, 1.0], [9.0, 0.0, 1.0]], durations = [0.1] }"]),
+    ("safety.max_thrust_fraction", ["0.5", "1.0", "1.5", "0.0", "-1"]),
+    ("safety.warn_thrust_fraction", ["0.99", "0.1", "2"]),
+    ("safety.min_robot_distance", ["0.0", "0.6", "-0.1", "1e300"]),
+    ("estimation.cable.process_noise", ["'auto'", "'manual'", "0.05", "0", "1e9"]),
+    ("estimation.payload.correlation", ["'auto'", "0.5", "3.0"]),
+    ("team.robots[0].rotor", ["{ speed_max = 1500.0 }", "{ speed_max = -1.0 }", "{ spead_max = 1.0 }"]),
+    ("team.robots[1].camera", ["{ rate = 30.0 }", "{ rate = 25.0 }", "{ fx = -1.0 }"]),
+]
+
+
 def _set_case(rng: random.Random, cablelift: Any) -> Case:
     name = rng.choice(cablelift.builtin_scenarios())
     keys = _keys(cablelift, name)
     assignments = []
-    for _ in range(rng.randint(1, 3)):
+    if rng.random() < 0.25:
+        key, values = rng.choice(STRUCTURED)
+        assignments.append(f"{key}={rng.choice(values)}")
+    for _ in range(rng.randint(0 if assignments else 1, 3)):
         value = rng.choice(NUMBER_TEXT) if rng.random() < 0.8 else rng.choice(["", "=", "a=b", " ", "[", "{a="])
         assignments.append(f"{_key(rng, keys)}={value}" if rng.random() < 0.95 else _key(rng, keys))
     config = cablelift.load_config(name)
