@@ -258,26 +258,9 @@ def estimated_run_bytes(config: Config) -> int:
 
 
 def nominal_duration(config: Config) -> float:
-    """The flight's length as planned, s (the take-off's end depends on when the cables come
-    taut, so this is an estimate): rest, the climb of ``start_slack`` at ``takeoff_speed``
-    after its 1 s ramp, calibration, lift, transfer, the trajectory, landing and 1 s to
-    settle."""
-    phases = config.get("phases")
-    trajectory = config.get("trajectory")
-    if "duration" in trajectory:
-        flown = float(trajectory["duration"])
-    elif trajectory.get("kind") == "waypoints":
-        points = np.asarray(trajectory["points"], dtype=np.float64)
-        if "durations" in trajectory:
-            flown = float(np.sum(trajectory["durations"]))
-        else:
-            flown = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) / float(trajectory["speed"])
-    else:
-        flown = float(trajectory.get("period", 0.0)) * float(trajectory.get("periods", 1.0))
-    climb = 1.0 + float(phases["start_slack"]) / max(float(phases["takeoff_speed"]), 1e-9)
-    landing = float(phases["landing"]) + 1.0 if phases.get("land", True) else 0.0
-    return (float(phases["rest"]) + climb + float(phases["calibration"]) + float(phases["lift"])
-            + float(phases["transfer"]) + flown + landing)
+    """The flight's length as planned, s (:attr:`cablelift.Config.planned_duration`: the
+    take-off ends when the cables come taut, so this is an estimate)."""
+    return float(config.planned_duration)
 
 
 @contextlib.contextmanager

@@ -10,6 +10,7 @@ and flown paths, the estimate, and in ``images`` mode robot 1's camera frames.
 from __future__ import annotations
 
 from collections.abc import Iterator
+from datetime import timedelta
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -350,7 +351,15 @@ def record(result: Result, path: str | Path) -> None:
 
     log = result.log
     config = result.config
-    rec = rr.RecordingStream("cablelift", recording_id=f"{config.name}-seed{config.seed}")
+    # Rerun groups rows into chunks on a size threshold and on a periodic clock tick; the tick
+    # makes the chunking depend on how fast this machine logs. With the tick pushed out of
+    # reach, chunks close on size alone, which the data fix.
+    try:
+        rec = rr.RecordingStream("cablelift", recording_id=f"{config.name}-seed{config.seed}",
+                                 batcher_config=rr.ChunkBatcherConfig(flush_tick=timedelta(days=1)))
+    except (AttributeError, TypeError):  # a Rerun without batcher configuration: chunks may fall
+        # differently from one save to the next; their data do not
+        rec = rr.RecordingStream("cablelift", recording_id=f"{config.name}-seed{config.seed}")
     # Only the flight's own clock: Rerun's automatic `log_time` (the wall clock of this save)
     # would make two recordings of one flight differ. What is logged then depends on the log
     # alone (`rerun rrd compare` finds two saves equal); the file's bytes still differ by the

@@ -35,21 +35,37 @@ fn the_paper_circle_completes_and_flies_all_of_its_trajectory() {
 }
 
 #[test]
-fn robots_closer_than_the_configured_separation_stop_the_flight() {
+fn robots_that_start_closer_than_the_configured_separation_are_refused() {
     // The paper's robots start 0.534 m apart.
-    let (outcome, end, _) = fly(&scenario("circle", &[("safety.min_robot_distance", "0.6")]));
+    let e = ScenarioDocument::load("circle")
+        .unwrap()
+        .with_override_str("safety.min_robot_distance", "0.6")
+        .unwrap()
+        .scenario()
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("safety.min_robot_distance") && e.contains("0.534 m apart"),
+        "{e}"
+    );
+}
+
+#[test]
+fn robots_that_come_closer_than_the_configured_separation_stop_the_flight() {
+    // The paper's robots start 0.534 m apart and draw together as the cables take the
+    // payload's weight in the take-off.
+    let (outcome, end, flown) = fly(&scenario(
+        "circle",
+        &[("safety.min_robot_distance", "0.53")],
+    ));
     match reason(&outcome) {
         AbortReason::RobotsTooClose {
             distance, limit, ..
-        } => {
-            assert!(
-                (*distance - 0.534).abs() < 0.001 && *limit == 0.6,
-                "{distance}"
-            );
-        }
+        } => assert!(*distance <= 0.53 && *limit == 0.53, "{distance}"),
         other => panic!("{other:?}"),
     }
-    assert!(end < 0.01);
+    assert!(end > 0.1 && end < 3.0, "{end}");
+    assert_eq!(flown, 0.0);
 }
 
 #[test]
@@ -80,13 +96,20 @@ fn a_thrust_the_rotors_cannot_give_stops_the_flight() {
 
 #[test]
 fn a_payload_that_touches_the_ground_in_flight_stops_it() {
-    // A trajectory 1 mm above the payload's rest: it touches the ground in the transfer.
-    let (outcome, _, flown) = fly(&scenario("circle", &[("trajectory.height", "0.001")]));
+    // A trajectory 2 mm above the payload's rest, flown in a 3 m/s down-draught that the plan
+    // does not know of: the drag presses the payload onto the ground in the transfer.
+    let (outcome, _, flown) = fly(&scenario(
+        "circle",
+        &[
+            ("trajectory.height", "0.002"),
+            ("wind.velocity", "[0.0, 0.0, -3.0]"),
+        ],
+    ));
     assert!(matches!(
         reason(&outcome),
         AbortReason::PayloadHitGround { .. }
     ));
-    assert!(flown < 0.1);
+    assert_eq!(flown, 0.0);
 }
 
 #[test]
@@ -102,16 +125,23 @@ fn a_robot_that_falls_to_the_ground_stops_the_flight() {
 
 #[test]
 fn a_filter_that_leaves_its_domain_stops_the_flight_with_its_robot_and_name() {
+    // Gusts of 3 m/s with the filters fed by their sensors but not flown on (truth mode): the
+    // flight goes on long enough for a payload ESKF's attitude uncertainty to reach π, past
+    // which it is no longer an angle; the step that would take it there is undone.
     let (outcome, end, _) = fly(&scenario(
         "circle",
-        &[("estimation.cable.initial_rate", "1000")],
+        &[("state", "truth"), ("wind.gust_std", "3")],
     ));
     match reason(&outcome) {
-        AbortReason::Diverged { filter, .. } => assert_eq!(*filter, "cable EKF"),
+        AbortReason::Diverged { filter, .. } => assert_eq!(*filter, "payload ESKF"),
         other => panic!("{other:?}"),
     }
-    assert!(end < 0.1);
-    assert!(outcome.to_string().contains("cable EKF diverged"));
+    assert!(end > 1.0, "{end}");
+    let text = outcome.to_string();
+    assert!(
+        text.contains("payload ESKF diverged") && text.contains("undone"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -152,6 +182,10 @@ fn a_plan_beyond_the_rotors_is_refused_before_it_flies() {
             "99.1 %",
             "safety.max_thrust_fraction = 97 %",
         ],
+    );
+    refuse(
+        &[("trajectory.height", "0.001")],
+        &["0.0010 m above the ground", "phase transfer"],
     );
     refuse(
         &[("trajectory.radius", "5")],

@@ -189,6 +189,20 @@ impl Config {
         self.scenario.team.len()
     }
 
+    /// The flight's length as planned, s (rest, take-off climb, calibration, lift, transfer,
+    /// trajectory, landing and settling; the take-off ends when the cables come taut, so it is
+    /// an estimate).
+    #[getter]
+    fn planned_duration(&self) -> f64 {
+        cablelift_core::agent::planned_duration(&self.scenario.phases, &self.scenario.trajectory)
+    }
+
+    /// Simulated seconds after which a flight that has not ended is stopped (`time_limit`).
+    #[getter]
+    fn time_limit(&self) -> f64 {
+        cablelift_core::world::time_limit(&self.scenario)
+    }
+
     /// Physics step, s.
     #[getter]
     fn physics_step(&self) -> f64 {

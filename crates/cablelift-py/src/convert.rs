@@ -98,11 +98,20 @@ impl Converter<'_> {
             self.containers.pop();
             return Ok(Value::Array(items));
         }
-        // numpy arrays and scalars (and anything else array-like) through `tolist()`.
+        // numpy arrays and scalars (and anything else array-like) through `tolist()`, one
+        // level deeper each time: an object whose `tolist()` returns another such object
+        // reaches the depth limit instead of the end of the stack.
         if obj.hasattr("tolist").unwrap_or(false) {
             if let Ok(list) = obj.call_method0("tolist") {
                 if !list.is(obj) {
-                    return self.value(&list, key, depth);
+                    if depth + 1 >= MAX_DEPTH {
+                        return Err(self.error(
+                            py,
+                            key,
+                            format!("`tolist()` goes deeper than {MAX_DEPTH} levels"),
+                        ));
+                    }
+                    return self.value(&list, key, depth + 1);
                 }
             }
         }

@@ -198,9 +198,17 @@ pub fn lock<'a, T>(
 ) -> PyResult<std::sync::MutexGuard<'a, T>> {
     match mutex.try_lock() {
         Ok(guard) => Ok(guard),
-        // A panic inside a call is turned into InternalError by `guard`; the state is still
-        // that of its last whole step.
-        Err(std::sync::TryLockError::Poisoned(poisoned)) => Ok(poisoned.into_inner()),
+        // A panic inside an earlier call (turned into InternalError by `guard`) may have left
+        // the state half-way through a step: it is not used again.
+        Err(std::sync::TryLockError::Poisoned(_)) => Err(raise(
+            py,
+            &classes(py).internal,
+            format!(
+                "internal error in cablelift (a bug): an earlier call failed inside this {what}, \
+                 which can no longer be used; make a new one"
+            ),
+            &[],
+        )),
         Err(std::sync::TryLockError::WouldBlock) => Err(input_error(
             py,
             format!(

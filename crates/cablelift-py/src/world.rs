@@ -223,7 +223,10 @@ impl Flight {
     /// The log so far, one row per control step, as numpy arrays (the arrays of the run
     /// folder's `log.npz`; per-robot arrays have shape (N, n, …)).
     fn log<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        guard(py, || log_arrays(py, &self.lock(py)?.log))
+        guard(py, || {
+            let flying = self.lock(py)?;
+            log_arrays(py, &flying.log, flying.world.agents().len())
+        })
     }
 
     /// The flight's summary, as `fly` returns it (the flight need not be over).
@@ -269,10 +272,15 @@ fn wxyz(q: &nalgebra::UnitQuaternion<f64>) -> [f64; 4] {
 }
 
 /// The log's arrays by their `log.npz` names.
-fn log_arrays<'py>(py: Python<'py>, log: &FlightLog) -> PyResult<Bound<'py, PyDict>> {
+/// The log's arrays by their `log.npz` names; per-robot arrays have `robots` columns even when
+/// the log has no row (a flight stopped before its first control step).
+fn log_arrays<'py>(
+    py: Python<'py>,
+    log: &FlightLog,
+    robots: usize,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let n = log.time.len();
-    let robots = log.cable_direction.first().map_or(0, Vec::len);
     let per3 = |rows: &[Vec<Vector3<f64>>]| {
         rows.iter()
             .flat_map(|r| r.iter().flat_map(|v| [v.x, v.y, v.z]))

@@ -109,6 +109,26 @@ impl Reference for Flight {
     }
 }
 
+/// The flight's length as planned, s: rest, the climb of `start_slack` at `takeoff_speed` after
+/// its ramp (the take-off ends when the cables come taut, so this is an estimate), calibration,
+/// lift, transfer, the trajectory, and the landing with its settling.
+#[must_use]
+pub fn planned_duration(phases: &Phases, trajectory: &Trajectory) -> f64 {
+    let climb = CLIMB_RAMP + phases.start_slack / phases.takeoff_speed.max(1e-9);
+    let landing = if phases.land {
+        phases.landing + SETTLE
+    } else {
+        0.0
+    };
+    phases.rest
+        + climb
+        + phases.calibration
+        + phases.lift
+        + phases.transfer
+        + trajectory_duration(trajectory)
+        + landing
+}
+
 /// How long the payload flies `trajectory` (the `Fly` phase), s.
 #[must_use]
 pub fn trajectory_duration(trajectory: &Trajectory) -> f64 {
@@ -232,7 +252,8 @@ impl Mission {
 
     /// The payload's references of a flight flown as planned, from the start of the lift to
     /// the end of the landing, every `dt` s: what the mission asks of the payload when no
-    /// robot has to land early, up to `horizon` s. Empty for a non-positive `dt`.
+    /// robot has to land early, up to `horizon` s: every `dt`, and at fifty points at least
+    /// over each of the lift, transfer and landing. Empty for a non-positive `dt`.
     #[must_use]
     pub fn planned(
         phases: &Phases,
@@ -246,9 +267,8 @@ impl Mission {
             return out;
         }
         mission.enter(Phase::Lift, 0.0);
-        let steps = (horizon / dt).floor().min(f64::from(u32::MAX)) as u32;
-        for i in 0..=steps {
-            let t = f64::from(i) * dt;
+        let mut t = 0.0;
+        while t <= horizon {
             mission.advance(t, Some(0.0), false);
             if let Task::Payload {
                 reference,
@@ -264,6 +284,14 @@ impl Mission {
             } else {
                 break; // done, or (without a landing) holding after the flight
             }
+            // A segment is sampled at fifty points at least, however short it is.
+            let segment = match mission.phase() {
+                Phase::Lift => phases.lift,
+                Phase::Transfer => phases.transfer.max(1e-3),
+                Phase::Land => phases.landing,
+                _ => f64::INFINITY,
+            };
+            t += dt.min(segment / 50.0);
         }
         out
     }

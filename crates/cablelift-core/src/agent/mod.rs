@@ -24,7 +24,7 @@
 mod mission;
 
 pub(crate) use mission::climb_profile;
-pub use mission::{trajectory_duration, Mission, Phase, PlannedReference, Task};
+pub use mission::{planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task};
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 

@@ -47,14 +47,32 @@ pub struct Peak {
     pub phase: Phase,
 }
 
-/// Longest plan examined, s (a flight is stopped after this anyway).
-const HORIZON: f64 = 600.0;
+/// The lowest the plan takes the payload's contact points above the ground during the
+/// transfer and the trajectory, where it must fly clear, and where.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// m above the ground.
+    pub height: f64,
+    /// s after the start of the lift, and the phase.
+    pub time: f64,
+    pub phase: Phase,
+}
+
+/// What the plan asks of the team: each robot's thrust, and the payload's clearance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanReport {
+    pub demands: Vec<ThrustDemand>,
+    /// `None` when the plan has no transfer or trajectory to examine (or no ground).
+    pub clearance: Option<Clearance>,
+}
 
 /// Time between two samples of the plan, s.
 pub const SAMPLE_PERIOD: f64 = 0.02;
 
-/// Each robot's peak thrust share along the scenario's plan, sampled at the control rate.
-pub fn thrust_demand(scenario: &Scenario) -> Result<Vec<ThrustDemand>> {
+/// Each robot's peak thrust share along the scenario's plan, and the payload's lowest
+/// clearance above the ground in the transfer and the trajectory, sampled every
+/// [`SAMPLE_PERIOD`] (and fifty times at least over each short segment).
+pub fn examine(scenario: &Scenario) -> Result<PlanReport> {
     let team = &scenario.team;
     let g = scenario.physics.gravity;
     let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
@@ -99,7 +117,10 @@ pub fn thrust_demand(scenario: &Scenario) -> Result<Vec<ThrustDemand>> {
         })
         .collect();
     let dt = SAMPLE_PERIOD;
-    for sample in Mission::planned(&scenario.phases, &scenario.trajectory, dt, HORIZON) {
+    let ground = team.ground_height();
+    let mut clearance: Option<Clearance> = None;
+    let horizon = crate::agent::planned_duration(&scenario.phases, &scenario.trajectory);
+    for sample in Mission::planned(&scenario.phases, &scenario.trajectory, dt, horizon) {
         let (r_l, omega, alpha) = sample.attitude;
         let reference = &sample.reference;
         let pose = PayloadPose {
@@ -116,6 +137,21 @@ pub fn thrust_demand(scenario: &Scenario) -> Result<Vec<ThrustDemand>> {
             angular_velocity: omega,
             angular_acceleration: alpha,
         };
+        if scenario.physics.ground && matches!(sample.phase, Phase::Transfer | Phase::Fly) {
+            let height = team
+                .payload
+                .contact_points
+                .iter()
+                .map(|c| (reference.position + r_l * c).z - ground)
+                .fold(f64::INFINITY, f64::min);
+            if clearance.is_none_or(|c| height < c.height) {
+                clearance = Some(Clearance {
+                    height,
+                    time: sample.time,
+                    phase: sample.phase,
+                });
+            }
+        }
         controller.reset();
         let cmd = controller.update(&pose, &target, dt);
         match scenario.gains.allocation.max_cable_angle {
@@ -153,5 +189,8 @@ pub fn thrust_demand(scenario: &Scenario) -> Result<Vec<ThrustDemand>> {
             }
         }
     }
-    Ok(peaks)
+    Ok(PlanReport {
+        demands: peaks,
+        clearance,
+    })
 }

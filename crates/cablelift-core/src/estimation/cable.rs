@@ -43,6 +43,12 @@ use crate::model::{CableFilter, Tuning};
 /// refused.
 pub const MAX_CABLE_RATE: f64 = 1.0e3;
 
+/// The largest initial rate uncertainty (1/s) and fixed process noise density (1/s² per √Hz)
+/// a filter is built with: a tenth of [`MAX_CABLE_RATE`], so that a tuning leaves the filter
+/// room before the bound at which it is declared diverged (at the bound itself the first
+/// process step would pass it).
+pub const MAX_TUNING_RATE: f64 = MAX_CABLE_RATE / 10.0;
+
 /// The most process steps a filter keeps for latent detections (`history / imu_dt`); each
 /// holds a state, a covariance and an input.
 pub const MAX_HISTORY_STEPS: f64 = 100_000.0;
@@ -270,7 +276,7 @@ impl CableEkf {
         checks::positive("imu_dt", imu_dt)?;
         let (q, adaptation) = match filter.process_noise {
             Tuning::Fixed(q) => (
-                checks::sigma("process_noise", q, MAX_CABLE_RATE, "1/s² per √Hz")?,
+                checks::sigma("process_noise", q, MAX_TUNING_RATE, "1/s² per √Hz")?,
                 None,
             ),
             Tuning::Auto => {
@@ -320,7 +326,7 @@ impl CableEkf {
             std::f64::consts::PI,
             "rad",
         )?;
-        let rate = checks::sigma("initial_rate", filter.initial_rate, MAX_CABLE_RATE, "1/s")?;
+        let rate = checks::sigma("initial_rate", filter.initial_rate, MAX_TUNING_RATE, "1/s")?;
         ekf.reset(0.0, &-Vector3::z(), &Vector3::zeros(), direction, rate)?;
         Ok(ekf)
     }

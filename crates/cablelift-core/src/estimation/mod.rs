@@ -9,7 +9,9 @@ pub mod payload;
 pub mod pose;
 pub mod tag;
 
-pub use cable::{AttachMeasurement, CableEkf, CableInput, MAX_CABLE_RATE, MAX_HISTORY_STEPS};
+pub use cable::{
+    AttachMeasurement, CableEkf, CableInput, MAX_CABLE_RATE, MAX_HISTORY_STEPS, MAX_TUNING_RATE,
+};
 pub use checks::MAX_TIME;
 pub use kalman::{chi_square_quantile, Update};
 pub use payload::{PayloadEskf, PayloadState};

@@ -134,14 +134,10 @@ impl ScenarioDocument {
         // A file that extends another and names nothing of its own is its own scenario: its
         // name is the file's, not the base's.
         if let Some(first) = layers.first() {
-            if layers.len() > 1 && !first.table.contains_key("name") {
-                if let Some(stem) = Path::new(&first.origin)
-                    .file_stem()
-                    .and_then(|s| s.to_str())
-                {
-                    if !stem.is_empty() && !first.origin.starts_with("built-in") {
-                        merged.insert("name".into(), Value::String(stem.to_owned()));
-                    }
+            let file = Path::new(&first.origin);
+            if layers.len() > 1 && !first.table.contains_key("name") && file.is_file() {
+                if let Some(stem) = file.file_stem().and_then(|s| s.to_str()) {
+                    merged.insert("name".into(), Value::String(stem.to_owned()));
                 }
             }
         }

@@ -10,13 +10,17 @@ use super::spec::{
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
 use crate::error::{Error, Result};
-use crate::estimation::cable::MAX_CABLE_RATE;
+use crate::estimation::cable::MAX_TUNING_RATE;
 use crate::estimation::payload::PayloadBounds;
 use crate::math::{eigenvalue_range6, rotation_from_matrix, symmetric_eigen3};
 
 /// Smallest ratio λ_min/λ_max of `P Pᵀ` taken as rank 6. Collinear attach points give exactly
 /// zero; 1e-9 leaves room for rounding in attach points of any sensible size.
 pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// The most points of a `waypoints` trajectory: the minimum-snap spline through them is one
+/// dense solve of 8 unknowns per segment, a tenth of a second at this size.
+pub const MAX_WAYPOINTS: usize = 100;
 
 /// The immutable parameters of one run: team, sensing, control and flight plan, all checked.
 #[derive(Debug, Clone, PartialEq)]
@@ -543,9 +547,9 @@ impl Checker<'_> {
             self.within(
                 "estimation.cable.process_noise",
                 q,
-                MAX_CABLE_RATE,
-                "1/s² per √Hz: more makes one second without a detection carry the rate's \
-             uncertainty past the fastest cable rate the filter holds",
+                MAX_TUNING_RATE,
+                "1/s² per √Hz: a tenth of the fastest cable rate the filter holds, which one \
+                 second without a detection would otherwise carry its uncertainty past",
             )?;
         }
         self.within(
@@ -557,8 +561,8 @@ impl Checker<'_> {
         self.within(
             "estimation.cable.initial_rate",
             c.initial_rate,
-            MAX_CABLE_RATE,
-            "1/s, the fastest cable rate the filter holds",
+            MAX_TUNING_RATE,
+            "1/s, a tenth of the fastest cable rate the filter holds",
         )?;
         self.positive("estimation.cable.position_floor", c.position_floor)?;
         self.positive("estimation.cable.range_gate", c.range_gate)?;
@@ -674,6 +678,17 @@ impl Checker<'_> {
                 format!("a path needs at least two points, got {}", t.points.len()),
             ));
         }
+        // The spline is one dense solve of 8 unknowns per segment (cubic in their number).
+        if t.points.len() > MAX_WAYPOINTS {
+            return Err(self.model(
+                "trajectory.points",
+                format!(
+                    "a path takes at most {MAX_WAYPOINTS} points, got {}: thin the route or split \
+                     it into several flights",
+                    t.points.len()
+                ),
+            ));
+        }
         for (i, p) in t.points.iter().enumerate() {
             self.positive(&format!("trajectory.points[{i}][2]"), p[2])?;
         }
@@ -740,13 +755,10 @@ impl Checker<'_> {
                 format!("a share of the maximum thrust is at most 1, got {max}"),
             ));
         }
-        let warn = self.positive("safety.warn_thrust_fraction", safety.warn_thrust_fraction)?;
-        if warn > max {
-            return Err(self.model(
-                "safety.warn_thrust_fraction",
-                format!("must not exceed safety.max_thrust_fraction ({max}), got {warn}"),
-            ));
-        }
+        // A warning level above the limit is the limit: nothing between them to warn of.
+        let warn = self
+            .positive("safety.warn_thrust_fraction", safety.warn_thrust_fraction)?
+            .min(max);
         let arm = team.robots.iter().map(|r| r.arm_length).fold(0.0, f64::max);
         let distance = match safety.min_robot_distance {
             Some(d) => self.at_least("safety.min_robot_distance", d, 0.0)?,
@@ -765,7 +777,24 @@ impl Checker<'_> {
     fn feasibility(&self, scenario: &Scenario) -> Result<Vec<String>> {
         let limits = &scenario.safety;
         let mut warnings = Vec::new();
-        for d in crate::control::feasibility::thrust_demand(scenario)? {
+        self.start(scenario)?;
+        let report = crate::control::feasibility::examine(scenario)?;
+        if let Some(c) = report.clearance {
+            if c.height <= crate::world::GROUND_TOUCH {
+                return Err(self.model(
+                    "trajectory",
+                    format!(
+                        "the plan takes the payload's underside {:.4} m above the ground {:.2} s \
+                         into it (phase {}), where it must fly clear of it: raise the trajectory \
+                         or level the payload",
+                        c.height,
+                        c.time,
+                        c.phase.name()
+                    ),
+                ));
+            }
+        }
+        for d in report.demands {
             let what = |p: &crate::control::feasibility::Peak| {
                 format!(
                     "robot {} needs {:.1} % of its maximum thrust {:.2} s into the plan (phase \
@@ -809,6 +838,48 @@ impl Checker<'_> {
             }
         }
         Ok(warnings)
+    }
+
+    /// The team where it starts: robots clear of each other (the separation the flight is
+    /// stopped at) and of the ground.
+    fn start(&self, scenario: &Scenario) -> Result<()> {
+        let state = crate::sim::AnalyticPlant::initial_state(scenario);
+        let team = &scenario.team;
+        let limit = scenario.safety.min_robot_distance;
+        for i in 0..state.robots.len() {
+            for j in i + 1..state.robots.len() {
+                let d = (state.robots[i].body.position - state.robots[j].body.position).norm();
+                if d < limit {
+                    return Err(self.model(
+                        "safety.min_robot_distance",
+                        format!(
+                            "robots {} and {} start {d:.3} m apart, closer than the {limit:.3} m \
+                             at which a flight is stopped",
+                            i + 1,
+                            j + 1
+                        ),
+                    ));
+                }
+            }
+        }
+        let ground = team.ground_height();
+        let robots = state.robots.iter().zip(&team.robots).enumerate();
+        for (k, (s, r)) in robots.filter(|_| scenario.physics.ground) {
+            let clearance = s.body.position.z - r.gear_height - ground;
+            if clearance <= crate::world::GROUND_TOUCH {
+                return Err(self.model(
+                    &format!("team.robots[{k}]"),
+                    format!(
+                        "robot {} would start with its landing gear {clearance:.3} m above the \
+                         ground (gear height {} m, {} m up): it must start in the air",
+                        k + 1,
+                        r.gear_height,
+                        s.body.position.z - ground
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn phases(&self, phases: &Phases, team: &Team) -> Result<()> {

@@ -16,7 +16,8 @@
 //!
 //! Every flight ends with an [`Outcome`]: completed when every robot has landed, or aborted
 //! with its reason and time when a robot's filter diverges, the plant cannot go on, or the
-//! flight outlasts [`TIME_LIMIT`]. A flight that ends early keeps its log up to that moment.
+//! flight outlasts its [`time_limit`]. A flight that ends early keeps its log up to that
+//! moment.
 
 mod metrics;
 mod outcome;
@@ -25,12 +26,17 @@ pub use crate::agent::Phase;
 pub use metrics::{CableMetrics, Metrics, Stats};
 pub use outcome::{AbortReason, Outcome};
 
-/// Simulated seconds after which a flight that has not landed is stopped (`time_limit`).
-pub const TIME_LIMIT: f64 = 600.0;
+/// Simulated seconds after which a flight of `scenario` that has not ended is stopped (the
+/// `time_limit` outcome): half as long again as planned, and a minute more — a flight that
+/// has not landed by then is stuck (hovering on, or waiting for a robot that never reports).
+#[must_use]
+pub fn time_limit(scenario: &Scenario) -> f64 {
+    1.5 * crate::agent::planned_duration(&scenario.phases, &scenario.trajectory) + 60.0
+}
 
 /// A body within this of the ground touches it, m. Resting contacts sit within micrometres
 /// of it; a flight never comes this close without contact.
-const GROUND_TOUCH: f64 = 1.0e-3;
+pub const GROUND_TOUCH: f64 = 1.0e-3;
 
 /// At the end the payload's contact points must lie within this of their heights at rest, m.
 /// The robots set the payload down and hold their positions on taut cables for the last
@@ -216,6 +222,8 @@ pub struct World {
     /// Control steps robot 1 has spent in the `Fly` phase, and the trajectory's length, s.
     fly_steps: u64,
     trajectory_duration: f64,
+    /// See [`time_limit`].
+    time_limit: f64,
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -289,6 +297,7 @@ impl World {
                     .sqrt(),
             fly_steps: 0,
             trajectory_duration: crate::agent::trajectory_duration(&scenario.trajectory),
+            time_limit: time_limit(scenario),
             scenario: scenario.clone(),
             plant,
         })
@@ -458,9 +467,9 @@ impl World {
     /// are not the flight's (a bad call) are returned.
     fn tick(&mut self, log: &mut FlightLog) -> Result<()> {
         let t = self.plant.state().time;
-        if t > TIME_LIMIT {
+        if t > self.time_limit {
             let reason = AbortReason::TimeLimit {
-                limit: TIME_LIMIT,
+                limit: self.time_limit,
                 phase: self.phase(),
             };
             self.end(Outcome::Aborted { reason, time: t }, log);
