@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import io
 import json
+import os
 import sys
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TextIO
 
 from cablelift import interrupts, paper, report
 from cablelift._native import CableliftError, Config, InputError, __version__, builtin_scenarios, load_config
@@ -328,13 +331,21 @@ def _show(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
+    # Output that goes to a closed pipe (`cablelift run … | head`) is dropped: the run goes on,
+    # writes its folder and keeps its exit status.
+    stdout = sys.stdout
+    sys.stdout = _PipeSafe(stdout)
+    try:
+        return _main(args)
+    finally:
+        sys.stdout.flush()
+        sys.stdout = stdout
+
+
+def _main(args: argparse.Namespace) -> int:
     with interrupts.handled():
         try:
-            try:
-                status: int = args.handler(args)
-            finally:
-                # Output that went to a closed pipe (`cablelift run … | head`) is not an error.
-                _quiet_flush()
+            status: int = args.handler(args)
         except CableliftError as error:
             if interrupts.received() is None:
                 print(f"cablelift: error: {error}", file=sys.stderr)
@@ -343,9 +354,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("cablelift: interrupted; nothing more was written", file=sys.stderr)
             return interrupts.exit_status(interrupts.received())
-        except BrokenPipeError:
-            _quiet_flush()
-            return 0
         if interrupts.received() is not None:
             # Someone caught the interrupt on its way out; it still ends the run.
             print("cablelift: interrupted", file=sys.stderr)
@@ -353,15 +361,47 @@ def main(argv: Sequence[str] | None = None) -> int:
     return status
 
 
-def _quiet_flush() -> None:
-    """Flushes stdout, and sends what is left to nowhere when its reader has gone."""
-    import os
+class _PipeSafe(io.TextIOBase):
+    """A text stream that forwards to `stream` until its reader goes away, and then sends the
+    rest to nowhere (the file descriptor too, so that the interpreter's last flush is quiet)."""
 
-    try:
-        sys.stdout.flush()
-    except BrokenPipeError:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
+    def __init__(self, stream: TextIO) -> None:
+        super().__init__()
+        self._stream = stream
+        self._gone = False
+
+    def _drop(self) -> None:
+        self._gone = True
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self._stream.fileno())
+            os.close(devnull)
+        except (OSError, ValueError):
+            pass
+
+    def write(self, text: str) -> int:
+        if not self._gone:
+            try:
+                self._stream.write(text)
+            except BrokenPipeError:
+                self._drop()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self._gone:
+            try:
+                self._stream.flush()
+            except BrokenPipeError:
+                self._drop()
+
+    def isatty(self) -> bool:
+        return not self._gone and self._stream.isatty()
+
+    def fileno(self) -> int:
+        return self._stream.fileno()
+
+    def writable(self) -> bool:
+        return True
 
 
 if __name__ == "__main__":

@@ -37,7 +37,7 @@ def _handler(signum: int, _frame: FrameType | None) -> None:
 @contextlib.contextmanager
 def handled() -> Iterator[None]:
     """Installs the handlers for the block (main thread only; elsewhere it does nothing) and
-    restores the previous ones after it."""
+    restores the previous ones after it, forgetting what it received."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
@@ -50,6 +50,8 @@ def handled() -> Iterator[None]:
     finally:
         for s, h in previous.items():
             signal.signal(s, h)
+        # What was received belongs to this block: later work outside it is not interrupted.
+        _received.clear()
 
 
 def received() -> int | None:

@@ -22,10 +22,11 @@ def _cli(*args: str) -> subprocess.CompletedProcess[str]:
 
 def test_an_aborted_flight_is_exit_status_3_and_says_why_everywhere(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    # The paper's robots start 0.534 m apart: a 0.6 m separation stops the flight at once.
-    done = _cli("run", "circle", "--set", "safety.min_robot_distance=0.6", "--out", str(out))
+    # The paper's robots start 0.534 m apart and come closer as the cables take the load in
+    # the take-off: a 0.53 m separation is allowed at the start and ends the flight then.
+    done = _cli("run", "circle", "--set", "safety.min_robot_distance=0.53", "--out", str(out))
     assert done.returncode == 3, done.stderr
-    assert "outcome: ABORTED: aborted at 0.000 s: robots 1 and 2 came 0.534 m apart" in done.stdout
+    assert "outcome: ABORTED: aborted at 1.112 s: robots 1 and 3 came 0.530 m apart" in done.stdout
     assert "the trajectory was never reached" in done.stdout
     assert "x — m" in done.stdout  # no error statistic of an empty window
     metrics = json.loads((out / "metrics.json").read_text())
@@ -69,13 +70,13 @@ def test_the_doubled_circle_reports_what_it_flew() -> None:
 
 
 def test_a_sweep_counts_aborted_runs_and_averages_only_completed_ones(monkeypatch: pytest.MonkeyPatch) -> None:
-    # Seed 1's flight is made to abort for real (its robots start closer than a separation it
-    # is given); seed 0's completes.
+    # Seed 1's flight is made to abort for real (its robots come closer in the take-off than a
+    # separation it is given); seed 0's completes.
     original = cablelift.Experiment.run
 
     def run(self: cablelift.Experiment, progress: bool | None = None) -> cablelift.Result:
         if self.config.seed == 1:
-            self.config = self.config.with_overrides({"safety.min_robot_distance": 0.6})
+            self.config = self.config.with_overrides({"safety.min_robot_distance": 0.53})
         return original(self, progress)
 
     monkeypatch.setattr(cablelift.Experiment, "run", run)
@@ -91,14 +92,15 @@ def test_a_sweep_counts_aborted_runs_and_averages_only_completed_ones(monkeypatc
 
 
 def test_a_sweep_of_aborted_runs_only_has_no_statistic() -> None:
-    config = cablelift.load_config("circle").with_overrides({"safety.min_robot_distance": 0.6})
+    config = cablelift.load_config("circle").with_overrides({"safety.min_robot_distance": 0.53})
     result = sweep.run(config, 2, workers=1, progress=False)
     assert len(result.failures) == 2 and result.summary == {}
     assert "no run completed: no statistic exists" in result.table()
 
 
 def test_fly_and_metrics_json_agree_on_an_aborted_flight() -> None:
-    config = cablelift.load_config("circle").with_overrides({"trajectory.height": 0.001})
+    # A trajectory 2 mm above the ground and a wind blowing down: the payload touches it.
+    config = cablelift.load_config("circle").with_overrides({"trajectory.height": 0.002, "wind.velocity": [0, 0, -3]})
     summary = cablelift.fly(config)
     result = cablelift.Experiment(config).run(progress=False)
     assert summary.outcome == result.outcome and summary.outcome.reason == "payload_hit_ground"

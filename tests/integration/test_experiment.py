@@ -259,12 +259,16 @@ def test_a_script_without_a_main_guard_can_sweep_on_workers(tmp_path: Path) -> N
     assert done.stdout.strip().splitlines() == ["runs [True, True]"]
 
 
-def test_output_to_a_closed_pipe_is_not_an_error() -> None:
-    proc = subprocess.Popen([sys.executable, "-m", "cablelift", "run", "circle", "--set", "trajectory.periods=0.2"],
+def test_output_to_a_closed_pipe_is_not_an_error(tmp_path: Path) -> None:
+    # The run goes on past its reader: it writes its folder and keeps its exit status.
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "cablelift", "run", "circle", "--set", "trajectory.periods=0.2",
+                             "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert proc.stdout is not None and proc.stderr is not None
     proc.stdout.readline()
     proc.stdout.close()  # what `| head -1` does
     err = proc.stderr.read()
-    proc.wait(timeout=120)
+    assert proc.wait(timeout=120) == 0, err
     assert "Traceback" not in err and "BrokenPipeError" not in err, err
+    assert json.loads((out / "metrics.json").read_text())["outcome"]["status"] == "completed"

@@ -11,6 +11,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -128,18 +129,32 @@ def test_a_flight_whose_filter_fails_ends_with_a_named_outcome_in_seconds(scenar
 
 
 def test_the_diverged_outcome_names_robot_filter_and_time() -> None:
-    # An initial cable-rate uncertainty at the filter's bound: the first process steps carry
-    # it past the bound, and the flight ends there.
-    config = cablelift.load_config("circle").with_overrides({"estimation.cable.initial_rate": 1000.0})
+    # Gusts of 3 m/s on true state: the controllers fly on the truth, but the filters run on
+    # their sensors, and one payload ESKF's attitude uncertainty passes π in the transfer.
+    config = cablelift.load_config("circle").with_overrides({"state": "truth", "wind.gust_std": 3.0})
     result = Experiment(config).run(progress=False)
     outcome = result.outcome
     assert not outcome.completed and outcome.status == "aborted"
     assert outcome.reason == "diverged" and outcome.robot in (1, 2, 3)
-    assert "cable EKF" in outcome.message
-    assert outcome.time is not None and 0.0 <= outcome.time < 0.1
+    assert f"robot {outcome.robot}'s payload ESKF diverged" in outcome.message
+    assert "the step was undone" in outcome.message
+    assert outcome.time is not None and 2.0 < outcome.time < config.time_limit
     assert result.metrics["outcome"]["reason"] == "diverged"
     summary = cablelift.fly(config)
     assert summary.outcome == outcome
+
+
+@pytest.mark.parametrize(("key", "value", "named"), [
+    ("phases.landing", 1e150, "phases.landing"),
+    ("phases.rest", 3590.0, "phases.rest"),
+    ("trajectory.periods", 400, "trajectory"),
+])
+def test_a_plan_longer_than_an_hour_is_refused_and_names_its_longest_part(key: str, value: float, named: str) -> None:
+    config = cablelift.load_config("lissajous")
+    planned = config.with_overrides({key: 1.0}).planned_duration
+    assert planned < 3600.0
+    with pytest.raises(cablelift.ModelError, match=rf"{re.escape(named)}: the flight plan would last .* 3600 s"):
+        config.with_overrides({key: value})
 
 
 def test_an_absurd_initial_rate_is_refused_by_the_scenario_and_by_the_filter() -> None:

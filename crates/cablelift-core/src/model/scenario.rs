@@ -22,6 +22,11 @@ pub const RANK_TOLERANCE: f64 = 1e-9;
 /// dense solve of 8 unknowns per segment, a tenth of a second at this size.
 pub const MAX_WAYPOINTS: usize = 100;
 
+/// The longest flight plan, s, from the lift to the end of the landing: an hour, several
+/// times what the batteries of such quadrotors hold (10–20 min), and a log of 900 000 control
+/// steps. Longer plans are refused before anything is sampled or flown.
+pub const MAX_FLIGHT_DURATION: f64 = 3600.0;
+
 /// The immutable parameters of one run: team, sensing, control and flight plan, all checked.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
@@ -167,6 +172,7 @@ impl Scenario {
         check.estimation(&spec.estimation, &spec.team.airframe.camera, &rho)?;
         check.trajectory(&spec.trajectory)?;
         check.phases(&spec.phases, &team)?;
+        check.duration(&spec.phases, &spec.trajectory)?;
         let safety = check.safety(&spec.safety, &team)?;
         let mut scenario = Self {
             name: spec.name.clone(),
@@ -880,6 +886,40 @@ impl Checker<'_> {
             }
         }
         Ok(())
+    }
+
+    fn duration(&self, phases: &Phases, trajectory: &Trajectory) -> Result<()> {
+        let planned = crate::agent::planned_duration(phases, trajectory);
+        if planned <= MAX_FLIGHT_DURATION {
+            return Ok(());
+        }
+        // Name the part that makes the plan too long.
+        let parts = [
+            ("phases.rest", phases.rest),
+            (
+                "phases.takeoff_speed",
+                phases.start_slack / phases.takeoff_speed,
+            ),
+            ("phases.calibration", phases.calibration),
+            ("phases.lift", phases.lift),
+            ("phases.transfer", phases.transfer),
+            ("phases.landing", if phases.land { phases.landing } else { 0.0 }),
+            (
+                "trajectory",
+                crate::agent::trajectory_duration(trajectory),
+            ),
+        ];
+        let key = parts
+            .iter()
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or("trajectory", |p| p.0);
+        Err(self.model(
+            key,
+            format!(
+                "the flight plan would last {planned:.4e} s, more than the \
+                 {MAX_FLIGHT_DURATION} s a flight may plan"
+            ),
+        ))
     }
 
     fn phases(&self, phases: &Phases, team: &Team) -> Result<()> {
