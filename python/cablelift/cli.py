@@ -6,8 +6,10 @@ import argparse
 import io
 import json
 import os
+import re
 import sys
 import tempfile
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
@@ -206,24 +208,26 @@ def _configured(args: argparse.Namespace) -> Config:
     return config.with_overrides(overrides) if overrides else config
 
 
-def _save(result: Result, out: str, force: bool) -> Path:
+def _save(result: Result, out: str, force: bool) -> Path | None:
     """Writes the run folder; when that fails after the flight (the disk filled up, the
-    folder was removed), writes it to a fresh temporary folder instead and says so, so that
-    the flight's results are not lost. Raises the original error when both fail."""
+    folder was removed), writes it to a fresh temporary folder instead, says both and returns
+    ``None``, so that the flight's results are not lost. Raises the original error when both
+    fail, after printing the metrics."""
     try:
         return result.save(out, force=force)
     except RunFolderError as error:
-        print(f"cablelift: error: {error}", file=sys.stderr)
-        fallback = Path(tempfile.mkdtemp(prefix=f"cablelift-{result.config.name}-seed{result.config.seed}-"))
+        name = re.sub(r"[^A-Za-z0-9_.-]", "_", result.config.name)[:40]
+        fallback = Path(tempfile.mkdtemp(prefix=f"cablelift-{name}-seed{result.config.seed}-"))
         try:
             result.save(fallback, force=True)
         except CableliftError:
-            print("cablelift: the temporary folder could not be written either; the metrics "
-                  "follow on standard output", file=sys.stderr)
+            print("cablelift: the run folder and a temporary folder could not be written; the "
+                  "metrics follow on standard output", file=sys.stderr)
             print(json.dumps(json_safe(result.metrics), indent=2))
             raise error from None
+        print(f"cablelift: error: {error}", file=sys.stderr)
         print(f"cablelift: the run was saved to {fallback} instead", file=sys.stderr)
-        raise
+        return None
 
 
 def _warn(config: Config) -> None:
@@ -238,7 +242,11 @@ def _run(args: argparse.Namespace) -> int:
         check_run_folder(args.out, args.force, needs_bytes=estimated_run_bytes(config))
     print(f"{config.name}: {config.robots} robots, {config.get('trajectory.kind')} trajectory, "
           f"state {config.get('state')}, measurement {config.get('measurement')}, seed {config.seed}")
-    result = Experiment(config).run()
+    with warnings.catch_warnings():
+        # The plan's warnings are printed above, once.
+        for warning in config.warnings:
+            warnings.filterwarnings("ignore", message=re.escape(warning), category=UserWarning)
+        result = Experiment(config).run()
     s = result.summary
     m = result.metrics
     outcome = result.outcome
@@ -275,6 +283,8 @@ def _run(args: argparse.Namespace) -> int:
     print(f"simulated {t['simulated_s']:.1f} s in {t['wall_s']:.2f} s ({t['realtime_factor']:.1f}× real time)")
     if args.out is not None:
         folder = _save(result, args.out, args.force)
+        if folder is None:
+            return 2
         print(f"run folder: {folder} (metrics.json, log.npz, report.md, plots/, recording.rrd)")
     return 0 if outcome.completed else 3
 

@@ -82,7 +82,8 @@ class Result:
              recording: bool = True, plots: bool = True) -> Path:
         """Writes the run folder: ``metrics.json``, ``log.npz``, ``report.md``, ``plots/*.png``
         and ``plots/*.pdf``, and ``recording.rrd``. A folder that exists and is not empty is refused unless
-        ``force``. Every file is written beside its final name and renamed into place, and
+        ``force``; with ``plots`` or ``recording`` false, an earlier run's plots or recording in
+        the folder are removed, and the report shows only the figures written. Every file is written beside its final name and renamed into place, and
         ``metrics.json`` last: an interrupted save leaves no half-written file and no
         ``metrics.json`` that does not match the rest. A folder that cannot be written (see
         :func:`check_run_folder`), or a write that fails on the way (the disk fills up), is a
@@ -99,8 +100,9 @@ class Result:
             arrays: dict[str, Any] = {name: np.asarray(v) for name, v in self.log.items()}
             with _atomic(out / "log.npz") as tmp, tmp.open("wb") as f:
                 np.savez_compressed(f, **arrays)
+            plot_dir = out / "plots"
+            written: list[str] = []
             if plots:
-                plot_dir = out / "plots"
                 plot_dir.mkdir(exist_ok=True)
                 for name, figure in viz.figures(self):
                     interrupts.check()
@@ -108,13 +110,23 @@ class Result:
                         with _atomic(plot_dir / f"{name}.{fmt}") as tmp:
                             figure.savefig(tmp, format=fmt, dpi=120)
                     viz.close(figure)
+                    written.append(name)
+            else:
+                # An earlier run's plots would not be this run's: they go.
+                for name, _ in report.FIGURES:
+                    for fmt in PLOT_FORMATS:
+                        (plot_dir / f"{name}.{fmt}").unlink(missing_ok=True)
+                with contextlib.suppress(OSError):
+                    plot_dir.rmdir()  # only when nothing else is in it
             interrupts.check()
             if recording:
                 with _atomic(out / "recording.rrd") as tmp:
                     viz.record(self, tmp)
+            else:
+                (out / "recording.rrd").unlink(missing_ok=True)
             interrupts.check()
             with _atomic(out / "report.md") as tmp:
-                tmp.write_text(report.markdown(self), encoding="utf-8")
+                tmp.write_text(report.markdown(self, figures=written), encoding="utf-8")
             interrupts.check()
             atomic_write_text(out / "metrics.json", json.dumps(json_safe(self.metrics), indent=2) + "\n")
         except OSError as error:
@@ -200,7 +212,11 @@ def check_run_folder(directory: str | os.PathLike[str], force: bool = False, *,
     if st is not None:
         if not out.is_dir():
             raise RunFolderError(f"{out} exists and is not a folder")
-        if any(out.iterdir()) and not force:
+        try:
+            occupied = any(out.iterdir())
+        except OSError as error:
+            raise RunFolderError(f"cannot read the folder {out}: {_os_reason(error)}") from error
+        if occupied and not force:
             raise RunFolderError(
                 f"{out} exists and is not empty; choose another folder or pass force=True "
                 "(--force on the command line) to overwrite it"

@@ -8,6 +8,7 @@ this run's column alone.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from cablelift import paper
@@ -114,7 +115,8 @@ def _parameters(result: Result) -> list[str]:
         _row(["state / measurement", f"{c.get('state')} / {c.get('measurement')}"]),
         _row(["seed", str(c.seed)]),
         _row(["rates", f"physics {c.get('rates.physics'):g} Hz, control {c.get('rates.control'):g} Hz, "
-                       f"camera {c.get('team.airframe.camera.rate'):g} Hz"]),
+                       f"IMU {c.get('rates.imu'):g} Hz, camera {c.get('team.airframe.camera.rate'):g} Hz "
+                       "(the airframe's; a robot's own table may set another)"]),
         _row(["tag pixel noise", f"{c.get('noise.pixel')} px (pixels mode)"]),
         _row(["VIO drift", f"{100 * c.get('noise.vio_drift_per_distance'):.2f} % of distance"]),
         _row(["network", f"latency {c.get('network.latency')} s, loss {c.get('network.loss')}"]),
@@ -136,15 +138,17 @@ FIGURES = (
 )
 
 
-def _figures() -> list[str]:
+def _figures(names: Sequence[str] | None) -> list[str]:
     lines: list[str] = []
     for name, caption in FIGURES:
-        lines += [f"![{caption}](plots/{name}.png)", "", f"_{caption} ([PDF](plots/{name}.pdf))._", ""]
-    return lines
+        if names is None or name in names:
+            lines += [f"![{caption}](plots/{name}.png)", "", f"_{caption} ([PDF](plots/{name}.pdf))._", ""]
+    return lines or ["No figures were written with this run.", ""]
 
 
-def markdown(result: Result) -> str:
-    """The whole ``report.md`` of a run."""
+def markdown(result: Result, figures: Sequence[str] | None = None) -> str:
+    """The whole ``report.md`` of a run; ``figures``: the names of the plots written beside it
+    (see :data:`FIGURES`; ``None``: all of them)."""
     m = result.metrics
     c = result.config
     trajectory = str(c.get("trajectory.kind"))
@@ -196,7 +200,7 @@ def markdown(result: Result) -> str:
         "",
         "## Figures",
         "",
-        *_figures(),
+        *_figures(figures),
         "## Parameters",
         "",
         *_parameters(result),

@@ -23,6 +23,7 @@ import concurrent.futures
 import contextlib
 import dataclasses
 import json
+import math
 import multiprocessing
 import os
 import signal
@@ -55,20 +56,24 @@ def estimated_sweep_bytes(seeds: int) -> int:
 def entries(metrics: dict[str, Any]) -> dict[str, float]:
     """Every table entry of one run's metrics as ``{"tracking.x.rmse": value, …}``: Tables
     II, IV and V ``{mean, rmse, std, max}`` per axis, Table III per robot, and the filters'
-    NEES."""
+    NEES. An entry the run has no number for (``null`` in metrics.json) is NaN."""
     out: dict[str, float] = {}
     for table, axes in (("tracking", AXES), ("pose_estimation", AXES), ("velocity_estimation", VELOCITY_AXES)):
         for a in axes:
             for stat, value in metrics[table][a].items():
-                out[f"{table}.{a}.{stat}"] = float(value)
+                out[f"{table}.{a}.{stat}"] = _number(value)
     for cable in metrics["cable"]:
         k = cable["robot"]
         for quantity in ("angle", "rate"):
             for stat, value in cable[quantity].items():
-                out[f"cable.{k}.{quantity}.{stat}"] = float(value)
-        out[f"cable.{k}.nees"] = float(cable["nees"])
-    out["payload_nees"] = float(metrics["payload_nees"])
+                out[f"cable.{k}.{quantity}.{stat}"] = _number(value)
+        out[f"cable.{k}.nees"] = _number(cable["nees"])
+    out["payload_nees"] = _number(metrics["payload_nees"])
     return out
+
+
+def _number(value: Any) -> float:
+    return math.nan if value is None else float(value)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -171,8 +176,13 @@ def _summarise(runs: Sequence[dict[str, Any]]) -> dict[str, dict[str, float]]:
     if not good:
         return {}
     out: dict[str, dict[str, float]] = {}
-    for name in good[0]:
+    names = dict.fromkeys(name for g in good for name in g)
+    for name in names:
+        # A statistic is made of the runs that have the entry as a number, and says how many.
         values = np.array([g[name] for g in good if name in g], dtype=np.float64)
+        values = values[np.isfinite(values)]
+        if len(values) == 0:
+            continue
         out[name] = {
             "mean": float(values.mean()),
             "std": float(values.std(ddof=1)) if len(values) > 1 else 0.0,
@@ -238,7 +248,10 @@ def run(
         runs = _run_ray(toml, origin, seed_list, address, show, finished)
     else:
         raise InputError(f"executor must be 'local' or 'ray', got {executor!r}")
-    runs.sort(key=lambda r: seed_list.index(r["seed"]))
+    first: dict[int, int] = {}
+    for i, s in enumerate(seed_list):
+        first.setdefault(s, i)
+    runs.sort(key=lambda r: first[r["seed"]])  # stable: a repeated seed keeps its runs' order
     return SweepResult(config.name, tuple(runs), _summarise(runs))
 
 
@@ -321,8 +334,13 @@ def _caller_hidden() -> Iterator[None]:
 
 
 def _stop_workers(pool: concurrent.futures.ProcessPoolExecutor) -> None:
-    """Ends every worker of ``pool`` now (an interrupt, an error): none outlives the sweep."""
-    children = multiprocessing.active_children()
+    """Ends every worker of ``pool`` now (an interrupt, an error): none outlives the sweep.
+    Only the pool's own processes: other children of the caller are left alone. The executor
+    has no public list of its workers; ``_processes`` (pid → process) has held them since
+    Python 3.2, and without it nothing is terminated here and the shutdown below still
+    cancels what has not started."""
+    processes = getattr(pool, "_processes", None) or {}
+    children = [p for p in list(processes.values()) if isinstance(p, multiprocessing.process.BaseProcess)]
     for child in children:
         child.terminate()
     for child in children:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import importlib.util
 import signal
 import subprocess
@@ -121,6 +122,17 @@ def test_a_non_empty_folder_is_kept_unless_forced(result: Result, tmp_path: Path
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
     result.save(out, force=True, recording=False, plots=False)
     assert (out / "metrics.json").exists() and (out / "notes.txt").read_text() == "mine"
+
+
+def test_a_save_without_plots_or_recording_leaves_no_earlier_ones(folder: Path, result: Result,
+                                                                 tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    shutil.copytree(folder, out)
+    assert (out / "recording.rrd").exists() and any((out / "plots").iterdir())
+    result.save(out, force=True, recording=False, plots=False)
+    assert sorted(p.name for p in out.iterdir()) == ["log.npz", "metrics.json", "report.md"]
+    text = (out / "report.md").read_text()
+    assert "plots/" not in text and "No figures were written" in text
 
 
 def test_an_interrupted_save_leaves_no_metrics_json(result: Result, tmp_path: Path,

@@ -356,6 +356,19 @@ def short_result() -> Result:
     return Experiment(cablelift.load_config("circle").with_overrides(SHORT)).run(progress=False)
 
 
+def test_a_folder_that_cannot_be_listed_is_a_run_folder_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Root lists every folder; what a user without the right sees is made here.
+    out = tmp_path / "run"
+    out.mkdir()
+
+    def denied(self: Path) -> Any:
+        raise PermissionError(errno.EACCES, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "iterdir", denied)
+    with pytest.raises(RunFolderError, match="cannot read the folder .*Permission denied"):
+        experiment.check_run_folder(out)
+
+
 def test_a_disk_that_fills_during_the_save_loses_no_file_and_names_it(short_result: Result, tmp_path: Path,
                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
     def full(*_: Any, **__: Any) -> None:
@@ -382,6 +395,7 @@ def test_a_run_folder_that_fails_after_the_flight_is_saved_elsewhere(tmp_path: P
     status = cli.main(["run", "circle", "--set", "trajectory.periods=0.3", "--out", str(out)])
     err = capsys.readouterr().err
     assert status == 2
+    assert err.count("No space left on device") == 1, err  # said once
     saved = Path(err.split("saved to ")[1].split(" instead")[0])
     try:
         metrics = json.loads((saved / "metrics.json").read_text())

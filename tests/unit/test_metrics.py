@@ -122,3 +122,17 @@ def test_the_python_and_rust_statistics_of_a_flight_agree(scenario: str) -> None
     assert python.keys() == rust.keys()
     for key, value in rust.items():
         assert python[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def test_a_sweep_statistic_is_made_of_the_runs_that_have_the_number_and_says_how_many(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from cablelift import sweep
+
+    # One entry per run, read straight from its metrics: numbers, null and NaN among them.
+    monkeypatch.setattr(sweep, "entries", lambda m: {"x": sweep._number(m["v"]), "only_nan": math.nan})
+    runs = [{"ok": True, "metrics": {"v": v}} for v in (1.0, None, 3.0, math.nan, 5.0)]
+    summary = sweep._summarise([*runs, {"ok": False, "metrics": {"v": 100.0}}])
+    assert summary["x"]["n"] == 3
+    assert summary["x"]["mean"] == pytest.approx(3.0)
+    assert summary["x"]["std"] == pytest.approx(float(np.std([1.0, 3.0, 5.0], ddof=1)))
+    assert "only_nan" not in summary

@@ -13,7 +13,8 @@
 //! a segment that needs more than the whole thrust is refused. The swing itself, drag and the
 //! controller's corrections come on top, so a plan near the limit can still fail.
 //!
-//! The references are sampled every [`SAMPLE_PERIOD`]: they are sinusoids and minimum-snap
+//! The references are sampled every [`SAMPLE_PERIOD`] (and at fifty points at least over each
+//! short segment), not at the control rate: they are sinusoids and minimum-snap
 //! polynomials whose accelerations change over tenths of a second at least, so the peak is
 //! missed by well under one per cent of the acceleration's share.
 

@@ -432,7 +432,8 @@ impl PayloadEskf {
 
     /// A measurement of the payload's velocity `ẋ_L` (m/s, I) and angular velocity `Ω_L`
     /// (rad/s, L), from the velocities of the attach points, with the covariance of its error
-    /// `[δv, δΩ]`. The VIO drift does not bias velocities. Checked as [`Self::update`] is.
+    /// `[δv, δΩ]`. The VIOs' position drift does not bias velocities, but their mean heading error
+    /// ψ̄ turns the velocity with their frames. Checked as [`Self::update`] is.
     pub fn update_velocity(
         &mut self,
         velocity: &Vector3<f64>,

@@ -903,11 +903,11 @@ impl Checker<'_> {
             ("phases.calibration", phases.calibration),
             ("phases.lift", phases.lift),
             ("phases.transfer", phases.transfer),
-            ("phases.landing", if phases.land { phases.landing } else { 0.0 }),
             (
-                "trajectory",
-                crate::agent::trajectory_duration(trajectory),
+                "phases.landing",
+                if phases.land { phases.landing } else { 0.0 },
             ),
+            ("trajectory", crate::agent::trajectory_duration(trajectory)),
         ];
         let key = parts
             .iter()

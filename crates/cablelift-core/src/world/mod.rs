@@ -14,10 +14,13 @@
 //! controllers; with `state = "estimated"` the agents fly on what their sensors and messages
 //! tell them.
 //!
-//! Every flight ends with an [`Outcome`]: completed when every robot has landed, or aborted
-//! with its reason and time when a robot's filter diverges, the plant cannot go on, or the
-//! flight outlasts its [`time_limit`]. A flight that ends early keeps its log up to that
-//! moment.
+//! Every flight ends with an [`Outcome`]: completed when every robot has flown its mission to
+//! the end, or aborted with its [`AbortReason`] and time: a robot's filter diverged, a robot
+//! lost its tag, a robot's rotors could not give the thrust asked of them, two robots came
+//! closer than `safety.min_robot_distance`, a robot or the payload touched the ground in
+//! flight, the payload ended in the air or tilted, the trajectory was not flown to its end,
+//! the plant could not go on (numerical failure), or the flight outlasted its
+//! [`time_limit`]. A flight that ends early keeps its log up to that moment.
 
 mod metrics;
 mod outcome;

@@ -8,7 +8,9 @@ use crate::error::Error;
 /// How a flight ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
-    /// Every robot flew its mission to the end and landed.
+    /// Every robot flew its mission to the end: the whole trajectory, and, when the plan lands
+    /// (`phases.land`) on a ground, the payload set down level at its rest height. Without a
+    /// landing the mission ends holding the trajectory's last point.
     Completed,
     /// The flight was stopped at `time` (s, the plant's clock) for `reason`.
     Aborted { reason: AbortReason, time: f64 },
