@@ -432,8 +432,14 @@ impl Agent {
     /// update (29). Refused when the reading is not finite; `Diverged` when the cable EKF
     /// cannot hold the step (the reading is not kept then).
     pub fn on_imu(&mut self, imu: &ImuReading) -> Result<()> {
+        // (29) is the robot's own Newton equation, m ẍ = u − m g e3 + T ξ, and the air's drag
+        // on the robot's body is a force on it like the thrust: left out, it is taken for a
+        // pull of the cable (a cable-acceleration error of ‖drag‖ / (m l), which grows with the
+        // square of the speed). The robot's own drag model (its configuration, at its VIO
+        // velocity in still air) is subtracted from the thrust so that `u` is the net
+        // non-cable, non-gravity force.
         let input = CableInput {
-            thrust: self.measured_thrust(imu),
+            thrust: self.measured_thrust(imu) - drag_force(&self.robot.drag, &imu.velocity),
             acceleration: self.attach_accel,
             attitude: imu.attitude.to_rotation_matrix(),
             rate: imu.gyro,
