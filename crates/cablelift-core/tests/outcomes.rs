@@ -126,20 +126,28 @@ fn a_robot_that_falls_to_the_ground_stops_the_flight() {
 #[test]
 fn a_filter_that_leaves_its_domain_stops_the_flight_with_its_robot_and_name() {
     // Gusts of 3 m/s with the filters fed by their sensors but not flown on (truth mode): the
-    // flight goes on long enough for a payload ESKF's attitude uncertainty to reach π, past
-    // which it is no longer an angle; the step that would take it there is undone.
+    // flight goes on long enough for a filter to leave its domain (a cable EKF's rate or a
+    // payload ESKF's attitude uncertainty past its bound; which one goes first depends on the
+    // filters' models, not on what this test checks); the step that would take it there is
+    // undone and the flight stops naming the filter.
     let (outcome, end, _) = fly(&scenario(
         "circle",
         &[("state", "truth"), ("wind.gust_std", "3")],
     ));
-    match reason(&outcome) {
-        AbortReason::Diverged { filter, .. } => assert_eq!(*filter, "payload ESKF"),
+    let name = match reason(&outcome) {
+        AbortReason::Diverged { filter, .. } => {
+            assert!(
+                *filter == "payload ESKF" || *filter == "cable EKF",
+                "{filter}"
+            );
+            *filter
+        }
         other => panic!("{other:?}"),
-    }
+    };
     assert!(end > 1.0, "{end}");
     let text = outcome.to_string();
     assert!(
-        text.contains("payload ESKF diverged") && text.contains("undone"),
+        text.contains(&format!("{name} diverged")) && text.contains("undone"),
         "{text}"
     );
 }

@@ -213,6 +213,9 @@ pub struct Agent {
     point_cov: Vec<Matrix3<f64>>,
     point_velocity: Vec<Vector3<f64>>,
     velocity_cov: Vec<Matrix3<f64>>,
+    /// The lasting (cable) part of each point's velocity covariance, with
+    /// `velocity_correlation = "auto"`.
+    lasting_cov: Vec<Matrix3<f64>>,
     drift_cov: Vec<Matrix3<f64>>,
     last_time: f64,
     control_dt: f64,
@@ -318,6 +321,7 @@ impl Agent {
             point_cov: Vec::with_capacity(n),
             point_velocity: Vec::with_capacity(n),
             velocity_cov: Vec::with_capacity(n),
+            lasting_cov: Vec::with_capacity(n),
             drift_cov: Vec::with_capacity(n),
             last_time: 0.0,
             control_dt: 1.0 / scenario.rates.control,
@@ -825,6 +829,10 @@ impl Agent {
         let accel = self.expected_acceleration.0;
         self.point_velocity.clear();
         self.velocity_cov.clear();
+        self.lasting_cov.clear();
+        // The frames of the robots whose points are fused, summed, for the lasting error's
+        // correlation time.
+        let mut frames = 0.0;
         for j in 0..self.rho.len() {
             let entry = if j == self.id {
                 Some(own_point)
@@ -866,11 +874,22 @@ impl Agent {
                     point.cable_position_covariance,
                 ));
                 self.point_velocity.push(point.velocity);
-                self.velocity_cov.push(counted(
-                    e.velocity_correlation,
-                    point.velocity_covariance,
-                    point.cable_velocity_covariance,
-                ));
+                // The velocity's cable part `l² P_ξ̇` holds from one of the robot's detections
+                // to the next: with "auto" it is the payload filter's lasting error state (its
+                // correlation time from the frame, below), and the VIO's white noise is the
+                // measurement's own. A number inflates the whole covariance instead.
+                match e.velocity_correlation {
+                    Tuning::Fixed(factor) => {
+                        self.velocity_cov.push(point.velocity_covariance * factor);
+                        self.lasting_cov.push(Matrix3::zeros());
+                    }
+                    Tuning::Auto => {
+                        self.velocity_cov
+                            .push(point.velocity_covariance - point.cable_velocity_covariance);
+                        self.lasting_cov.push(point.cable_velocity_covariance);
+                    }
+                }
+                frames += steps * self.control_dt;
                 // Drift per second of this robot's VIO: its random walk in distance, and its
                 // yaw error turning its frame about its start.
                 // The robots' mean heading error is a state of the filter's own (ψ̄), so only
@@ -905,11 +924,18 @@ impl Agent {
             }
             if self.estimation.payload.velocity_measurement {
                 let r_l = eskf.state().attitude.to_rotation_matrix();
-                if let (Some((v, w)), Some(cov)) = (
+                // An error that holds for a frame T has the zero-frequency weight of a
+                // Gauss–Markov error of time constant T / 2 (the robots' mean frame here).
+                let correlation_time = match self.estimation.payload.velocity_correlation {
+                    Tuning::Fixed(_) => 0.0,
+                    Tuning::Auto => 0.5 * frames / self.points.len() as f64,
+                };
+                if let (Some((v, w)), Some(cov), Some(lasting)) = (
                     rigid_velocity(&self.point_rho, &r_l, &self.point_velocity),
                     pose_covariance(&self.point_rho, &r_l, &self.velocity_cov),
+                    pose_covariance(&self.point_rho, &r_l, &self.lasting_cov),
                 ) {
-                    eskf.update_velocity(&v, &w, &cov)?;
+                    eskf.update_velocity_correlated(&v, &w, &cov, &lasting, correlation_time)?;
                 }
             }
         }

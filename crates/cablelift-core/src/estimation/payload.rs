@@ -20,6 +20,17 @@
 //! so the velocity measurement is not free of the drift, and integrating it does not pin the
 //! position.
 //!
+//! Six more, `[γ_v, γ_Ω]`, carry the part of the velocity measurement's error that lasts
+//! (see [`PayloadEskf::update_velocity_correlated`]): each robot's cable rate `l ξ̇` changes
+//! its error only when that robot's camera sees its tag, so the rigid velocity fitted from
+//! the attach points is off by an error that holds for about a camera frame, many control
+//! steps. Fused as white noise it would be counted once per step; inflated by the steps of a
+//! frame (the older remedy) it makes the filter claim a velocity error that large at every
+//! instant, when the error of one instant is only the frame's. As a first-order Gauss–Markov
+//! state of its own, with the cables' covariance as its stationary covariance and half a
+//! frame as its correlation time, the velocity's covariance is the instant's and the
+//! position, which integrates the velocity, keeps the frame-long memory of its error.
+//!
 //! Every call refuses non-finite inputs, and a step whose result is not finite or leaves the
 //! domain of [`PayloadBounds`] is undone and reported as [`Error::Diverged`].
 //!
@@ -55,7 +66,7 @@ impl PayloadBounds {
 const NAME: &str = "payload ESKF";
 
 /// Size of the error state.
-pub const ERROR_DIM: usize = 19;
+pub const ERROR_DIM: usize = 25;
 const X: usize = 0;
 const TH: usize = 3;
 const V: usize = 6;
@@ -64,6 +75,10 @@ const BX: usize = 12;
 const BT: usize = 15;
 /// The robots' mean VIO heading error ψ̄ (rad, about e3).
 const PSI: usize = 18;
+/// The lasting (cable) part of the velocity measurement's error, `[γ_v (m/s, I), γ_Ω (rad/s,
+/// L)]`.
+const GV: usize = 19;
+const GW: usize = 22;
 
 type Cov = SMatrix<f64, ERROR_DIM, ERROR_DIM>;
 
@@ -92,6 +107,11 @@ pub struct PayloadEskf {
     /// their reports (the payload's position when they started), m in I.
     heading_growth: f64,
     heading_origin: Vector3<f64>,
+    /// The lasting part of the velocity measurement's error `[γ_v, γ_Ω]`, its stationary
+    /// covariance and its correlation time, s (zero: no such part).
+    velocity_error: Vector6<f64>,
+    velocity_error_cov: Matrix6<f64>,
+    velocity_error_time: f64,
     p: Cov,
     sigma_a: f64,
     sigma_alpha: f64,
@@ -106,9 +126,11 @@ fn check_state(state: &PayloadState) -> Result<()> {
     checks::vector("angular_velocity", &state.angular_velocity)
 }
 
-/// Applies the error transition `Φ` (identity but for `δx += dt δv` and
-/// `δΘ ← E δΘ + dt δΩ`) to the rows of `m`.
-fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64) {
+/// Applies the error transition `Φ` (identity but for `δx += dt δv`,
+/// `δΘ ← E δΘ + dt δΩ` and `γ ← φ γ`) to the rows of `m`.
+fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64, phi: f64) {
+    let g_rows = m.fixed_rows::<6>(GV) * phi;
+    m.fixed_rows_mut::<6>(GV).copy_from(&g_rows);
     let v_rows = m.fixed_rows::<3>(V).into_owned();
     let w_rows = m.fixed_rows::<3>(W).into_owned();
     let x_rows = m.fixed_rows::<3>(X) + v_rows * dt;
@@ -171,6 +193,9 @@ impl PayloadEskf {
             heading: 0.0,
             heading_growth: 0.0,
             heading_origin: Vector3::zeros(),
+            velocity_error: Vector6::zeros(),
+            velocity_error_cov: Matrix6::zeros(),
+            velocity_error_time: 0.0,
             p,
             sigma_a: filter.process_acceleration,
             sigma_alpha: filter.process_angular_acceleration,
@@ -188,6 +213,7 @@ impl PayloadEskf {
             && checks::all_finite(&s.angular_velocity)
             && checks::all_finite(&self.bias_position)
             && checks::all_finite(&self.bias_attitude)
+            && checks::all_finite(&self.velocity_error)
             && checks::all_finite(&self.p);
         let sigma = |block: usize| {
             (0..3)
@@ -302,7 +328,14 @@ impl PayloadEskf {
         b
     }
 
-    /// The error state's covariance, `[δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄]`.
+    /// The estimated lasting part of the velocity measurement's error, `[γ_v (m/s), γ_Ω
+    /// (rad/s)]` (see [`Self::update_velocity_correlated`]).
+    #[must_use]
+    pub fn velocity_measurement_error(&self) -> Vector6<f64> {
+        self.velocity_error
+    }
+
+    /// The error state's covariance, `[δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄, γ_v, γ_Ω]`.
     #[must_use]
     pub fn covariance(&self) -> &Cov {
         &self.p
@@ -386,9 +419,20 @@ impl PayloadEskf {
         let e = UnitQuaternion::from_scaled_axis(-w * dt)
             .to_rotation_matrix()
             .into_inner();
-        transition_rows(&mut self.p, &e, dt);
+        // The velocity measurement's lasting error decays over its correlation time and is
+        // renewed so that its variance stays the stationary one: φ = e^(−dt/τ), and
+        // (1 − φ²) Σ_γ of new error per step.
+        let phi = if self.velocity_error_time > 0.0 {
+            (-dt / self.velocity_error_time).exp()
+        } else {
+            0.0
+        };
+        self.velocity_error *= phi;
+        transition_rows(&mut self.p, &e, dt, phi);
         self.p.transpose_mut();
-        transition_rows(&mut self.p, &e, dt);
+        transition_rows(&mut self.p, &e, dt, phi);
+        let mut gamma = self.p.fixed_view_mut::<6, 6>(GV, GV);
+        gamma += self.velocity_error_cov * (1.0 - phi * phi);
         // White acceleration (and angular acceleration) integrated over the step.
         for (pos, vel, sigma) in [(X, V, self.sigma_a), (TH, W, self.sigma_alpha)] {
             let q = sigma * sigma;
@@ -432,24 +476,70 @@ impl PayloadEskf {
 
     /// A measurement of the payload's velocity `ẋ_L` (m/s, I) and angular velocity `Ω_L`
     /// (rad/s, L), from the velocities of the attach points, with the covariance of its error
-    /// `[δv, δΩ]`. The VIO drift does not bias velocities. Checked as [`Self::update`] is.
+    /// `[δv, δΩ]`, taken as white. Checked as [`Self::update`] is.
     pub fn update_velocity(
         &mut self,
         velocity: &Vector3<f64>,
         angular_velocity: &Vector3<f64>,
         covariance: &Matrix6<f64>,
     ) -> Result<Update> {
+        self.update_velocity_correlated(
+            velocity,
+            angular_velocity,
+            covariance,
+            &Matrix6::zeros(),
+            0.0,
+        )
+    }
+
+    /// [`Self::update_velocity`] for a measurement whose error is a white part of covariance
+    /// `white` plus a lasting part `γ` of stationary covariance `lasting` and correlation time
+    /// `correlation_time` (s): an error that holds for a time T and is then renewed has the
+    /// integrated autocorrelation of a first-order Gauss–Markov process of time constant
+    /// T / 2 (both put a weight T on the error's zero-frequency spectrum), so T / 2 is what a
+    /// caller whose error holds for T gives. The filter carries γ as an error state; the
+    /// measurement is `[v + γ_v; Ω + γ_Ω]` (and the heading's turn of v). A zero time or
+    /// `lasting` makes it the white update. Checked as [`Self::update`] is; also refused when
+    /// the time is negative or not finite.
+    pub fn update_velocity_correlated(
+        &mut self,
+        velocity: &Vector3<f64>,
+        angular_velocity: &Vector3<f64>,
+        white: &Matrix6<f64>,
+        lasting: &Matrix6<f64>,
+        correlation_time: f64,
+    ) -> Result<Update> {
         checks::vector("velocity", velocity)?;
         checks::vector("angular_velocity", angular_velocity)?;
-        checks::matrix("covariance", covariance)?;
+        checks::matrix("covariance", white)?;
+        checks::matrix("lasting", lasting)?;
+        if !(correlation_time.is_finite() && correlation_time >= 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "the correlation time must be finite and not negative, not {correlation_time}"
+            )));
+        }
+        let covariance = white;
+        let lasting = if correlation_time > 0.0 {
+            (lasting + lasting.transpose()) * 0.5
+        } else {
+            Matrix6::zeros()
+        };
+        // The first lasting error starts at its stationary covariance; afterwards the process
+        // update renews it (a team whose cables' covariances change moves Σ_γ with them).
+        if self.velocity_error_time == 0.0 && correlation_time > 0.0 {
+            self.p.fixed_view_mut::<6, 6>(GV, GV).copy_from(&lasting);
+        }
+        self.velocity_error_cov = lasting;
+        self.velocity_error_time = correlation_time;
         let s = &self.state;
         let mut nu = Vector6::zeros();
         let turn = Vector3::z().cross(&s.velocity);
+        let g = &self.velocity_error;
         nu.fixed_rows_mut::<3>(0)
-            .copy_from(&(velocity - s.velocity - turn * self.heading));
+            .copy_from(&(velocity - s.velocity - turn * self.heading - g.fixed_rows::<3>(0)));
         nu.fixed_rows_mut::<3>(3)
-            .copy_from(&(angular_velocity - s.angular_velocity));
-        self.fuse_checked(&nu, [(V, None), (W, None)], &turn, covariance)
+            .copy_from(&(angular_velocity - s.angular_velocity - g.fixed_rows::<3>(3)));
+        self.fuse_checked(&nu, [(V, Some(GV)), (W, Some(GW))], &turn, covariance)
     }
 
     /// [`Self::fuse`], undone when its result cannot be held.
@@ -509,6 +599,7 @@ impl PayloadEskf {
         s.angular_velocity += delta.fixed_rows::<3>(W);
         self.bias_position += delta.fixed_rows::<3>(BX);
         self.bias_attitude += delta.fixed_rows::<3>(BT);
+        self.velocity_error += delta.fixed_rows::<6>(GV);
         self.heading += delta[PSI];
         let g = Matrix3::identity() - hat(&d_theta) * 0.5;
         let rows = g * self.p.fixed_rows::<3>(TH);
