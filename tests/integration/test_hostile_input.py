@@ -130,13 +130,15 @@ def test_a_flight_whose_filter_fails_ends_with_a_named_outcome_in_seconds(scenar
 
 def test_the_diverged_outcome_names_robot_filter_and_time() -> None:
     # Gusts of 3 m/s on true state: the controllers fly on the truth, but the filters run on
-    # their sensors, and one payload ESKF's attitude uncertainty passes π in the transfer.
+    # their sensors, and one of them leaves its domain (which one first is the filters' own
+    # business; the outcome must name it).
     config = cablelift.load_config("circle").with_overrides({"state": "truth", "wind.gust_std": 3.0})
     result = Experiment(config).run(progress=False)
     outcome = result.outcome
     assert not outcome.completed and outcome.status == "aborted"
     assert outcome.reason == "diverged" and outcome.robot in (1, 2, 3)
-    assert f"robot {outcome.robot}'s payload ESKF diverged" in outcome.message
+    assert (f"robot {outcome.robot}'s payload ESKF diverged" in outcome.message
+            or f"robot {outcome.robot}'s cable EKF diverged" in outcome.message)
     assert "the step was undone" in outcome.message
     assert outcome.time is not None and 2.0 < outcome.time < config.time_limit
     assert result.metrics["outcome"]["reason"] == "diverged"

@@ -510,9 +510,10 @@ def test_payload_converges_to_a_constant_velocity() -> None:
     np.testing.assert_array_equal(eskf.measurement_bias, np.zeros(6))
 
 
-#: The payload ESKF's error state: [δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄] (ψ̄, the robots' mean VIO
-#: heading error, has no variance unless its drift is set).
-ERROR_DIM = 19
+#: The payload ESKF's error state: [δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄, γ_v, γ_Ω] (ψ̄, the robots'
+#: mean VIO heading error, and γ, the velocity measurement's lasting error, have no variance
+#: unless the agents' drift and correlated velocity updates set them).
+ERROR_DIM = 25
 
 
 def transition(w: Array, dt: float) -> Array:
@@ -531,7 +532,7 @@ def test_payload_predict_is_the_error_state_transition() -> None:
     eskf = PayloadEskf(1.0, X0, Q0, v0, w0, process_acceleration=0.7,
                        process_angular_acceleration=1.3)
     P0 = eskf.covariance
-    np.testing.assert_array_equal(np.diag(P0), [0.005**2] * 3 + [0.01**2] * 6 + [0.02**2] * 3 + [0.0] * 7)
+    np.testing.assert_array_equal(np.diag(P0), [0.005**2] * 3 + [0.01**2] * 6 + [0.02**2] * 3 + [0.0] * 13)
     dt = 0.05
     eskf.predict(1.0 + dt, a, alpha, growth)
     w = w0 + 0.5 * dt * alpha

@@ -643,8 +643,10 @@ impl PayloadEskf {
         vector3(py, &self.eskf.state().angular_velocity)
     }
 
-    /// Covariance of the error state `[δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄]`, (19, 19): ψ̄ is the
-    /// robots' mean VIO heading error (no variance unless its drift is set, as agents do).
+    /// Covariance of the error state `[δx, δΘ, δv, δΩ, β_x, β_Θ, ψ̄, γ_v, γ_Ω]`, (25, 25): ψ̄
+    /// is the robots' mean VIO heading error (no variance unless its drift is set, as agents
+    /// do), `[γ_v, γ_Ω]` the lasting part of the velocity measurement's error (no variance
+    /// unless the agents' correlated velocity update sets it).
     #[getter]
     fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         guard(py, || matrix_array(py, self.eskf.covariance()))

@@ -601,7 +601,10 @@ pub struct PayloadFilter {
     /// control rate over camera rate on it (the VIO's white noise counts as it is). A number
     /// is a factor on the whole covariance instead (at least 1).
     pub correlation: Tuning,
-    /// The same for the velocity measurement, whose cable part is `l² P_ξ̇`.
+    /// The same for the velocity measurement, whose cable part is `l² P_ξ̇`. `"auto"`: that
+    /// part is a first-order Gauss–Markov error state of the filter with the cables' covariance
+    /// and a correlation time of half the robots' mean camera frame (see
+    /// `estimation::payload`); a number is a factor on the whole covariance, taken as white.
     pub velocity_correlation: Tuning,
     /// Attach points older than this are not used, s.
     pub message_timeout: f64,
