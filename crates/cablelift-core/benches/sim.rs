@@ -9,15 +9,22 @@ use cablelift_core::model::{Scenario, ScenarioDocument};
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use criterion::{criterion_group, criterion_main, Criterion};
 
-/// The circle scenario with `n` robots whose attach points are evenly spaced on a circle.
+/// The circle scenario with `n` robots whose attach points are evenly spaced on a circle:
+/// 0.3 m across, or wider where neighbours would stand closer than 0.25 m (robots start above
+/// their attach points, and the scenario refuses robots closer than twice their arm length).
 fn team_of(n: usize) -> Scenario {
+    let spacing = 0.25;
+    let radius = f64::max(
+        0.3,
+        spacing / (2.0 * (std::f64::consts::PI / n as f64).sin()),
+    );
     let robots: Vec<String> = (0..n)
         .map(|k| {
             let a = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
             format!(
                 "{{ attach_point = [{:.6}, {:.6}, 0.011], cable_length = 0.5 }}",
-                0.3 * a.cos(),
-                0.3 * a.sin()
+                radius * a.cos(),
+                radius * a.sin()
             )
         })
         .collect();
