@@ -12,7 +12,7 @@ import tempfile
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from cablelift import interrupts, paper, report
 from cablelift._native import CableliftError, Config, InputError, __version__, builtin_scenarios, load_config
@@ -309,7 +309,8 @@ def _sweep(args: argparse.Namespace) -> int:
         try:
             result.write(out)
         except OSError as error:
-            fallback = Path(tempfile.mkdtemp(prefix=f"cablelift-sweep-{config.name}-"))
+            name = re.sub(r"[^A-Za-z0-9_.-]", "_", config.name)[:40]
+            fallback = Path(tempfile.mkdtemp(prefix=f"cablelift-sweep-{name}-"))
             print(f"cablelift: error: cannot write {out}: {error.strerror or error}", file=sys.stderr)
             try:
                 result.write(fallback)
@@ -344,6 +345,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     # Output that goes to a closed pipe (`cablelift run … | head`) is dropped: the run goes on,
     # writes its folder and keeps its exit status.
     stdout = sys.stdout
+    if stdout is None:  # no standard output at all (fd 1 closed): print writes nowhere
+        return _main(args)
     sys.stdout = _PipeSafe(stdout)
     try:
         return _main(args)
@@ -412,6 +415,19 @@ class _PipeSafe(io.TextIOBase):
 
     def writable(self) -> bool:
         return True
+
+    @property
+    def encoding(self) -> str:  # type: ignore[override]
+        return str(getattr(self._stream, "encoding", "utf-8"))
+
+    @property
+    def errors(self) -> str | None:  # type: ignore[override]
+        return getattr(self._stream, "errors", None)
+
+    @property
+    def buffer(self) -> Any:
+        """The stream's bytes underneath, for code that writes bytes (not guarded)."""
+        return self._stream.buffer
 
 
 if __name__ == "__main__":

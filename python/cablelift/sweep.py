@@ -101,9 +101,10 @@ class SweepResult:
             lines.append("no run completed: no statistic exists")
             return "\n".join(lines)
         width = max(len(k) for k in self.summary)
-        lines.append(f"{'entry':<{width}}  mean ± std (over {ok} seeds)")
+        lines.append(f"{'entry':<{width}}  mean ± std (over {ok} seeds, or the n given)")
         for name, s in self.summary.items():
-            lines.append(f"{name:<{width}}  {s['mean']:.5f} ± {s['std']:.5f}")
+            fewer = f"  (n = {int(s['n'])})" if int(s["n"]) != ok else ""
+            lines.append(f"{name:<{width}}  {s['mean']:.5f} ± {s['std']:.5f}{fewer}")
         return "\n".join(lines)
 
     def to_dict(self) -> dict[str, Any]:

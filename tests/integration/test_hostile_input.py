@@ -159,6 +159,22 @@ def test_a_plan_longer_than_an_hour_is_refused_and_names_its_longest_part(key: s
         config.with_overrides({key: value})
 
 
+@pytest.mark.parametrize("key", ["phases.lift", "phases.landing"])
+@pytest.mark.parametrize("value", [5e-324, 1e-6, 0.003])
+def test_a_segment_shorter_than_a_control_period_is_refused(key: str, value: float) -> None:
+    # 4 ms at 250 Hz: a shorter lift or landing could not be followed, and sampling it for
+    # the feasibility check would never end.
+    with pytest.raises(cablelift.ModelError, match=rf"{re.escape(key)}: a segment of .* one control period"):
+        cablelift.load_config("circle").with_overrides({key: value})
+    # One control period passes this check; the rotors are the next one (a 4 ms lift needs
+    # more than they give; a 4 ms landing, a descent, is left to the flight's outcome).
+    if key == "phases.lift":
+        with pytest.raises(cablelift.ModelError, match="maximum thrust"):
+            cablelift.load_config("circle").with_overrides({key: 0.004})
+    else:
+        cablelift.load_config("circle").with_overrides({key: 0.004})
+
+
 def test_an_absurd_initial_rate_is_refused_by_the_scenario_and_by_the_filter() -> None:
     with pytest.raises(cablelift.ModelError, match="estimation.cable.initial_rate"):
         cablelift.load_config("circle").with_overrides({"estimation.cable.initial_rate": 1e150})

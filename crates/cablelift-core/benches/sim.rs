@@ -10,7 +10,7 @@ use cablelift_core::sim::{AnalyticPlant, Plant};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 /// The circle scenario with `n` robots whose attach points are evenly spaced on a circle:
-/// 0.3 m across, or wider where neighbours would stand closer than 0.25 m (robots start above
+/// of radius 0.3 m, or wider where neighbours would stand closer than 0.25 m (robots start above
 /// their attach points, and the scenario refuses robots closer than twice their arm length).
 fn team_of(n: usize) -> Scenario {
     let spacing = 0.25;

@@ -284,14 +284,16 @@ impl Mission {
             } else {
                 break; // done, or (without a landing) holding after the flight
             }
-            // A segment is sampled at fifty points at least, however short it is.
+            // A segment is sampled at fifty points at least, however short it is (a checked
+            // scenario's segments last a control period at least; the floor keeps any other
+            // from stalling the loop).
             let segment = match mission.phase() {
                 Phase::Lift => phases.lift,
                 Phase::Transfer => phases.transfer.max(1e-3),
-                Phase::Land => phases.landing,
+                Phase::Land => phases.landing + SETTLE,
                 _ => f64::INFINITY,
             };
-            t += dt.min(segment / 50.0);
+            t += dt.min(segment / 50.0).max(1e-6);
         }
         out
     }

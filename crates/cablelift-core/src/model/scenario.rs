@@ -172,7 +172,7 @@ impl Scenario {
         check.estimation(&spec.estimation, &spec.team.airframe.camera, &rho)?;
         check.trajectory(&spec.trajectory)?;
         check.phases(&spec.phases, &team)?;
-        check.duration(&spec.phases, &spec.trajectory)?;
+        check.duration(&spec.phases, &spec.trajectory, spec.rates.control)?;
         let safety = check.safety(&spec.safety, &team)?;
         let mut scenario = Self {
             name: spec.name.clone(),
@@ -554,8 +554,8 @@ impl Checker<'_> {
                 "estimation.cable.process_noise",
                 q,
                 MAX_TUNING_RATE,
-                "1/s² per √Hz: a tenth of the fastest cable rate the filter holds, which one \
-                 second without a detection would otherwise carry its uncertainty past",
+                "1/s² per √Hz: a tenth of the fastest cable rate the filter holds, a margin \
+                 below the bound at which it is taken to have diverged",
             )?;
         }
         self.within(
@@ -888,7 +888,25 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn duration(&self, phases: &Phases, trajectory: &Trajectory) -> Result<()> {
+    fn duration(&self, phases: &Phases, trajectory: &Trajectory, control: f64) -> Result<()> {
+        // A segment shorter than a control period cannot be followed at all: the payload
+        // controller would see its start and its end.
+        let period = 1.0 / control;
+        let mut segments = vec![("phases.lift", phases.lift)];
+        if phases.land {
+            segments.push(("phases.landing", phases.landing));
+        }
+        for (key, length) in segments {
+            if length < period {
+                return Err(self.model(
+                    key,
+                    format!(
+                        "a segment of {length:e} s is shorter than one control period \
+                         ({period} s at rates.control): the robots could not follow it"
+                    ),
+                ));
+            }
+        }
         let planned = crate::agent::planned_duration(phases, trajectory);
         if planned <= MAX_FLIGHT_DURATION {
             return Ok(());

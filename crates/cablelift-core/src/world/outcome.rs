@@ -139,7 +139,7 @@ impl fmt::Display for AbortReason {
             AbortReason::NumericalFailure { detail } => write!(f, "numerical failure: {detail}"),
             AbortReason::TimeLimit { limit, phase } => write!(
                 f,
-                "the flight did not end within {limit} s (robot 1 was in phase {})",
+                "the flight did not end within {limit:.1} s (robot 1 was in phase {})",
                 phase.name()
             ),
             AbortReason::LostTag { robot } => write!(
