@@ -1,7 +1,7 @@
 //! The measurement update shared by the cable EKF and the payload ESKF: innovation covariance,
 //! Mahalanobis gate, gain and Joseph-form covariance, on fixed-size nalgebra matrices (no heap).
 
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{Cholesky, Const, SMatrix, SVector};
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 /// The outcome of one measurement.
@@ -32,6 +32,25 @@ pub fn chi_square_quantile(dof: usize, p: f64) -> f64 {
     ChiSquared::new(dof as f64).map_or(f64::INFINITY, |d| d.inverse_cdf(p))
 }
 
+/// The Cholesky factor of the innovation covariance `s` and the NIS `νᵀS⁻¹ν`, or why the
+/// update does not happen: `Singular` when S is not positive definite or the NIS is not
+/// finite, `Rejected` when the NIS exceeds `gate`.
+fn innovation_test<const M: usize>(
+    s: SMatrix<f64, M, M>,
+    nu: &SVector<f64, M>,
+    gate: f64,
+) -> std::result::Result<(Cholesky<f64, Const<M>>, f64), Update> {
+    let chol = s.cholesky().ok_or(Update::Singular)?;
+    let nis = nu.dot(&chol.solve(nu));
+    if !nis.is_finite() {
+        return Err(Update::Singular);
+    }
+    if nis > gate {
+        return Err(Update::Rejected { nis });
+    }
+    Ok((chol, nis))
+}
+
 /// The correction `δ = K ν` of the state for innovation `nu = z − h(x)` with Jacobian `h` and
 /// noise `r`, and the Joseph-form update of `p`:
 /// `P ← (I − KH) P (I − KH)ᵀ + K R Kᵀ`, which stays symmetric positive semi-definite under
@@ -44,17 +63,10 @@ pub fn kalman_update<const N: usize, const M: usize>(
     gate: f64,
 ) -> (Update, SVector<f64, N>) {
     let ph = *p * h.transpose();
-    let s = h * ph + r;
-    let Some(chol) = s.cholesky() else {
-        return (Update::Singular, SVector::zeros());
+    let (chol, nis) = match innovation_test(h * ph + r, nu, gate) {
+        Ok(passed) => passed,
+        Err(refused) => return (refused, SVector::zeros()),
     };
-    let nis = nu.dot(&chol.solve(nu));
-    if !nis.is_finite() {
-        return (Update::Singular, SVector::zeros());
-    }
-    if nis > gate {
-        return (Update::Rejected { nis }, SVector::zeros());
-    }
     // K = P Hᵀ S⁻¹, from S Kᵀ = H P.
     let k = chol.solve(&ph.transpose()).transpose();
     let a = SMatrix::<f64, N, N>::identity() - k * h;
@@ -77,16 +89,10 @@ pub fn kalman_update_with_gain<const N: usize, const M: usize>(
     r: &SMatrix<f64, M, M>,
     gate: f64,
 ) -> (Update, SVector<f64, N>) {
-    let Some(chol) = (h * *p * h.transpose() + r).cholesky() else {
-        return (Update::Singular, SVector::zeros());
+    let nis = match innovation_test(h * *p * h.transpose() + r, nu, gate) {
+        Ok((_, nis)) => nis,
+        Err(refused) => return (refused, SVector::zeros()),
     };
-    let nis = nu.dot(&chol.solve(nu));
-    if !nis.is_finite() {
-        return (Update::Singular, SVector::zeros());
-    }
-    if nis > gate {
-        return (Update::Rejected { nis }, SVector::zeros());
-    }
     let ph = *p_gain * h.transpose();
     let Some(chol_gain) = (h * ph + r).cholesky() else {
         return (Update::Singular, SVector::zeros());
