@@ -1,5 +1,7 @@
 //! The NEES of robot 1's payload ESKF by block (x, Θ, v, Ω; 3 dof each) over the `Fly` phase,
-//! averaged over seeds: which part of the payload filter a mismatch is in.
+//! averaged over seeds: which part of the payload filter a mismatch is in; and the position
+//! block's along-track, cross-track and vertical parts (1 dof each), for telling a timing
+//! error (along the velocity) from the others.
 //! `cargo run --release --example payload_parts -- SCENARIO [seeds] [key=value …]`
 
 use cablelift_core::estimation::PayloadState;
@@ -17,6 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         document = document.with_override_str(key, value)?;
     }
     let mut sums = [0.0; 5];
+    let mut axes = [0.0; 3];
     let mut count = 0.0;
     for seed in 0..seeds {
         let scenario = document
@@ -60,6 +63,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     *s += p;
                 }
                 sums[4] += f.nees(&truth);
+                let e = b.position - f.state().position;
+                let pxx = f.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+                let along = b
+                    .velocity
+                    .try_normalize(1e-6)
+                    .unwrap_or(nalgebra::Vector3::x());
+                let up = nalgebra::Vector3::z();
+                let side = up.cross(&along).normalize();
+                for (k, d) in [along, side, up].iter().enumerate() {
+                    axes[k] += e.dot(d).powi(2) / (d.transpose() * pxx * d)[(0, 0)];
+                }
                 count += 1.0;
             }
         }
@@ -71,6 +85,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         sums[2] / count,
         sums[3] / count,
         sums[4] / count
+    );
+    println!(
+        "x block per axis (1 dof each): along-track {:.2} cross-track {:.2} vertical {:.2}",
+        axes[0] / count,
+        axes[1] / count,
+        axes[2] / count
     );
     Ok(())
 }

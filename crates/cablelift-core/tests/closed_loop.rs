@@ -348,3 +348,57 @@ fn images_mode_hands_out_exposures_and_flies_on_what_comes_back() {
     assert!(world.deliver(7, 0.0, None).is_err());
     assert!(world.deliver(0, 0.0, Some(([f64::NAN, 1.0], 0.5))).is_err());
 }
+
+#[test]
+fn the_cable_filters_input_carries_what_the_payload_does_beyond_its_command() {
+    // The circle flown in half its period: the payload tracks it with a lasting error, so its
+    // acceleration departs from the commanded one by a slowly turning d. Robot 1's cable EKF
+    // input (the commanded attach-point acceleration plus its estimate of d) must be closer to
+    // the true attach point's acceleration, over what lasts (means over 0.5 s), than the
+    // commanded acceleration alone is.
+    let s = scenario(
+        "circle",
+        &[("trajectory.period", "3"), ("trajectory.periods", "2")],
+    );
+    let dt = 1.0 / s.rates.control;
+    let rho = s.team.robots[0].attach_point;
+    let mut world = World::new(&s).unwrap();
+    let mut log = cablelift_core::world::FlightLog::default();
+    let attach_velocity = |w: &World| {
+        let b = &w.plant().state().payload;
+        b.velocity + b.orientation * b.angular_velocity.cross(&rho)
+    };
+    let mut previous = attach_velocity(&world);
+    let (mut with, mut without) = (Vec::new(), Vec::new());
+    let mut t = 0.0;
+    while !world.done() {
+        t += dt;
+        world.run_until(t, &mut log).unwrap();
+        let now = attach_velocity(&world);
+        let truth = (now - previous) / dt + Vector3::z() * s.physics.gravity;
+        previous = now;
+        let agent = &world.agents()[0];
+        if agent.phase() != Phase::Fly {
+            continue;
+        }
+        let input = agent.cable_filter().input_at(t).unwrap().acceleration;
+        with.push(truth - input);
+        without.push(truth - (input - agent.unrealized_acceleration()));
+    }
+    let window = (0.5 / dt) as usize;
+    let slow_rms = |e: &[Vector3<f64>]| {
+        let means: Vec<Vector3<f64>> = e
+            .chunks_exact(window)
+            .map(|c| c.iter().sum::<Vector3<f64>>() / c.len() as f64)
+            .collect();
+        (means.iter().map(|m| m.xy().norm_squared()).sum::<f64>() / means.len() as f64).sqrt()
+    };
+    let (a, b) = (slow_rms(&with), slow_rms(&without));
+    eprintln!("horizontal input error over 0.5 s: {a:.4} m/s² with d, {b:.4} without");
+    assert!(with.len() > 4 * window, "the flight reached its trajectory");
+    assert!(
+        b > 0.03,
+        "the commanded acceleration misses what the payload does: {b}"
+    );
+    assert!(a < 0.6 * b, "{a} against {b}");
+}

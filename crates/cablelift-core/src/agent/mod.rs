@@ -12,7 +12,8 @@
 //! 1. moves its mission on (take-off until its cable is taut, calibration once every robot
 //!    reports a taut cable, lift, transfer, the trajectory, landing);
 //! 2. fuses its own attach point and those received into its payload ESKF (after the
-//!    calibration of its VIO offset d_k0, EQUATIONS (17));
+//!    calibration of its VIO offset d_k0, EQUATIONS (17)), and tells from it how far the
+//!    payload's acceleration departs from the last command (`estimation::unrealized`);
 //! 3. runs the payload controller (6)–(8), the allocation (9)–(10), its cable controller
 //!    (11)–(16), its attitude controller (13) and its rotor mixer;
 //! 4. returns its rotor speeds and the message for the others: its time stamp, whether its
@@ -38,7 +39,8 @@ use crate::error::{Error, Result};
 use crate::estimation::cable::payload_mode_frequency;
 use crate::estimation::{
     attach_point_from_pixel, passes_range_gate, payload_pose, pose_covariance, rigid_velocity,
-    AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod, Update,
+    AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod,
+    UnrealizedAcceleration, Update,
 };
 use crate::math::hat;
 use crate::model::{
@@ -190,9 +192,11 @@ pub struct Agent {
     tension: f64,
     /// Hold position of the hover phases, in the agent's navigation frame.
     hold: Option<Vector3<f64>>,
-    /// The attach point's acceleration plus g e3 the controllers last asked for (input of
-    /// the cable EKF).
+    /// The attach point's acceleration plus g e3 the controllers last asked for, with the
+    /// payload's unrealized acceleration (input of the cable EKF).
     attach_accel: Vector3<f64>,
+    /// The payload's acceleration beyond its command, from the payload filter.
+    unrealized: UnrealizedAcceleration,
     /// The payload's acceleration (I) and angular acceleration (L) the last command asks
     /// for, the payload filter's input with the `commanded` model.
     expected_acceleration: (Vector3<f64>, Vector3<f64>),
@@ -271,6 +275,7 @@ impl Agent {
         let sigma_direction = (scenario.noise.pixel / focal)
             .hypot(scenario.estimation.cable.position_floor / robot.cable_length);
         cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.rate)?;
+        let unrealized = UnrealizedAcceleration::for_mode(mode)?;
         Ok(Self {
             id,
             cable,
@@ -308,6 +313,7 @@ impl Agent {
             tension: 0.0,
             hold: None,
             attach_accel: Vector3::z() * gravity,
+            unrealized,
             expected_acceleration: (Vector3::zeros(), Vector3::zeros()),
             received: vec![None; n],
             counts: DetectionCounts::default(),
@@ -384,6 +390,13 @@ impl Agent {
     #[must_use]
     pub fn payload_filter(&self) -> Option<&PayloadEskf> {
         self.payload.as_ref()
+    }
+
+    /// The payload's unrealized acceleration as the agent estimates it (m/s² in I): what the
+    /// cable EKF's input adds to the commanded attach-point acceleration.
+    #[must_use]
+    pub fn unrealized_acceleration(&self) -> Vector3<f64> {
+        self.unrealized.value()
     }
 
     /// What the agent believes now.
@@ -794,6 +807,7 @@ impl Agent {
                     growth * self.last_time.max(0.0),
                 )?;
                 self.payload = Some(eskf);
+                self.unrealized.reset();
             }
             Phase::Done => self.hold = Some(own.position),
             _ => {}
@@ -940,6 +954,7 @@ impl Agent {
             }
         }
         let s = eskf.state();
+        self.unrealized.update(t, &s.velocity)?;
         let finite = [s.position, s.velocity, s.angular_velocity]
             .iter()
             .all(|v| v.iter().all(|x| x.is_finite()))
@@ -1062,7 +1077,11 @@ impl Agent {
             &alpha,
             &self.robot.attach_point,
         );
-        self.attach_accel = a_kc;
+        // What the cable EKF integrates is the attach point's true acceleration: the command
+        // and what the payload did beyond the last ones.
+        self.attach_accel = a_kc + self.unrealized.value();
+        self.unrealized
+            .set_command(&(cmd.acceleration - Vector3::z() * self.gravity));
         if self.estimation.payload.model == PayloadModel::Commanded {
             let w = &payload.angular_velocity;
             let angular = self

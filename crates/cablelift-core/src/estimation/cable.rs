@@ -1,7 +1,8 @@
 //! The cable EKF of one robot, (27)–(30): state `X = [ξ; ξ̇]`, input `U = [a; u]`.
 //!
 //! - **Process** (29), at the IMU rate: `ξ̈ = ξ̂² (u − m a)/(m l) − ‖ξ̇‖² ξ`, where `a` is the
-//!   attach point's acceleration plus `g e3` (on board: the controller's `a_k,c` of (16)) and
+//!   attach point's acceleration plus `g e3` (on board: the controller's `a_k,c` of (16) plus
+//!   the payload's unrealized acceleration, [`super::unrealized`]) and
 //!   `u` the thrust vector from the measured rotor speeds (28). White noise of density `q`
 //!   drives ξ̈ in the tangent plane: a fixed tuning, or (`process_noise = "auto"`) a density
 //!   that starts at [`NOMINAL_ATTACH_ACCELERATION`]` / l` and adapts to the innovations, with
