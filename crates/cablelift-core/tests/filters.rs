@@ -237,6 +237,73 @@ fn an_adaptive_cable_ekf_finds_the_noise_of_its_cable() {
 }
 
 #[test]
+fn an_adaptive_cable_ekf_finds_its_noise_under_a_gain_of_its_own() {
+    // The gain follows a payload mode of 7 rad/s (its density 0.18, five times the truth's):
+    // the innovations of such a filter hardly show the process noise, and matched on them the
+    // density would sink. Matched on its twin's (whose gain is the error model's), the filter
+    // must find the truth's 0.1 and report the error covariance of its own gain consistently.
+    let q_true = 0.1;
+    let runs = 20;
+    let steps = 2000;
+    let mut total = vec![0.0; steps];
+    let mut adapted = 0.0;
+    for seed in 0..runs {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(300 + seed);
+        let mut truth = Truth {
+            xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
+            v: Vector3::zeros(),
+        };
+        let tuning = CableFilter {
+            gate: 1.0 - 1e-12,
+            ..CableFilter::default()
+        };
+        let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
+        ekf.follow_mode(7.0, 0.002, 0.04).unwrap();
+        assert!(ekf.process_noise().1 > 5.0 * ekf.process_noise().0);
+        ekf.reset(0.0, &truth.xi, &Vector3::zeros(), 1e-3, 1e-2)
+            .unwrap();
+        ekf.set_adapting(true);
+        let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
+        for i in 0..steps {
+            let u = input(i);
+            truth.advance(&u, q_true, &mut rng);
+            let t = (i + 1) as f64 * IMU_DT;
+            ekf.predict(t, &input(i + 1)).unwrap();
+            if (i + 1) % FRAME_STEPS == 0 {
+                pending.push((
+                    i + 1 + LATENCY_STEPS,
+                    measurement(&truth, &input(i + 1), t, &mut rng),
+                ));
+            }
+            pending.retain(|(due, m)| {
+                if *due == i + 1 {
+                    ekf.update(m).unwrap();
+                    false
+                } else {
+                    true
+                }
+            });
+            total[i] += ekf.nees(&truth.xi, &truth.v);
+        }
+        adapted += ekf.process_noise().0.ln() / runs as f64;
+    }
+    let adapted = adapted.exp();
+    eprintln!("truth q {q_true}, gain 0.18: adapted to {adapted:.4} (geometric mean)");
+    let (mean, _) = nees_summary(
+        "adaptive cable EKF, gain of its own",
+        &total[1000..],
+        runs as usize,
+        4,
+    );
+    assert!(
+        (0.6 * q_true..=1.6 * q_true).contains(&adapted),
+        "adapted {adapted}, truth {q_true}"
+    );
+    // Inside the two-sided 95 % band of a 20-run average of χ²(4).
+    assert!((2.86..=5.33).contains(&mean), "mean NEES {mean}");
+}
+
+#[test]
 fn a_cable_ekf_follows_the_payloads_mode_with_its_gain_only() {
     // The gain's density has the floor of three times the mode's bandwidth, the covariance it
     // reports does not; a fixed tuning is left alone.

@@ -7,7 +7,8 @@
 //!   drives ξ̈ in the tangent plane: a fixed tuning, or (`process_noise = "auto"`) a density
 //!   that starts at [`NOMINAL_ATTACH_ACCELERATION`]` / l` and adapts to the innovations, with
 //!   a gain of its own that follows the payload's fastest pendulum mode (see `adapt`,
-//!   [`payload_mode_frequency`] and [`BANDWIDTH_FACTOR`]).
+//!   [`payload_mode_frequency`] and [`BANDWIDTH_FACTOR`]); the innovations it adapts to are
+//!   those of a twin filter whose gain is the adapted density's own.
 //! - **Measurement** (30): the attach point in the body frame `l Rᵀ ξ` and, optionally, its rate
 //!   `l (Rᵀ ξ̇ − Ω × Rᵀ ξ)`; both are linear in X given the robot's attitude R and rate Ω. The
 //!   position innovation is taken along the sphere ‖p‖ = l (the geodesic, not the chord).
@@ -210,6 +211,11 @@ pub struct CableEkf {
     last_input: Option<CableInput>,
     /// The history's states before an update rewrites them, to undo an update that diverges.
     undo: Vec<(Vector6<f64>, Matrix6<f64>, Matrix6<f64>)>,
+    /// An adaptive filter's twin whose gain is that of the error model's own density: the
+    /// innovations whose NIS moves the density (see [`Self::adapt`]).
+    twin: Option<Box<CableEkf>>,
+    /// The last detection's NIS over its degrees of freedom (whole, position), as measured.
+    last_ratio: Option<(f64, f64)>,
 }
 
 impl Clone for CableEkf {
@@ -236,6 +242,8 @@ impl Clone for CableEkf {
             capacity: self.capacity,
             last_input: self.last_input,
             undo: Vec::with_capacity(self.capacity),
+            twin: self.twin.clone(),
+            last_ratio: self.last_ratio,
         }
     }
 }
@@ -320,6 +328,8 @@ impl CableEkf {
             capacity,
             last_input: None,
             undo: Vec::with_capacity(capacity),
+            twin: None,
+            last_ratio: None,
         };
         let direction = checks::sigma(
             "initial_direction",
@@ -328,6 +338,13 @@ impl CableEkf {
             "rad",
         )?;
         let rate = checks::sigma("initial_rate", filter.initial_rate, MAX_TUNING_RATE, "1/s")?;
+        if ekf.adaptation.is_some() {
+            let fixed = CableFilter {
+                process_noise: Tuning::Fixed(q),
+                ..filter.clone()
+            };
+            ekf.twin = Some(Box::new(Self::new(mass, length, &fixed, imu_dt)?));
+        }
         ekf.reset(0.0, &-Vector3::z(), &Vector3::zeros(), direction, rate)?;
         Ok(ekf)
     }
@@ -367,6 +384,9 @@ impl CableEkf {
             "rad",
         )?;
         checks::sigma("sigma_rate", sigma_rate, MAX_CABLE_RATE, "1/s")?;
+        if let Some(twin) = self.twin.as_mut() {
+            twin.reset(t, xi, xi_dot, sigma_direction, sigma_rate)?;
+        }
         self.time = t;
         self.x.fixed_rows_mut::<3>(0).copy_from(xi);
         self.x.fixed_rows_mut::<3>(3).copy_from(xi_dot);
@@ -640,6 +660,14 @@ impl CableEkf {
     /// it. Detections outside the gate count too (capped): a filter that has lost its cable
     /// must widen, not ignore what it sees.
     ///
+    /// The NIS that moves q is not this filter's own but its twin's: a copy on the same inputs
+    /// and detections whose gain is that of q itself. Covariance matching holds for a filter
+    /// whose gain is that of its model; under a gain of a much larger density (below) the
+    /// filter follows its detections so closely that its innovations are mostly their noise,
+    /// and q barely moves them: matched on them, q sinks (to half the truth's on a cable
+    /// whose gain follows a 7 rad/s mode, `tests/filters.rs`), and with it the covariance
+    /// reported for the cable's rate. The twin's innovations carry q at full weight.
+    ///
     /// The gain is computed with its own density, the largest error density of the last
     /// [`GAIN_MEMORY`] seconds. Why two: the error that (29) misses on a team whose payload
     /// has a fast yaw (or swing) mode is the attach point's acceleration in that mode, which
@@ -651,15 +679,17 @@ impl CableEkf {
     /// density falls back, and with it the covariance the filter reports, which is the error
     /// covariance of the filter with that (now suboptimal) gain: both covariances are updated
     /// with the same gain in Joseph form, which is exact for any gain.
-    fn adapt(&mut self, stamp: f64, ratios: Option<(f64, f64)>) {
-        let Some((ratio, position_ratio)) = ratios else {
+    fn adapt(&mut self, stamp: f64, ratios: Option<(f64, f64)>, adapting: Option<(f64, f64)>) {
+        if let Some((ratio, position_ratio)) = ratios {
+            if ratio.is_finite() && position_ratio.is_finite() {
+                self.innovations.0 += position_ratio.min(NIS_RATIO_CAP);
+                self.innovations.1 += ratio.min(NIS_RATIO_CAP);
+                self.innovations.2 += 1;
+            }
+        }
+        let Some((_, position_ratio)) = adapting else {
             return;
         };
-        if ratio.is_finite() && position_ratio.is_finite() {
-            self.innovations.0 += position_ratio.min(NIS_RATIO_CAP);
-            self.innovations.1 += ratio.min(NIS_RATIO_CAP);
-            self.innovations.2 += 1;
-        }
         let Some(a) = self.adaptation.as_mut() else {
             return;
         };
@@ -691,6 +721,11 @@ impl CableEkf {
         checks::vector("acceleration", &input.acceleration)?;
         checks::matrix("attitude", input.attitude.matrix())?;
         checks::vector("rate", &input.rate)?;
+        if let Some(twin) = self.twin.as_mut() {
+            twin.q = self.q;
+            twin.q_gain = self.q;
+            twin.predict(t, input)?;
+        }
         let dt = t - self.time;
         if dt <= 0.0 {
             self.last_input = Some(*input);
@@ -738,6 +773,17 @@ impl CableEkf {
             checks::matrix("rate_covariance", rate_cov)?;
             checks::matrix("cross_covariance", cross)?;
         }
+        // The twin's innovation is the one the adaptation reads.
+        let twin_ratio = match self.twin.as_mut() {
+            Some(twin) => {
+                twin.q = self.q;
+                twin.q_gain = self.q;
+                twin.last_ratio = None;
+                twin.update(m)?;
+                Some(twin.last_ratio)
+            }
+            None => None,
+        };
         // The step that contains the stamp, or the present.
         let index = self
             .history
@@ -757,8 +803,10 @@ impl CableEkf {
             }
         };
         let (outcome, ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
+        self.last_ratio = ratio;
+        let adapting = twin_ratio.unwrap_or(ratio);
         if !outcome.applied() {
-            self.adapt(m.stamp, ratio);
+            self.adapt(m.stamp, ratio, adapting);
             return Ok(outcome);
         }
         if let Some(i) = start_of_replay {
@@ -792,7 +840,7 @@ impl CableEkf {
         self.x = x;
         self.p = p;
         self.p_gain = pg;
-        self.adapt(m.stamp, ratio);
+        self.adapt(m.stamp, ratio, adapting);
         Ok(outcome)
     }
 
