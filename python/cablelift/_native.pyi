@@ -325,6 +325,16 @@ class PayloadEskf:
     def update_velocity(
         self, velocity: npt.ArrayLike, angular_velocity: npt.ArrayLike, cov: npt.ArrayLike
     ) -> tuple[Literal["applied", "rejected", "too_old", "singular"], float | None]: ...
+    def update_velocity_correlated(
+        self,
+        velocity: npt.ArrayLike,
+        angular_velocity: npt.ArrayLike,
+        cov: npt.ArrayLike,
+        lasting: npt.ArrayLike,
+        correlation_time: float,
+    ) -> tuple[Literal["applied", "rejected", "too_old", "singular"], float | None]: ...
+    @property
+    def velocity_measurement_error(self) -> npt.NDArray[np.float64]: ...
     @property
     def time(self) -> float: ...
     @property

@@ -597,6 +597,39 @@ def test_payload_velocity_update() -> None:
     np.testing.assert_allclose(eskf.position, X0 + (K @ nu)[0:3], atol=1e-14)
 
 
+def test_payload_velocity_update_with_a_lasting_error() -> None:
+    # The lasting error γ starts at its stationary covariance L, uncorrelated with the state,
+    # and enters the measurement as [v + γ_v; Ω + γ_Ω]: S = P_vv + L + R, and the gain splits
+    # the innovation between the velocity and γ as P and L say.
+    sigmas = (0.005, 0.01, 0.5, 0.5)
+    eskf = PayloadEskf(0.0, X0, Q0, np.zeros(3), np.zeros(3), sigmas=sigmas)
+    P = eskf.covariance
+    R = 1e-4 * np.eye(6)
+    L = np.diag([4e-3, 3e-3, 2e-3, 1e-2, 2e-2, 3e-2])
+    nu = np.concatenate([V_TRUE, W_TRUE])
+    outcome, nis = eskf.update_velocity_correlated(V_TRUE, W_TRUE, R, L, 0.02)
+    assert outcome == "applied"
+    S = P[6:12, 6:12] + L + R
+    assert nis == pytest.approx(float(nu @ np.linalg.solve(S, nu)), rel=1e-9)
+    np.testing.assert_allclose(eskf.velocity, (P[6:9, 6:12] @ np.linalg.solve(S, nu)), atol=1e-14)
+    np.testing.assert_allclose(eskf.velocity_measurement_error, L @ np.linalg.solve(S, nu), atol=1e-14)
+    # A zero correlation time is the white update, bit for bit.
+    a = PayloadEskf(0.0, X0, Q0, np.zeros(3), np.zeros(3), sigmas=sigmas)
+    b = PayloadEskf(0.0, X0, Q0, np.zeros(3), np.zeros(3), sigmas=sigmas)
+    assert a.update_velocity_correlated(V_TRUE, W_TRUE, R, L, 0.0) == b.update_velocity(V_TRUE, W_TRUE, R)
+    np.testing.assert_array_equal(a.covariance, b.covariance)
+    np.testing.assert_array_equal(a.velocity, b.velocity)
+    # A time that is no time is refused, and the filter is left as it was.
+    for bad in (-1.0, float("nan"), float("inf")):
+        before = (a.velocity, a.covariance)
+        with pytest.raises(cablelift.InputError, match="correlation time"):
+            a.update_velocity_correlated(V_TRUE, W_TRUE, R, L, bad)
+        np.testing.assert_array_equal(a.velocity, before[0])
+        np.testing.assert_array_equal(a.covariance, before[1])
+    with pytest.raises(cablelift.InputError, match="lasting must be positive semi-definite"):
+        a.update_velocity_correlated(V_TRUE, W_TRUE, R, -L, 0.02)
+
+
 def test_payload_gate_and_outliers() -> None:
     quantile = chi2_quantile(0.9999, 6)
     config = defaults_config().with_overrides({"estimation.payload.gate": 0.9999})

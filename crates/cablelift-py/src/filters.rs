@@ -611,6 +611,44 @@ impl PayloadEskf {
         })
     }
 
+    /// Fuses a measurement of the `velocity` (m/s, I) and `angular_velocity` (rad/s, L) whose
+    /// error is a white part of covariance `cov` ((6, 6)) plus a lasting part γ of stationary
+    /// covariance `lasting` ((6, 6)) and correlation time `correlation_time` (s), which the
+    /// filter carries as a first-order Gauss–Markov error state (an error that holds for a
+    /// time T weighs like one of time constant T / 2). A zero time is `update_velocity`.
+    /// Returns ``(outcome, nis)``.
+    fn update_velocity_correlated(
+        &mut self,
+        py: Python<'_>,
+        velocity: Floats<'_>,
+        angular_velocity: Floats<'_>,
+        cov: Floats<'_>,
+        lasting: Floats<'_>,
+        correlation_time: f64,
+    ) -> PyResult<Outcome> {
+        guard(py, || {
+            let velocity = vector_arg(py, "velocity", &velocity)?;
+            let angular_velocity = vector_arg(py, "angular_velocity", &angular_velocity)?;
+            let cov = covariance_arg::<6>(py, "cov", &cov)?;
+            let lasting = covariance_arg::<6>(py, "lasting", &lasting)?;
+            let update = self.eskf.update_velocity_correlated(
+                &velocity,
+                &angular_velocity,
+                &cov,
+                &lasting,
+                correlation_time,
+            );
+            Ok(outcome(update.py_err(py)?))
+        })
+    }
+
+    /// The estimated lasting part of the velocity measurement's error `[γ_v (m/s), γ_Ω
+    /// (rad/s)]`, (6,).
+    #[getter]
+    fn velocity_measurement_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.eskf.velocity_measurement_error().as_slice())
+    }
+
     /// The filter's time, s.
     #[getter]
     fn time(&self) -> f64 {
