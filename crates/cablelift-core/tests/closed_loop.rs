@@ -154,7 +154,7 @@ fn an_agent_flying_on_estimates_ignores_any_truth_offered() {
     // "true" state at every step. With state = "estimated" its commands must not change.
     let s = load_scenario("circle").unwrap();
     let world = World::new(&s).unwrap();
-    let mut plain = Agent::new(&s, 0, AgentOptions::default()).unwrap();
+    let mut plain = Agent::new(&s.agent_config(0).unwrap(), AgentOptions::default()).unwrap();
     let mut offered = plain.clone();
     let lie = Oracle {
         position: Vector3::new(5.0, -3.0, 2.0),
@@ -401,4 +401,32 @@ fn the_cable_filters_input_carries_what_the_payload_does_beyond_its_command() {
         "the commanded acceleration misses what the payload does: {b}"
     );
     assert!(a < 0.6 * b, "{a} against {b}");
+}
+
+#[test]
+fn the_agents_fly_on_what_they_are_told_of_their_sensors() {
+    // Told the world's own pixel noise, the team flies bit for bit as when told nothing; told
+    // four times the world's, its cable filters weigh the detections less and the flight
+    // differs, although the world's sensors are the same.
+    let base = [("trajectory.periods", "0.5")];
+    let plain = World::new(&scenario("circle", &base))
+        .unwrap()
+        .run()
+        .unwrap();
+    let world = scenario("circle", &base);
+    let told = world.noise.pixel.to_string();
+    let same = World::new(&scenario(
+        "circle",
+        &[base[0], ("belief.noise.pixel", told.as_str())],
+    ))
+    .unwrap()
+    .run()
+    .unwrap();
+    assert_eq!(plain.est_payload, same.est_payload);
+    assert_eq!(plain.rotor_speed, same.rotor_speed);
+    let four = (4.0 * world.noise.pixel).to_string();
+    let doubting = scenario("circle", &[base[0], ("belief.noise.pixel", four.as_str())]);
+    assert_eq!(doubting.noise, world.noise);
+    let other = World::new(&doubting).unwrap().run().unwrap();
+    assert_ne!(plain.est_payload, other.est_payload);
 }

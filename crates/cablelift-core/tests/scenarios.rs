@@ -646,3 +646,65 @@ fn the_cable_process_noise_is_auto_unless_a_number_is_given() {
     let again = ScenarioDocument::from_toml_str(&doc.to_toml_string(), "copy").unwrap();
     assert_eq!(doc.scenario().unwrap(), again.scenario().unwrap());
 }
+
+#[test]
+fn what_the_robots_believe_defaults_to_the_world_and_is_its_own_key() {
+    // Left out, the assumed noise is the world's; given, it is the belief's alone, and the
+    // world's noise then no longer reaches the agents.
+    let world = circle_with("seed", "0").unwrap();
+    let config = world.agent_config(1).unwrap();
+    assert_eq!(config.noise.pixel, world.noise.pixel);
+    assert_eq!(config.noise.vio_yaw_drift, world.noise.vio_yaw_drift);
+    assert_eq!(config.noise.vio_drift_scale, world.noise.vio_drift_scale);
+    let believing = ScenarioDocument::builtin("circle")
+        .unwrap()
+        .with_override_str("belief.noise.pixel", "2.0")
+        .unwrap();
+    let a = believing.scenario().unwrap();
+    assert_eq!(a.agent_config(1).unwrap().noise.pixel, 2.0);
+    assert_eq!(a.noise.pixel, world.noise.pixel, "the world is unchanged");
+    let b = believing
+        .with_override_str("noise.pixel", "1.5")
+        .unwrap()
+        .scenario()
+        .unwrap();
+    assert_eq!(b.noise.pixel, 1.5);
+    assert_eq!(a.agent_config(1).unwrap(), b.agent_config(1).unwrap());
+    // Named like every key when wrong.
+    let (key, message) = model_error(circle_with("belief.noise.pixel", "-1.0"));
+    assert_eq!(key, "belief.noise.pixel");
+    assert!(message.contains("at least 0"), "{message}");
+    let (_, key, message) = config_error(circle_with("belief.noise.pixle", "1.0"));
+    assert_eq!(key, "belief.noise.pixle");
+    assert!(message.contains("unknown field `pixle`"), "{message}");
+}
+
+#[test]
+fn an_agent_config_describes_one_robot_of_its_team() {
+    let s = circle_with("seed", "0").unwrap();
+    let good = s.agent_config(2).unwrap();
+    assert_eq!(good.team_size(), 3);
+    assert_eq!(good.attach_points[2], s.team.robots[2].attach_point);
+    assert!(s
+        .agent_config(3)
+        .unwrap_err()
+        .to_string()
+        .contains("no robot 3"));
+    let broken = |f: &dyn Fn(&mut cablelift_core::agent::AgentConfig)| {
+        let mut c = good.clone();
+        f(&mut c);
+        c.check().unwrap_err().to_string()
+    };
+    assert!(broken(&|c| c.id = 5).contains("no robot 5 in a team of 3"));
+    assert!(broken(&|c| {
+        c.cable_lengths.pop();
+    })
+    .contains("cable_lengths has 2 entries for 3 robots"));
+    assert!(broken(&|c| c.imu_rate = 0.0).contains("imu_rate must be positive"));
+    assert!(broken(&|c| c.noise.pixel = f64::NAN).contains("noise.pixel"));
+    assert!(broken(&|c| c.attach_points[2].x += 0.01).contains("robot 2's own attach point"));
+    let options = cablelift_core::agent::AgentOptions::default();
+    let mut c = good.clone();
+    c.camera_rates[0] = -1.0;
+    assert!(cablelift_core::agent::Agent::new(&c, options).is_err());
+}

@@ -1,7 +1,9 @@
 //! The on-board stack of one robot, and the messages robots exchange.
 //!
-//! An [`Agent`] is built from the plan (the scenario's parameters: its airframe, the cables,
-//! the attach points, gains, tuning) and afterwards sees only what its robot could see:
+//! An [`Agent`] is built from what its robot is told, an [`AgentConfig`] (its airframe, the
+//! cables, the attach points, the payload, gains, tuning and the noise it assumes of its
+//! sensors; a simulated flight makes it from the scenario and its `[belief]`), and afterwards
+//! sees only what its robot could see:
 //! [`ImuReading`]s and [`Detection`]s of its own sensors, and the [`Message`]s other robots
 //! send it. Its methods take nothing else, so no agent can read the plant's state. The one
 //! exception is explicit: [`Agent::control`] accepts an [`Oracle`], the true state the
@@ -22,8 +24,10 @@
 //! The cable EKF runs its process update on every IMU reading and fuses detections as they
 //! arrive, at their exposure time.
 
+mod config;
 mod mission;
 
+pub use config::{AgentConfig, AssumedNoise, AssumedPayload};
 pub(crate) use mission::climb_profile;
 pub use mission::{planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task};
 
@@ -44,8 +48,7 @@ use crate::estimation::{
 };
 use crate::math::hat;
 use crate::model::{
-    Camera, Drag, Estimation, Gains, Noise, PayloadModel, PoseMethodSpec, Robot, Scenario,
-    StateSource, Tuning,
+    Camera, Drag, Estimation, Gains, PayloadModel, PoseMethodSpec, Robot, StateSource, Tuning,
 };
 pub use crate::sim::{Detection, ImuReading};
 
@@ -171,7 +174,7 @@ pub struct Agent {
     payload_drag: Drag,
     gains: Gains,
     estimation: Estimation,
-    noise: Noise,
+    noise: AssumedNoise,
     camera_period: f64,
     /// Every robot's camera period over the control period: the control steps that see one
     /// detection's cable error.
@@ -239,41 +242,38 @@ struct Own {
 }
 
 impl Agent {
-    /// Robot `id`'s stack for `scenario`. It reads the plan only: parameters, gains and filter
-    /// tuning, never a state.
-    pub fn new(scenario: &Scenario, id: usize, options: AgentOptions) -> Result<Self> {
-        let team = &scenario.team;
-        let robot = team
-            .robots
-            .get(id)
-            .ok_or_else(|| {
-                Error::InvalidInput(format!("no robot {id} in a team of {}", team.len()))
-            })?
-            .clone();
-        let n = team.len();
-        let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
-        let imu_dt = 1.0 / scenario.rates.imu;
-        let gravity = scenario.physics.gravity;
+    /// The stack of the robot `config` describes. It reads what the robot is told only
+    /// (parameters, gains, filter tuning and the noise it assumes), never a state and never
+    /// the world's parameters. Refused (`InvalidInput`) when the configuration is not that of
+    /// one robot of a team ([`AgentConfig::check`]) or a filter refuses its tuning.
+    pub fn new(config: &AgentConfig, options: AgentOptions) -> Result<Self> {
+        config.check()?;
+        let id = config.id;
+        let robot = config.robot.clone();
+        let n = config.team_size();
+        let rho = config.attach_points.clone();
+        let imu_dt = 1.0 / config.imu_rate;
+        let gravity = config.gravity;
+        let payload = &config.payload;
         let mut cable = CableEkf::new(
             robot.mass,
             robot.cable_length,
-            &scenario.estimation.cable,
+            &config.estimation.cable,
             imu_dt,
         )?;
         // The payload's fastest pendulum mode, which the cable EKF's gain must follow (it is
         // in no a_k,c), and how well one detection tells the cable's direction: the pixel
         // noise over the focal length (rad per px at the image's centre) and the floor over l.
-        let lengths: Vec<f64> = team.robots.iter().map(|r| r.cable_length).collect();
         let mode = payload_mode_frequency(
-            team.payload.mass,
-            team.payload.inertia[(2, 2)],
+            payload.mass,
+            payload.inertia[(2, 2)],
             &rho,
-            &lengths,
+            &config.cable_lengths,
             gravity,
         );
         let focal = robot.camera.fx.min(robot.camera.fy);
-        let sigma_direction = (scenario.noise.pixel / focal)
-            .hypot(scenario.estimation.cable.position_floor / robot.cable_length);
+        let sigma_direction = (config.noise.pixel / focal)
+            .hypot(config.estimation.cable.position_floor / robot.cable_length);
         cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.rate)?;
         let unrealized = UnrealizedAcceleration::for_mode(mode)?;
         Ok(Self {
@@ -281,28 +281,28 @@ impl Agent {
             cable,
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.rate,
-            steps_per_frame: team
-                .robots
+            steps_per_frame: config
+                .camera_rates
                 .iter()
-                .map(|r| (scenario.rates.control / r.camera.rate).max(1.0))
+                .map(|rate| (config.control_rate / rate).max(1.0))
                 .collect(),
-            share: team.payload.mass * gravity / n as f64,
-            payload_mass: team.payload.mass,
-            payload_inertia: team.payload.inertia,
-            payload_drag: team.payload.drag,
+            share: payload.mass * gravity / n as f64,
+            payload_mass: payload.mass,
+            payload_inertia: payload.inertia,
+            payload_drag: payload.drag,
             payload_controller: PayloadController::new(
-                &scenario.gains.payload,
-                team.payload.mass,
-                team.payload.inertia,
+                &config.gains.payload,
+                payload.mass,
+                payload.inertia,
                 gravity,
             ),
             allocation: Allocation::new(&rho)?,
-            gains: scenario.gains.clone(),
-            estimation: scenario.estimation.clone(),
-            noise: scenario.noise.clone(),
-            oracle_mode: scenario.state == StateSource::Truth,
+            gains: config.gains.clone(),
+            estimation: config.estimation.clone(),
+            noise: config.noise,
+            oracle_mode: config.state == StateSource::Truth,
             options,
-            mission: Mission::new(&scenario.phases, &scenario.trajectory),
+            mission: Mission::new(&config.phases, &config.trajectory),
             payload: None,
             offset: None,
             calibration: (Vector3::zeros(), 0),
@@ -330,7 +330,7 @@ impl Agent {
             lasting_cov: Vec::with_capacity(n),
             drift_cov: Vec::with_capacity(n),
             last_time: 0.0,
-            control_dt: 1.0 / scenario.rates.control,
+            control_dt: 1.0 / config.control_rate,
             lost_tag_at: None,
             thrust_demand: 0.0,
             gravity,

@@ -3,12 +3,13 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::spec::{
-    Airframe, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise, Phases,
-    PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, Safety, ScenarioSpec, StateSource, Trajectory,
-    WaypointsTrajectory, Wind,
+    Airframe, BeliefSpec, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise,
+    Phases, PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, Safety, ScenarioSpec, StateSource,
+    Trajectory, WaypointsTrajectory, Wind,
 };
 use super::team::{Camera, Payload, Robot, Team};
 use super::value::check_finite;
+use crate::agent::{AgentConfig, AssumedNoise, AssumedPayload};
 use crate::error::{Error, Result};
 use crate::estimation::cable::MAX_TUNING_RATE;
 use crate::estimation::payload::PayloadBounds;
@@ -46,8 +47,17 @@ pub struct Scenario {
     pub estimation: Estimation,
     pub trajectory: Trajectory,
     pub phases: Phases,
+    /// What the robots believe of the world: `[belief]` where it says so, else the world's.
+    pub belief: Belief,
     /// What the checks accepted but a user should know (a plan close to the thrust limit).
     pub warnings: Vec<String>,
+}
+
+/// The scenario's `[belief]`, resolved against the world's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Belief {
+    /// The sensor noise every robot's filters assume.
+    pub noise: AssumedNoise,
 }
 
 /// The scenario's `[safety]`, resolved.
@@ -154,6 +164,7 @@ impl Scenario {
         check.attach_geometry(&team)?;
         check.hover(&team, spec)?;
         check.noise(&spec.noise)?;
+        let belief = check.belief(&spec.belief, &spec.noise)?;
         check.at_least("network.latency", spec.network.latency, 0.0)?;
         check.at_least("network.jitter", spec.network.jitter, 0.0)?;
         if !(0.0..1.0).contains(&spec.network.loss) {
@@ -191,10 +202,45 @@ impl Scenario {
             trajectory: spec.trajectory.clone(),
             phases: spec.phases.clone(),
             safety,
+            belief,
             warnings: Vec::new(),
         };
         scenario.warnings = check.feasibility(&scenario)?;
         Ok(scenario)
+    }
+
+    /// What robot `id` (0-based) is told: its airframe, cable and attach point, the team's
+    /// attach geometry, cable lengths and camera rates, the payload, gravity, rates, gains,
+    /// filter tuning, the mission, and the noise of `[belief]`. `InvalidInput` when the team
+    /// has no such robot.
+    pub fn agent_config(&self, id: usize) -> Result<AgentConfig> {
+        let team = &self.team;
+        let robot = team.robots.get(id).ok_or_else(|| {
+            Error::InvalidInput(format!("no robot {id} in a team of {}", team.len()))
+        })?;
+        let config = AgentConfig {
+            id,
+            robot: robot.clone(),
+            attach_points: team.robots.iter().map(|r| r.attach_point).collect(),
+            cable_lengths: team.robots.iter().map(|r| r.cable_length).collect(),
+            camera_rates: team.robots.iter().map(|r| r.camera.rate).collect(),
+            payload: AssumedPayload {
+                mass: team.payload.mass,
+                inertia: team.payload.inertia,
+                drag: team.payload.drag,
+            },
+            gravity: self.physics.gravity,
+            imu_rate: self.rates.imu,
+            control_rate: self.rates.control,
+            gains: self.gains.clone(),
+            estimation: self.estimation.clone(),
+            noise: self.belief.noise,
+            state: self.state,
+            phases: self.phases.clone(),
+            trajectory: self.trajectory.clone(),
+        };
+        config.check()?;
+        Ok(config)
     }
 
     /// Physics step, s.
@@ -522,6 +568,31 @@ impl Checker<'_> {
         }
         self.positive("noise.vio_drift_scale", noise.vio_drift_scale)?;
         Ok(())
+    }
+
+    fn belief(&self, belief: &BeliefSpec, world: &Noise) -> Result<Belief> {
+        let b = &belief.noise;
+        let noise = AssumedNoise {
+            pixel: b.pixel.unwrap_or(world.pixel),
+            vio_position: b.vio_position.unwrap_or(world.vio_position),
+            vio_velocity: b.vio_velocity.unwrap_or(world.vio_velocity),
+            vio_drift_per_distance: b
+                .vio_drift_per_distance
+                .unwrap_or(world.vio_drift_per_distance),
+            vio_drift_scale: b.vio_drift_scale.unwrap_or(world.vio_drift_scale),
+            vio_yaw_drift: b.vio_yaw_drift.unwrap_or(world.vio_yaw_drift),
+        };
+        for (name, v) in [
+            ("pixel", noise.pixel),
+            ("vio_position", noise.vio_position),
+            ("vio_velocity", noise.vio_velocity),
+            ("vio_drift_per_distance", noise.vio_drift_per_distance),
+            ("vio_yaw_drift", noise.vio_yaw_drift),
+        ] {
+            self.at_least(&format!("belief.noise.{name}"), v, 0.0)?;
+        }
+        self.positive("belief.noise.vio_drift_scale", noise.vio_drift_scale)?;
+        Ok(Belief { noise })
     }
 
     fn estimation(

@@ -42,6 +42,44 @@ pub struct ScenarioSpec {
     pub estimation: Estimation,
     pub trajectory: Trajectory,
     pub phases: Phases,
+    /// What the robots believe of the world where it differs from the world itself.
+    #[serde(default)]
+    pub belief: BeliefSpec,
+}
+
+/// `[belief]`: what the robots are told of the world, key by key; every key left out is the
+/// world's own value.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeliefSpec {
+    /// The noise the robots' filters assume of their sensors.
+    #[serde(default)]
+    pub noise: AssumedNoiseSpec,
+}
+
+/// `[belief.noise]`: each key, when given, replaces the `[noise]` key of the same name in
+/// what the filters assume.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssumedNoiseSpec {
+    /// Tag pixel noise, px.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pixel: Option<f64>,
+    /// VIO position white noise, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vio_position: Option<f64>,
+    /// VIO velocity white noise, m/s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vio_velocity: Option<f64>,
+    /// VIO position drift as a fraction of the distance travelled (see [`Noise`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vio_drift_per_distance: Option<f64>,
+    /// Distance at which the drift's RMS is `vio_drift_per_distance` of it, m.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vio_drift_scale: Option<f64>,
+    /// VIO yaw drift, rad/√s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vio_yaw_drift: Option<f64>,
 }
 
 /// Where the controllers read the state from.

@@ -268,7 +268,7 @@ impl World {
             camera_steps = s;
         }
         let agents = (0..n)
-            .map(|k| Agent::new(scenario, k, options))
+            .map(|k| Agent::new(&scenario.agent_config(k)?, options))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self {
             sensors: Sensors::new(scenario, plant.state()),
