@@ -25,6 +25,7 @@
 //! arrive, at their exposure time.
 
 mod config;
+mod inputs;
 mod mission;
 
 pub use config::{AgentConfig, AssumedNoise, AssumedPayload};
@@ -50,7 +51,7 @@ use crate::math::hat;
 use crate::model::{
     Camera, Drag, Estimation, Gains, PayloadModel, PoseMethodSpec, Robot, StateSource, Tuning,
 };
-pub use crate::sim::{Detection, ImuReading};
+pub use inputs::{Detection, ImuReading};
 
 /// What a robot tells the others, every control step.
 #[derive(Debug, Clone, Copy, PartialEq)]

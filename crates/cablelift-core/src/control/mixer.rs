@@ -3,8 +3,13 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-use crate::dynamics::quadrotor::YAW_SIGN;
 use crate::model::Robot;
+
+/// Sign of each rotor's yaw moment `±k_m ω²` in the X layout: rotor i at angle π/4 + iπ/2 from
+/// the body x axis (0 front-left, 1 rear-left, 2 rear-right, 3 front-right, seen from above
+/// with x forward and z up); rotors 0 and 2 spin counter-clockwise seen from above, so their
+/// drag turns the body clockwise (−k_m ω²), rotors 1 and 3 the other way (+k_m ω²).
+pub const YAW_SIGN: [f64; 4] = [-1.0, 1.0, -1.0, 1.0];
 
 /// The inverse of the X-layout mixer of one airframe.
 #[derive(Debug, Clone, Copy)]

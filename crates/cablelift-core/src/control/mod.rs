@@ -1,7 +1,6 @@
 //! Trajectories and controllers: the payload controller (6)–(8) with the allocation (9)–(10).
 
 pub mod allocation;
-pub mod feasibility;
 pub mod mixer;
 pub mod payload;
 pub mod robot;

@@ -9,8 +9,7 @@ use nalgebra::Vector3;
 
 use crate::model::{Robot, Rotor};
 
-/// Sign of each rotor's yaw moment `±k_m ω²`.
-pub const YAW_SIGN: [f64; 4] = [-1.0, 1.0, -1.0, 1.0];
+pub use crate::control::mixer::YAW_SIGN;
 
 /// Position of rotor i in the body frame, m (z = 0).
 #[must_use]

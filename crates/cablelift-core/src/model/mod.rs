@@ -3,6 +3,7 @@
 //! Rust and Python), validated once, then shared read-only.
 
 mod document;
+pub mod feasibility;
 mod scenario;
 pub mod shape;
 pub mod spec;

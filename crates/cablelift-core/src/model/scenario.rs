@@ -849,13 +849,13 @@ impl Checker<'_> {
     }
 
     /// The plan's thrust demand against each robot's rotors (see
-    /// [`crate::control::feasibility`]): refused above `max_thrust_fraction`, a warning above
+    /// [`crate::model::feasibility`]): refused above `max_thrust_fraction`, a warning above
     /// `warn_thrust_fraction`.
     fn feasibility(&self, scenario: &Scenario) -> Result<Vec<String>> {
         let limits = &scenario.safety;
         let mut warnings = Vec::new();
         self.start(scenario)?;
-        let report = crate::control::feasibility::examine(scenario)?;
+        let report = crate::model::feasibility::examine(scenario)?;
         if let Some(c) = report.clearance {
             if c.height <= crate::world::GROUND_TOUCH {
                 return Err(self.model(
@@ -872,7 +872,7 @@ impl Checker<'_> {
             }
         }
         for d in report.demands {
-            let what = |p: &crate::control::feasibility::Peak| {
+            let what = |p: &crate::model::feasibility::Peak| {
                 format!(
                     "robot {} needs {:.1} % of its maximum thrust {:.2} s into the plan (phase \
                      {}; {:.1} % at hover)",

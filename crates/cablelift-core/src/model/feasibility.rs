@@ -20,8 +20,8 @@
 
 use nalgebra::{Rotation3, Vector3};
 
-use super::{Allocation, PayloadController, PayloadPose, PayloadTarget};
 use crate::agent::{Mission, Phase};
+use crate::control::{Allocation, PayloadController, PayloadPose, PayloadTarget};
 use crate::error::Result;
 use crate::model::Scenario;
 
