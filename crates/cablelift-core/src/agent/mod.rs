@@ -45,7 +45,7 @@ use crate::estimation::cable::payload_mode_frequency;
 use crate::estimation::{
     attach_point_from_pixel, passes_range_gate, payload_pose, pose_covariance, rigid_velocity,
     AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod,
-    UnrealizedAcceleration, Update,
+    UnrealizedAcceleration, Update, VioOffset,
 };
 use crate::math::hat;
 use crate::model::{
@@ -185,9 +185,8 @@ pub struct Agent {
     mission: Mission,
     cable: CableEkf,
     payload: Option<PayloadEskf>,
-    /// VIO offset d_k0 once calibrated, and the running sum of its samples.
-    offset: Option<Vector3<f64>>,
-    calibration: (Vector3<f64>, usize),
+    /// The VIO offset d_k0 (17): its samples, and the offset once fixed at the lift.
+    offset: VioOffset,
     imu: Option<ImuReading>,
     /// The last accepted detection: stamp, p^B, covariance.
     last_detection: Option<(f64, Vector3<f64>, Matrix3<f64>)>,
@@ -305,8 +304,7 @@ impl Agent {
             options,
             mission: Mission::new(&config.phases, &config.trajectory),
             payload: None,
-            offset: None,
-            calibration: (Vector3::zeros(), 0),
+            offset: VioOffset::new(),
             imu: None,
             last_detection: None,
             taut_since: None,
@@ -407,7 +405,7 @@ impl Agent {
             cable_direction: self.cable.direction(),
             cable_rate: self.cable.direction_rate(),
             payload: self.payload.as_ref().map(|p| *p.state()),
-            offset: self.offset,
+            offset: self.offset.offset(),
             phase: self.mission.phase(),
         }
     }
@@ -613,7 +611,7 @@ impl Agent {
         }
         let imu = self.imu.as_ref()?;
         Some(Own {
-            position: imu.position + self.offset.unwrap_or_else(Vector3::zeros),
+            position: imu.position + self.offset.offset().unwrap_or_else(Vector3::zeros),
             velocity: imu.velocity,
             attitude: imu.attitude.to_rotation_matrix(),
             rate: imu.gyro,
@@ -671,7 +669,12 @@ impl Agent {
             self.on_phase(&own)?;
         }
         if self.mission.phase() == Phase::Calibration {
-            self.calibrate(&sensed);
+            self.offset.sample(
+                &self.robot.attach_point,
+                &sensed.position,
+                &self.cable.direction(),
+                self.robot.cable_length,
+            )?;
         }
         // The cable EKF's process noise adapts while (29) describes the cable: taut, from the
         // calibration until the landing (where the payload touches down and the cable slackens).
@@ -733,7 +736,7 @@ impl Agent {
     /// The robot's attach point in I with its velocity and their covariances, once
     /// calibrated: `x_k + l ξ` and `ẋ_k + l ξ̇` from its VIO and its cable EKF.
     fn attach_point(&self, own: &Own) -> Option<SharedPoint> {
-        self.offset?;
+        self.offset.offset()?;
         Some(self.own_point(own))
     }
 
@@ -777,14 +780,7 @@ impl Agent {
         match self.mission.phase() {
             Phase::Lift => {
                 self.payload_controller.reset();
-                if self.offset.is_none() {
-                    let (sum, count) = self.calibration;
-                    self.offset = Some(if count > 0 {
-                        sum / count as f64
-                    } else {
-                        Vector3::zeros()
-                    });
-                }
+                self.offset.fix();
                 // The plan's start: the payload at rest at the origin, L = I.
                 let start = PayloadState {
                     position: Vector3::zeros(),
@@ -814,16 +810,6 @@ impl Agent {
             _ => {}
         }
         Ok(())
-    }
-
-    /// (17): d_k0 = ρ_k − x_k0 − l ξ, averaged over the calibration while the payload rests at
-    /// the plan's start (L = I at the origin, so p_k = ρ_k).
-    fn calibrate(&mut self, own: &Own) {
-        let sample = self.robot.attach_point
-            - own.position
-            - self.cable.direction() * self.robot.cable_length;
-        self.calibration.0 += sample;
-        self.calibration.1 += 1;
     }
 
     /// The payload ESKF's step: predict to `t`, then fuse the pose of the attach points known

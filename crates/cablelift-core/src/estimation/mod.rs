@@ -6,6 +6,7 @@
 pub mod cable;
 mod checks;
 pub mod kalman;
+pub mod offset;
 pub mod payload;
 pub mod pose;
 pub mod tag;
@@ -16,6 +17,7 @@ pub use cable::{
 };
 pub use checks::MAX_TIME;
 pub use kalman::{chi_square_quantile, Update};
+pub use offset::VioOffset;
 pub use payload::{PayloadEskf, PayloadState};
 pub use pose::{payload_pose, pose_covariance, rigid_velocity, PoseMethod};
 pub use tag::{attach_point_from_pixel, bearing, passes_range_gate, project};
