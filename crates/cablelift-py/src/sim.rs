@@ -1,6 +1,7 @@
 //! `Simulator`: the plant alone, stepped from Python in batches with the GIL released.
 
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
+use cablelift_core::math::wxyz_from_quaternion;
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
@@ -41,10 +42,6 @@ fn flat<'py>(py: Python<'py>, values: Vec<f64>, shape: &[usize]) -> PyResult<Bou
     })
 }
 
-fn wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
-    [q.w, q.i, q.j, q.k]
-}
-
 /// The state as a dict of numpy arrays (names of `cablelift.SimState`).
 fn state_dict<'py>(
     py: Python<'py>,
@@ -62,7 +59,7 @@ fn state_dict<'py>(
     )?;
     d.set_item(
         "payload_quaternion_wxyz",
-        flat(py, wxyz(&p.orientation).to_vec(), &[4])?,
+        flat(py, wxyz_from_quaternion(&p.orientation).to_vec(), &[4])?,
     )?;
     d.set_item(
         "payload_velocity",
@@ -80,7 +77,11 @@ fn state_dict<'py>(
     )?;
     d.set_item(
         "robot_quaternion_wxyz",
-        flat(py, rows(&|r| wxyz(&r.body.orientation).to_vec()), &[n, 4])?,
+        flat(
+            py,
+            rows(&|r| wxyz_from_quaternion(&r.body.orientation).to_vec()),
+            &[n, 4],
+        )?,
     )?;
     d.set_item(
         "robot_velocity",

@@ -4,6 +4,7 @@
 
 use std::sync::{Mutex, MutexGuard};
 
+use cablelift_core::math::wxyz_from_quaternion;
 use cablelift_core::sim::Plant;
 use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Outcome, Stats, World};
 use nalgebra::Vector3;
@@ -267,10 +268,6 @@ fn per_robot<'py>(
     })
 }
 
-fn wxyz(q: &nalgebra::UnitQuaternion<f64>) -> [f64; 4] {
-    [q.w, q.i, q.j, q.k]
-}
-
 /// The log's arrays by their `log.npz` names.
 /// The log's arrays by their `log.npz` names; per-robot arrays have `robots` columns even when
 /// the log has no row (a flight stopped before its first control step).
@@ -299,7 +296,7 @@ fn log_arrays<'py>(
     )?;
     d.set_item(
         "payload_quaternion_wxyz",
-        table(py, 4, log.payload_attitude.iter().flat_map(wxyz).collect())?,
+        table(py, 4, log.payload_attitude.iter().flat_map(wxyz_from_quaternion).collect())?,
     )?;
     d.set_item(
         "payload_velocity",
@@ -322,7 +319,7 @@ fn log_arrays<'py>(
         table(
             py,
             4,
-            log.payload_attitude_des.iter().flat_map(wxyz).collect(),
+            log.payload_attitude_des.iter().flat_map(wxyz_from_quaternion).collect(),
         )?,
     )?;
     let est = |f: &dyn Fn(&cablelift_core::estimation::PayloadState) -> Vec<f64>, width: usize| {
@@ -337,7 +334,11 @@ fn log_arrays<'py>(
     )?;
     d.set_item(
         "est_payload_quaternion_wxyz",
-        table(py, 4, est(&|e| wxyz(&e.attitude).to_vec(), 4))?,
+        table(
+            py,
+            4,
+            est(&|e| wxyz_from_quaternion(&e.attitude).to_vec(), 4),
+        )?,
     )?;
     d.set_item(
         "est_payload_velocity",

@@ -2,6 +2,7 @@
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, Vector3, Vector6};
 
+use crate::control::robot::attach_acceleration;
 use crate::error::{Error, Result};
 use crate::math::hat;
 use crate::model::Team;
@@ -87,12 +88,13 @@ pub fn taut_accelerations(
     let y1: Vector3<f64> = y.fixed_rows::<3>(0).into();
     let payload_angular_acceleration: Vector3<f64> = y.fixed_rows::<3>(3).into();
     for (k, robot) in team.robots.iter().enumerate() {
+        // (16) with the model's accelerations: a_k = ẍ_L + g e3 − R_L ρ̂_k Ω̇_L + R_L Ω̂_L² ρ_k.
         let a_k = attach_acceleration(
-            r,
-            &robot.attach_point,
-            omega_l,
             &y1,
+            r_l,
+            omega_l,
             &payload_angular_acceleration,
+            &robot.attach_point,
         );
         // (4) m_k l_k ω̇_k = ξ̂_k (m_k a_k − u_k)
         omega_dot[k] =
@@ -102,17 +104,6 @@ pub fn taut_accelerations(
         payload_acceleration: y1 - Vector3::z() * gravity,
         payload_angular_acceleration,
     })
-}
-
-/// `a_k = ẍ_L + g e3 − R_L ρ̂_k Ω̇_L + R_L Ω̂_L² ρ_k` (given `y1 = ẍ_L + g e3`).
-fn attach_acceleration(
-    r: &Matrix3<f64>,
-    rho: &Vector3<f64>,
-    omega_l: &Vector3<f64>,
-    y1: &Vector3<f64>,
-    omega_l_dot: &Vector3<f64>,
-) -> Vector3<f64> {
-    y1 + r * (omega_l_dot.cross(rho) + omega_l.cross(&omega_l.cross(rho)))
 }
 
 /// Cable tensions of the taut model, `T_k = ξ_kᵀ(m_k a_k − u_k) + m_k l_k ‖ω_k‖²` (N); a cable
@@ -132,11 +123,11 @@ pub fn cable_tensions(
     let y1 = accelerations.payload_acceleration + Vector3::z() * gravity;
     for (k, robot) in team.robots.iter().enumerate() {
         let a_k = attach_acceleration(
-            r_l.matrix(),
-            &robot.attach_point,
-            omega_l,
             &y1,
+            r_l,
+            omega_l,
             &accelerations.payload_angular_acceleration,
+            &robot.attach_point,
         );
         tensions[k] = xi[k].dot(&(a_k * robot.mass - thrust[k]))
             + robot.mass * robot.cable_length * omega[k].norm_squared();
