@@ -430,3 +430,31 @@ fn the_agents_fly_on_what_they_are_told_of_their_sensors() {
     let other = World::new(&doubting).unwrap().run().unwrap();
     assert_ne!(plain.est_payload, other.est_payload);
 }
+
+#[test]
+fn a_flight_saved_halfway_and_resumed_gives_the_same_log() {
+    // Gusts, network loss and sensor noise all draw from the run's streams: a saved flight
+    // (a clone of the world and its log) run on from the middle gives the log of the flight
+    // that was never interrupted, bit for bit.
+    let s = scenario(
+        "circle",
+        &[
+            ("trajectory.periods", "0.5"),
+            ("wind.gust_std", "0.3"),
+            ("network.loss", "0.1"),
+        ],
+    );
+    let mut world = World::new(&s).unwrap();
+    let mut log = cablelift_core::world::FlightLog::default();
+    world.run_until(9.0, &mut log).unwrap();
+    let (mut saved, mut saved_log) = (world.clone(), log.clone());
+    let end = 1.0e3;
+    world.run_until(end, &mut log).unwrap();
+    saved.run_until(end, &mut saved_log).unwrap();
+    assert!(world.done() && saved.done());
+    assert!(log.payload_position.len() > 2 * 9 * s.rates.control as usize / 3);
+    assert_eq!(log.payload_position, saved_log.payload_position);
+    assert_eq!(log.est_payload, saved_log.est_payload);
+    assert_eq!(log.rotor_speed, saved_log.rotor_speed);
+    assert_eq!(log.summary().outcome, saved_log.summary().outcome);
+}

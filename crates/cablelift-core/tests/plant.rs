@@ -7,7 +7,7 @@ mod common;
 
 use cablelift_core::dynamics::quadrotor::{rotor_wrench, speed_for_thrust};
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
-use cablelift_core::model::Scenario;
+use cablelift_core::model::{load_scenario, Scenario};
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use cablelift_core::Error;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -582,6 +582,37 @@ fn the_same_seed_gives_the_same_flight_bit_for_bit() {
     };
     assert_eq!(run("7"), run("7"));
     assert_ne!(run("7"), run("8"));
+}
+
+#[test]
+fn a_snapshot_restored_in_another_plant_continues_bit_for_bit() {
+    // Gusts draw from the plant's stream and the solver starts from its last active set: a
+    // snapshot carries both, so a fresh plant of the same scenario restored from it steps as
+    // the original does. The bodies' state alone (`set_state`) does not: the gusts then go on
+    // from the fresh plant's stream.
+    let s = common::circle(&[("wind.gust_std", "0.8"), ("seed", "3")]);
+    let w = 0.9 * s.team.robots[0].rotor.speed_max;
+    let commands = [[w; 4]; 3];
+    let mut original = AnalyticPlant::new(&s).unwrap();
+    original.step(&commands, 700).unwrap();
+    let snapshot = original.snapshot();
+    assert_eq!(snapshot.state(), original.state());
+    original.step(&commands, 700).unwrap();
+    let mut resumed = AnalyticPlant::new(&s).unwrap();
+    resumed.restore(&snapshot).unwrap();
+    resumed.step(&commands, 700).unwrap();
+    assert_eq!(resumed.state(), original.state());
+    assert_eq!(resumed.cable_tensions(), original.cable_tensions());
+    assert_eq!(resumed.wind_velocity(), original.wind_velocity());
+    let mut state_only = AnalyticPlant::new(&s).unwrap();
+    state_only.set_state(snapshot.state()).unwrap();
+    state_only.step(&commands, 700).unwrap();
+    assert_ne!(state_only.state(), original.state());
+    // A snapshot of another team is refused and loses nothing.
+    let other = AnalyticPlant::new(&load_scenario("square4").unwrap()).unwrap();
+    let before = resumed.state().clone();
+    assert!(resumed.restore(&other.snapshot()).is_err());
+    assert_eq!(resumed.state(), &before);
 }
 
 #[test]

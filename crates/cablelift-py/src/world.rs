@@ -296,7 +296,14 @@ fn log_arrays<'py>(
     )?;
     d.set_item(
         "payload_quaternion_wxyz",
-        table(py, 4, log.payload_attitude.iter().flat_map(wxyz_from_quaternion).collect())?,
+        table(
+            py,
+            4,
+            log.payload_attitude
+                .iter()
+                .flat_map(wxyz_from_quaternion)
+                .collect(),
+        )?,
     )?;
     d.set_item(
         "payload_velocity",
@@ -319,7 +326,10 @@ fn log_arrays<'py>(
         table(
             py,
             4,
-            log.payload_attitude_des.iter().flat_map(wxyz_from_quaternion).collect(),
+            log.payload_attitude_des
+                .iter()
+                .flat_map(wxyz_from_quaternion)
+                .collect(),
         )?,
     )?;
     let est = |f: &dyn Fn(&cablelift_core::estimation::PayloadState) -> Vec<f64>, width: usize| {

@@ -80,6 +80,30 @@ pub struct StepReport {
     pub pivots: usize,
 }
 
+/// Everything of an [`AnalyticPlant`] that evolves, apart from what it is (its scenario and
+/// the constants derived from it): the bodies' state, the random stream of the gusts and the
+/// wind, and the solver's warm start and last tensions. [`AnalyticPlant::restore`] of a
+/// snapshot continues bit for bit as the plant it was taken from would have.
+#[derive(Debug, Clone)]
+pub struct PlantSnapshot {
+    state: TeamState,
+    rng: Xoshiro256PlusPlus,
+    wind: WindField,
+    warm: Vec<bool>,
+    impulse: Vec<f64>,
+    tensions: Vec<f64>,
+    taut: Vec<bool>,
+    max_stretch: f64,
+}
+
+impl PlantSnapshot {
+    /// The bodies' state when the snapshot was taken.
+    #[must_use]
+    pub fn state(&self) -> &TeamState {
+        &self.state
+    }
+}
+
 /// The analytic plant of the module documentation.
 #[derive(Debug, Clone)]
 pub struct AnalyticPlant {
@@ -228,6 +252,48 @@ impl AnalyticPlant {
     #[must_use]
     pub fn report(&self) -> StepReport {
         self.report
+    }
+
+    /// Everything that evolves, to [`Self::restore`] later (see [`PlantSnapshot`]). The
+    /// trait's [`Plant::set_state`] replaces the bodies' state only: the gusts then go on from
+    /// where the plant's stream is, and the solver starts cold.
+    #[must_use]
+    pub fn snapshot(&self) -> PlantSnapshot {
+        PlantSnapshot {
+            state: self.state.clone(),
+            rng: self.rng.clone(),
+            wind: self.wind.clone(),
+            warm: self.warm.clone(),
+            impulse: self.impulse.clone(),
+            tensions: self.tensions.clone(),
+            taut: self.taut.clone(),
+            max_stretch: self.max_stretch,
+        }
+    }
+
+    /// Puts back what [`Self::snapshot`] took, from this plant or another of the same
+    /// scenario. Refused (`InvalidInput`), leaving the plant as it was, when the snapshot's
+    /// state is not one of this team (sizes, finite numbers, unit quaternions) or its solver
+    /// buffers are of another size.
+    pub fn restore(&mut self, snapshot: &PlantSnapshot) -> Result<()> {
+        if snapshot.warm.len() != self.warm.len()
+            || snapshot.impulse.len() != self.impulse.len()
+            || snapshot.tensions.len() != self.tensions.len()
+            || snapshot.taut.len() != self.taut.len()
+        {
+            return Err(Error::InvalidInput(
+                "the snapshot is of a plant of another team".into(),
+            ));
+        }
+        self.set_state(&snapshot.state)?;
+        self.rng.clone_from(&snapshot.rng);
+        self.wind.clone_from(&snapshot.wind);
+        self.warm.clone_from(&snapshot.warm);
+        self.impulse.clone_from(&snapshot.impulse);
+        self.tensions.clone_from(&snapshot.tensions);
+        self.taut.clone_from(&snapshot.taut);
+        self.max_stretch = snapshot.max_stretch;
+        Ok(())
     }
 
     /// Wind velocity now, m/s in I.

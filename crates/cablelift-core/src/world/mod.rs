@@ -196,7 +196,9 @@ pub struct Exposure {
     pub payload_state: BodyState,
 }
 
-/// Plant, sensors, network and one agent per robot.
+/// Plant, sensors, network and one agent per robot. A clone is the flight saved where it
+/// is: run on, it gives bit for bit what the original gives.
+#[derive(Debug, Clone)]
 pub struct World {
     scenario: Scenario,
     plant: AnalyticPlant,
