@@ -53,6 +53,16 @@ use crate::model::{
 };
 pub use inputs::{Detection, ImuReading};
 
+/// What one control step gives: the rotor speeds for the robot's speed controllers and the
+/// message for the other robots.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Command {
+    /// Rotor speed commands, rad/s (the X layout's order, see `control::mixer::YAW_SIGN`).
+    pub rotor_speeds: [f64; 4],
+    /// What the robot tells the others.
+    pub message: Message,
+}
+
 /// What a robot tells the others, every control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Message {
@@ -619,9 +629,9 @@ impl Agent {
     }
 
     /// One control step at `t` (s, the robot's clock): the rotor speeds to command and the
-    /// message to send. `oracle` is the true state when the scenario's controllers read the
-    /// truth (see the module documentation), else `None`.
-    pub fn control(&mut self, t: f64, oracle: Option<&Oracle>) -> Result<([f64; 4], Message)> {
+    /// message to send. `oracle` is the true state when the robot's configuration says its
+    /// controllers read the truth (see the module documentation), else `None`.
+    pub fn control(&mut self, t: f64, oracle: Option<&Oracle>) -> Result<Command> {
         if self.oracle_mode && oracle.is_none() {
             return Err(Error::InvalidInput(
                 "this scenario's controllers read the true state (state = \"truth\"): pass the \
@@ -638,7 +648,10 @@ impl Agent {
             let speeds = self
                 .mixer
                 .speeds(self.robot.mass * self.gravity, &Vector3::zeros());
-            return Ok((speeds, self.message(t, None)));
+            return Ok(Command {
+                rotor_speeds: speeds,
+                message: self.message(t, None),
+            });
         };
         self.last_time = t;
         self.watch_tension(&own);
@@ -721,7 +734,10 @@ impl Agent {
             });
         }
         let attach = self.attach_point(&sensed);
-        Ok((speeds, self.message(t, attach)))
+        Ok(Command {
+            rotor_speeds: speeds,
+            message: self.message(t, attach),
+        })
     }
 
     fn message(&self, t: f64, attach: Option<SharedPoint>) -> Message {

@@ -669,11 +669,11 @@ impl World {
             for k in 0..n {
                 let oracle = (self.scenario.state == StateSource::Truth).then(|| self.oracle(k));
                 let local = self.sensors.local_time(k, t);
-                let (speeds, message) = self.agents[k]
+                let command = self.agents[k]
                     .control(local, oracle.as_ref())
                     .map_err(|e| (e, Some(k)))?;
-                self.commands[k] = speeds;
-                self.links.send(t, k, message);
+                self.commands[k] = command.rotor_speeds;
+                self.links.send(t, k, command.message);
             }
             self.record(log);
             if self.phase() == Phase::Fly {
@@ -857,7 +857,7 @@ impl AgentReplay {
         let time = state.time;
         let messages = world.agents[1..]
             .iter()
-            .map(|a| a.clone().control(time, None).map(|(_, m)| m))
+            .map(|a| a.clone().control(time, None).map(|c| c.message))
             .collect::<Result<Vec<_>>>()?;
         let mut sensors = world.sensors.clone();
         let detection = sensors.camera(&state, 0).ok_or_else(|| {
@@ -894,7 +894,7 @@ impl AgentReplay {
                 ..self.detection
             })?;
         }
-        Ok(self.agent.control(t, None)?.0)
+        Ok(self.agent.control(t, None)?.rotor_speeds)
     }
 
     /// Steps a replay stands for a flight from its snapshot (one second at 250 Hz): over them
