@@ -98,6 +98,18 @@ class Simulator:
         """Replaces the state (checked: shapes, finite numbers, unit quaternions)."""
         self._native.set_state(state._to_native())
 
+    def snapshot(self) -> _native.PlantSnapshot:
+        """Everything of the plant that evolves: the bodies, the gust stream, the wind and the
+        solver's warm start. ``restore`` of it, in this simulator or another of the same
+        scenario, continues bit for bit (``set_state`` replaces the bodies only: the gusts go
+        on from the simulator's own stream)."""
+        return self._native.snapshot()
+
+    def restore(self, snapshot: _native.PlantSnapshot) -> None:
+        """Puts back a ``snapshot``; one of another team raises ``InputError`` and changes
+        nothing."""
+        self._native.restore(snapshot)
+
     def reset(self) -> None:
         """Back to the scenario's initial state."""
         self._native.set_state(self._native.initial_state())

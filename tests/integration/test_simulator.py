@@ -135,3 +135,32 @@ def test_hover_state_reports_its_equilibrium_tensions() -> None:
     sim = Simulator(Config.default())
     np.testing.assert_allclose(sim.hover_state(1.0).cable_tension, 0.25 * 9.81 / 3)
     assert sim.hover_state(1.0).cable_taut.all()
+
+
+def test_a_snapshot_restored_in_another_simulator_continues_bit_for_bit() -> None:
+    # Gusts draw from the plant's own stream: the snapshot carries it (and the solver's warm
+    # start), so a second simulator of the scenario restored from it steps as the first does;
+    # the bodies' state alone (set_state) does not.
+    config = Config.default().with_overrides({"wind.gust_std": 0.8, "seed": 3})
+    w = 0.9 * config.get("team.airframe.rotor.speed_max")
+    cmd = np.full((3, 4), w)
+    first = Simulator(config)
+    first.step(cmd, 700)
+    snap = first.snapshot()
+    assert snap.time == pytest.approx(first.time)
+    middle = first.state
+    first.step(cmd, 700)
+    second = Simulator(config)
+    second.restore(snap)
+    second.step(cmd, 700)
+    for name in ("payload_position", "payload_quaternion_wxyz", "robot_velocity", "cable_tension"):
+        np.testing.assert_array_equal(getattr(second.state, name), getattr(first.state, name))
+    third = Simulator(config)
+    third.set_state(middle)
+    third.step(cmd, 700)
+    assert not np.array_equal(third.state.payload_position, first.state.payload_position)
+    square = Simulator(cablelift.load_config("square4"))
+    before = square.state
+    with pytest.raises(cablelift.InputError, match="another team"):
+        square.restore(snap)
+    np.testing.assert_array_equal(square.state.robot_position, before.robot_position)

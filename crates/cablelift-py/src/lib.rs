@@ -29,6 +29,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::quiet_panics();
     m.add_class::<config::Config>()?;
     m.add_class::<sim::Simulator>()?;
+    m.add_class::<sim::Snapshot>()?;
     m.add_function(wrap_pyfunction!(dynamics::taut_accelerations, m)?)?;
     m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(world::time_agent_step, m)?)?;

@@ -2,7 +2,7 @@
 
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::math::wxyz_from_quaternion;
-use cablelift_core::sim::{AnalyticPlant, Plant};
+use cablelift_core::sim::{AnalyticPlant, Plant, PlantSnapshot};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use std::sync::{Mutex, MutexGuard};
@@ -25,6 +25,23 @@ struct Stepping {
 #[pyclass(module = "cablelift._native", name = "Simulator", frozen)]
 pub struct Simulator {
     inner: Mutex<Stepping>,
+}
+
+/// Everything of a simulator's plant that evolves (native part of
+/// `cablelift.Simulator.snapshot`): the bodies, the gust stream, the wind and the solver's warm
+/// start. Opaque; `Simulator.restore` puts it back.
+#[pyclass(module = "cablelift._native", name = "PlantSnapshot", frozen)]
+pub struct Snapshot {
+    inner: PlantSnapshot,
+}
+
+#[pymethods]
+impl Snapshot {
+    /// Simulated time of the snapshot, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.state().time
+    }
 }
 
 impl Simulator {
@@ -303,6 +320,24 @@ impl Simulator {
             let n = inner.commands.len();
             let state = state_from_dict(py, &state, n)?;
             inner.plant.set_state(&state).py_err(py)
+        })
+    }
+
+    /// Everything that evolves, to `restore` later.
+    fn snapshot(&self, py: Python<'_>) -> PyResult<Snapshot> {
+        guard(py, || {
+            Ok(Snapshot {
+                inner: self.lock(py)?.plant.snapshot(),
+            })
+        })
+    }
+
+    /// Puts back a snapshot of this simulator or another of the same scenario: it continues
+    /// bit for bit. A snapshot of another team is an `InputError` and changes nothing.
+    fn restore(&self, py: Python<'_>, snapshot: PyRef<'_, Snapshot>) -> PyResult<()> {
+        guard(py, || {
+            let mut inner = self.lock(py)?;
+            inner.plant.restore(&snapshot.inner).py_err(py)
         })
     }
 
