@@ -164,62 +164,79 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
     assert!(inside >= 0.85, "{inside}");
 }
 
+/// 20 runs of 8 s of an adaptive cable EKF (`process_noise = "auto"`, seeds from `seed`) on a
+/// cable whose truth follows (29) with white noise of density `q_true`; `prepare` sets the
+/// filter up before it starts. Returns the density it adapted to (geometric mean over the
+/// runs) and the NEES summed over the runs at every step. With `gated_until`, a detection
+/// gated after that step fails the test.
+fn adaptive_runs(
+    q_true: f64,
+    seed: u64,
+    prepare: &dyn Fn(&mut CableEkf),
+    gated_until: Option<usize>,
+) -> (f64, Vec<f64>) {
+    let runs = 20;
+    let steps = 2000;
+    let mut total = vec![0.0; steps];
+    let mut adapted = 0.0;
+    for run in 0..runs {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed + run);
+        let mut truth = Truth {
+            xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
+            v: Vector3::zeros(),
+        };
+        let tuning = CableFilter {
+            gate: 1.0 - 1e-12,
+            ..CableFilter::default()
+        };
+        let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
+        assert!(ekf.adaptive());
+        assert!((ekf.process_noise().0 - 0.035).abs() < 1e-12);
+        prepare(&mut ekf);
+        ekf.reset(0.0, &truth.xi, &Vector3::zeros(), 1e-3, 1e-2)
+            .unwrap();
+        ekf.set_adapting(true);
+        let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
+        for i in 0..steps {
+            let u = input(i);
+            truth.advance(&u, q_true, &mut rng);
+            let t = (i + 1) as f64 * IMU_DT;
+            ekf.predict(t, &input(i + 1)).unwrap();
+            if (i + 1) % FRAME_STEPS == 0 {
+                pending.push((
+                    i + 1 + LATENCY_STEPS,
+                    measurement(&truth, &input(i + 1), t, &mut rng),
+                ));
+            }
+            pending.retain(|(due, m)| {
+                if *due == i + 1 {
+                    let applied = ekf.update(m).unwrap().applied();
+                    if let Some(until) = gated_until {
+                        assert!(applied || i < until, "gated at step {i}");
+                    }
+                    false
+                } else {
+                    true
+                }
+            });
+            total[i] += ekf.nees(&truth.xi, &truth.v);
+        }
+        adapted += ekf.process_noise().0.ln() / runs as f64;
+    }
+    (adapted.exp(), total)
+}
+
 #[test]
 fn an_adaptive_cable_ekf_finds_the_noise_of_its_cable() {
     // `process_noise = "auto"` starts at 0.0175 m/s² per √Hz over l = 0.035 1/s² per √Hz and
     // must find the truth's density ten times larger from its innovations alone, and be
     // consistent once it has (after 4 s of the 8); told three times too much, it must lower it.
     for q_true in [0.35, 0.012] {
-        let runs = 20;
-        let steps = 2000;
-        let mut total = vec![0.0; steps];
-        let mut adapted = 0.0;
-        for seed in 0..runs {
-            let mut rng = Xoshiro256PlusPlus::seed_from_u64(100 + seed);
-            let mut truth = Truth {
-                xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
-                v: Vector3::zeros(),
-            };
-            let tuning = CableFilter {
-                gate: 1.0 - 1e-12,
-                ..CableFilter::default()
-            };
-            let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
-            assert!(ekf.adaptive());
-            assert!((ekf.process_noise().0 - 0.035).abs() < 1e-12);
-            ekf.reset(0.0, &truth.xi, &Vector3::zeros(), 1e-3, 1e-2)
-                .unwrap();
-            ekf.set_adapting(true);
-            let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
-            for i in 0..steps {
-                let u = input(i);
-                truth.advance(&u, q_true, &mut rng);
-                let t = (i + 1) as f64 * IMU_DT;
-                ekf.predict(t, &input(i + 1)).unwrap();
-                if (i + 1) % FRAME_STEPS == 0 {
-                    pending.push((
-                        i + 1 + LATENCY_STEPS,
-                        measurement(&truth, &input(i + 1), t, &mut rng),
-                    ));
-                }
-                pending.retain(|(due, m)| {
-                    if *due == i + 1 {
-                        // Until it has adapted, a filter told a tenth of the noise gates some
-                        // detections (which count in its adaptation); afterwards none.
-                        let applied = ekf.update(m).unwrap().applied();
-                        assert!(applied || i < 1000, "gated at step {i}");
-                        false
-                    } else {
-                        true
-                    }
-                });
-                total[i] += ekf.nees(&truth.xi, &truth.v);
-            }
-            adapted += ekf.process_noise().0.ln() / runs as f64;
-        }
-        let adapted = adapted.exp();
+        // Until it has adapted, a filter told a tenth of the noise gates some detections
+        // (which count in its adaptation); afterwards none.
+        let (adapted, total) = adaptive_runs(q_true, 100, &|_| {}, Some(1000));
         eprintln!("truth q {q_true}: adapted to {adapted:.4} (geometric mean over the runs)");
-        let (mean, _) = nees_summary("adaptive cable EKF", &total[1000..], runs as usize, 4);
+        let (mean, _) = nees_summary("adaptive cable EKF", &total[1000..], 20, 4);
         if q_true > 0.035 {
             assert!(
                 (0.6 * q_true..=1.6 * q_true).contains(&adapted),
@@ -243,58 +260,13 @@ fn an_adaptive_cable_ekf_finds_its_noise_under_a_gain_of_its_own() {
     // density would sink. Matched on its twin's (whose gain is the error model's), the filter
     // must find the truth's 0.1 and report the error covariance of its own gain consistently.
     let q_true = 0.1;
-    let runs = 20;
-    let steps = 2000;
-    let mut total = vec![0.0; steps];
-    let mut adapted = 0.0;
-    for seed in 0..runs {
-        let mut rng = Xoshiro256PlusPlus::seed_from_u64(300 + seed);
-        let mut truth = Truth {
-            xi: Vector3::new(0.05, -0.03, -1.0).normalize(),
-            v: Vector3::zeros(),
-        };
-        let tuning = CableFilter {
-            gate: 1.0 - 1e-12,
-            ..CableFilter::default()
-        };
-        let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
+    let follow = |ekf: &mut CableEkf| {
         ekf.follow_mode(7.0, 0.002, 0.04).unwrap();
         assert!(ekf.process_noise().1 > 5.0 * ekf.process_noise().0);
-        ekf.reset(0.0, &truth.xi, &Vector3::zeros(), 1e-3, 1e-2)
-            .unwrap();
-        ekf.set_adapting(true);
-        let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
-        for i in 0..steps {
-            let u = input(i);
-            truth.advance(&u, q_true, &mut rng);
-            let t = (i + 1) as f64 * IMU_DT;
-            ekf.predict(t, &input(i + 1)).unwrap();
-            if (i + 1) % FRAME_STEPS == 0 {
-                pending.push((
-                    i + 1 + LATENCY_STEPS,
-                    measurement(&truth, &input(i + 1), t, &mut rng),
-                ));
-            }
-            pending.retain(|(due, m)| {
-                if *due == i + 1 {
-                    ekf.update(m).unwrap();
-                    false
-                } else {
-                    true
-                }
-            });
-            total[i] += ekf.nees(&truth.xi, &truth.v);
-        }
-        adapted += ekf.process_noise().0.ln() / runs as f64;
-    }
-    let adapted = adapted.exp();
+    };
+    let (adapted, total) = adaptive_runs(q_true, 300, &follow, None);
     eprintln!("truth q {q_true}, gain 0.18: adapted to {adapted:.4} (geometric mean)");
-    let (mean, _) = nees_summary(
-        "adaptive cable EKF, gain of its own",
-        &total[1000..],
-        runs as usize,
-        4,
-    );
+    let (mean, _) = nees_summary("adaptive cable EKF, gain of its own", &total[1000..], 20, 4);
     assert!(
         (0.6 * q_true..=1.6 * q_true).contains(&adapted),
         "adapted {adapted}, truth {q_true}"
