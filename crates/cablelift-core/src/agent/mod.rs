@@ -63,6 +63,18 @@ pub struct Command {
     pub message: Message,
 }
 
+/// What one control step expects of the interval it starts, for the filters: their inputs
+/// until the next step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Expectation {
+    /// The attach point's acceleration plus g e3 (the cable EKF's input): the command's a_k,c
+    /// of (16) and the payload's unrealized acceleration.
+    attach: Vector3<f64>,
+    /// The payload's linear (m/s², I) and angular (rad/s², L) acceleration, the payload
+    /// filter's input with the `commanded` model (zero with the constant-velocity model).
+    payload: (Vector3<f64>, Vector3<f64>),
+}
+
 /// What a robot tells the others, every control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Message {
@@ -205,14 +217,10 @@ pub struct Agent {
     tension: f64,
     /// Hold position of the hover phases, in the agent's navigation frame.
     hold: Option<Vector3<f64>>,
-    /// The attach point's acceleration plus g e3 the controllers last asked for, with the
-    /// payload's unrealized acceleration (input of the cable EKF).
-    attach_accel: Vector3<f64>,
+    /// What the last control step expects of the interval it started: the filters' inputs.
+    expected: Expectation,
     /// The payload's acceleration beyond its command, from the payload filter.
     unrealized: UnrealizedAcceleration,
-    /// The payload's acceleration (I) and angular acceleration (L) the last command asks
-    /// for, the payload filter's input with the `commanded` model.
-    expected_acceleration: (Vector3<f64>, Vector3<f64>),
     received: Vec<Option<Message>>,
     counts: DetectionCounts,
     payload_controller: PayloadController,
@@ -321,9 +329,11 @@ impl Agent {
             taut_streak: 0,
             tension: 0.0,
             hold: None,
-            attach_accel: Vector3::z() * gravity,
+            expected: Expectation {
+                attach: Vector3::z() * gravity,
+                payload: (Vector3::zeros(), Vector3::zeros()),
+            },
             unrealized,
-            expected_acceleration: (Vector3::zeros(), Vector3::zeros()),
             received: vec![None; n],
             counts: DetectionCounts::default(),
             thrust_rates: None,
@@ -466,7 +476,7 @@ impl Agent {
         // non-cable, non-gravity force.
         let input = CableInput {
             thrust: self.measured_thrust(imu) - drag_force(&self.robot.drag, &imu.velocity),
-            acceleration: self.attach_accel,
+            acceleration: self.expected.attach,
             attitude: imu.attitude.to_rotation_matrix(),
             rate: imu.gyro,
         };
@@ -696,11 +706,16 @@ impl Agent {
             self.taut_since.is_some() && phase >= Phase::Calibration && phase < Phase::Land,
         );
         self.estimate_payload(t, &sensed)?;
-        let thrust = match self.mission.task(t) {
+        let (thrust, expected) = match self.mission.task(t) {
             Task::Hover { climb, since } => {
-                self.attach_accel = Vector3::z() * self.gravity;
                 self.thrust_rates = None;
-                self.hover_thrust(&own, climb, since)
+                // The attach point is held (up to what the cable EKF's noise covers); the
+                // payload filter, not yet running or landed, keeps its last input.
+                let expected = Expectation {
+                    attach: Vector3::z() * self.gravity,
+                    ..self.expected
+                };
+                (self.hover_thrust(&own, climb, since), expected)
             }
             Task::Payload {
                 reference,
@@ -724,6 +739,7 @@ impl Agent {
                 self.payload_thrust(&payload, &cable, &reference, attitude)
             }
         };
+        self.expected = expected;
         self.thrust_demand = thrust.norm();
         let speeds = self.rotor_speeds(&own, &thrust);
         if !speeds.iter().all(|w| w.is_finite()) {
@@ -843,7 +859,7 @@ impl Agent {
         let r_l = state.attitude.to_rotation_matrix();
         let n = &self.noise;
         let speed = state.velocity.norm().max(DRIFT_SPEED_FLOOR);
-        let accel = self.expected_acceleration.0;
+        let accel = self.expected.payload.0;
         self.point_velocity.clear();
         self.velocity_cov.clear();
         self.lasting_cov.clear();
@@ -922,7 +938,7 @@ impl Agent {
         let growth =
             pose_covariance(&self.point_rho, &r_l, &self.drift_cov).unwrap_or_else(Matrix6::zeros);
         let eskf = self.payload.as_mut().expect("checked above");
-        eskf.predict(t, &self.expected_acceleration, &growth)?;
+        eskf.predict(t, &self.expected.payload, &growth)?;
         let method = match self.estimation.pose {
             PoseMethodSpec::Svd => PoseMethod::Svd,
             PoseMethodSpec::Kabsch => PoseMethod::Kabsch,
@@ -1000,14 +1016,15 @@ impl Agent {
         )
     }
 
-    /// The payload controller, the allocation and this robot's cable controller.
+    /// The payload controller, the allocation and this robot's cable controller: the thrust
+    /// vector, and what the command expects of the next interval (the filters' inputs).
     fn payload_thrust(
         &mut self,
         payload: &PayloadState,
         cable: &CableState,
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
-    ) -> Vector3<f64> {
+    ) -> (Vector3<f64>, Expectation) {
         let r_l = payload.attitude.to_rotation_matrix();
         let pose = PayloadPose {
             position: payload.position,
@@ -1082,10 +1099,9 @@ impl Agent {
         );
         // What the cable EKF integrates is the attach point's true acceleration: the command
         // and what the payload did beyond the last ones.
-        self.attach_accel = a_kc + self.unrealized.value();
         self.unrealized
             .set_command(&(cmd.acceleration - Vector3::z() * self.gravity));
-        if self.estimation.payload.model == PayloadModel::Commanded {
+        let payload_expected = if self.estimation.payload.model == PayloadModel::Commanded {
             let w = &payload.angular_velocity;
             let angular = self
                 .payload_inertia
@@ -1093,8 +1109,14 @@ impl Agent {
                 .map_or(Vector3::zeros(), |inv| {
                     inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
                 });
-            self.expected_acceleration = (cmd.acceleration - Vector3::z() * self.gravity, angular);
-        }
+            (cmd.acceleration - Vector3::z() * self.gravity, angular)
+        } else {
+            self.expected.payload
+        };
+        let expected = Expectation {
+            attach: a_kc + self.unrealized.value(),
+            payload: payload_expected,
+        };
         // The robot's thrust is its cable's pull plus what moves the robot itself,
         // u ≈ μ_k + m_k (ẍ + g e3); the robot moves with the payload, so the trajectory gives
         // the feed-forward of its rates: u̇ = μ̇_k + m_k x⃛_des, ü = μ̈_k + m_k x⃜_des.
@@ -1105,7 +1127,7 @@ impl Agent {
         ));
         // The robot's own drag at the payload's desired velocity, which its thrust overcomes.
         let own_drag = drag_force(&self.robot.drag, &reference.velocity);
-        match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
+        let thrust = match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
             Some(target) => {
                 cable_thrust(
                     &self.gains.cable,
@@ -1117,7 +1139,8 @@ impl Agent {
                 ) + own_drag
             }
             None => Vector3::z() * self.robot.mass * self.gravity,
-        }
+        };
+        (thrust, expected)
     }
 
     /// Thrust vector → desired attitude → moment (13) → rotor speeds.
