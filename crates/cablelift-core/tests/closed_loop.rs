@@ -447,12 +447,18 @@ fn a_flight_saved_halfway_and_resumed_gives_the_same_log() {
     let mut world = World::new(&s).unwrap();
     let mut log = cablelift_core::world::FlightLog::default();
     world.run_until(9.0, &mut log).unwrap();
+    assert!(!world.done(), "saved in flight");
+    let rows_at_save = log.payload_position.len();
     let (mut saved, mut saved_log) = (world.clone(), log.clone());
     let end = 1.0e3;
     world.run_until(end, &mut log).unwrap();
     saved.run_until(end, &mut saved_log).unwrap();
     assert!(world.done() && saved.done());
-    assert!(log.payload_position.len() > 2 * 9 * s.rates.control as usize / 3);
+    let second = s.rates.control as usize;
+    assert!(
+        log.payload_position.len() > rows_at_save + second,
+        "it flew on after the save"
+    );
     assert_eq!(log.payload_position, saved_log.payload_position);
     assert_eq!(log.est_payload, saved_log.est_payload);
     assert_eq!(log.rotor_speed, saved_log.rotor_speed);

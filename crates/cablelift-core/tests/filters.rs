@@ -99,6 +99,43 @@ fn filter_tuning(q: f64) -> CableFilter {
     }
 }
 
+/// One run on a cable whose truth follows (29) with white ξ̈ of density `q`: at every IMU
+/// step the truth moves and `ekf` predicts, every frame a detection is taken and fused
+/// `LATENCY_STEPS` later (`check` sees each update's outcome at its step), and the NEES of each
+/// step is added to `total`.
+fn run_cable(
+    ekf: &mut CableEkf,
+    truth: &mut Truth,
+    q: f64,
+    rng: &mut Xoshiro256PlusPlus,
+    total: &mut [f64],
+    check: &dyn Fn(usize, Update, &CableEkf, &Truth),
+) {
+    let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
+    for (i, sum) in total.iter_mut().enumerate() {
+        let u = input(i);
+        truth.advance(&u, q, rng);
+        let t = (i + 1) as f64 * IMU_DT;
+        ekf.predict(t, &input(i + 1)).unwrap();
+        if (i + 1) % FRAME_STEPS == 0 {
+            pending.push((
+                i + 1 + LATENCY_STEPS,
+                measurement(truth, &input(i + 1), t, rng),
+            ));
+        }
+        pending.retain(|(due, m)| {
+            if *due == i + 1 {
+                let outcome = ekf.update(m).unwrap();
+                check(i, outcome, ekf, truth);
+                false
+            } else {
+                true
+            }
+        });
+        *sum += ekf.nees(&truth.xi, &truth.v);
+    }
+}
+
 #[test]
 fn the_cable_ekf_is_consistent_on_its_own_model() {
     // 20 runs of 8 s: the truth follows (29) with the noise the filter assumes, detections
@@ -129,35 +166,22 @@ fn the_cable_ekf_is_consistent_on_its_own_model() {
             tuning.initial_rate,
         )
         .unwrap();
-        let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
-        for i in 0..steps {
-            let u = input(i);
-            truth.advance(&u, q, &mut rng);
-            let t = (i + 1) as f64 * IMU_DT;
-            ekf.predict(t, &input(i + 1)).unwrap();
-            if (i + 1) % FRAME_STEPS == 0 {
-                pending.push((
-                    i + 1 + LATENCY_STEPS,
-                    measurement(&truth, &input(i + 1), t, &mut rng),
-                ));
-            }
-            pending.retain(|(due, m)| {
-                if *due == i + 1 {
-                    let o = ekf.update(m).unwrap();
-                    assert!(
-                        o.applied(),
-                        "{o:?} at step {i} seed {seed}: truth {} est {} P {}",
-                        truth.xi,
-                        ekf.direction(),
-                        ekf.covariance()
-                    );
-                    false
-                } else {
-                    true
-                }
-            });
-            total[i] += ekf.nees(&truth.xi, &truth.v);
-        }
+        run_cable(
+            &mut ekf,
+            &mut truth,
+            q,
+            &mut rng,
+            &mut total,
+            &|i, o, ekf, truth| {
+                assert!(
+                    o.applied(),
+                    "{o:?} at step {i} seed {seed}: truth {} est {} P {}",
+                    truth.xi,
+                    ekf.direction(),
+                    ekf.covariance()
+                );
+            },
+        );
     }
     let (mean, inside) = nees_summary("cable EKF", &total[250..], runs as usize, 4);
     assert!((3.6..=4.4).contains(&mean), "mean NEES {mean}");
@@ -196,31 +220,18 @@ fn adaptive_runs(
         ekf.reset(0.0, &truth.xi, &Vector3::zeros(), 1e-3, 1e-2)
             .unwrap();
         ekf.set_adapting(true);
-        let mut pending: Vec<(usize, AttachMeasurement)> = Vec::new();
-        for i in 0..steps {
-            let u = input(i);
-            truth.advance(&u, q_true, &mut rng);
-            let t = (i + 1) as f64 * IMU_DT;
-            ekf.predict(t, &input(i + 1)).unwrap();
-            if (i + 1) % FRAME_STEPS == 0 {
-                pending.push((
-                    i + 1 + LATENCY_STEPS,
-                    measurement(&truth, &input(i + 1), t, &mut rng),
-                ));
-            }
-            pending.retain(|(due, m)| {
-                if *due == i + 1 {
-                    let applied = ekf.update(m).unwrap().applied();
-                    if let Some(until) = gated_until {
-                        assert!(applied || i < until, "gated at step {i}");
-                    }
-                    false
-                } else {
-                    true
+        run_cable(
+            &mut ekf,
+            &mut truth,
+            q_true,
+            &mut rng,
+            &mut total,
+            &|i, o, _, _| {
+                if let Some(until) = gated_until {
+                    assert!(o.applied() || i < until, "gated at step {i}");
                 }
-            });
-            total[i] += ekf.nees(&truth.xi, &truth.v);
-        }
+            },
+        );
         adapted += ekf.process_noise().0.ln() / runs as f64;
     }
     (adapted.exp(), total)

@@ -30,6 +30,22 @@ pub struct AssumedNoise {
     pub vio_yaw_drift: f64,
 }
 
+impl AssumedNoise {
+    /// Each 1σ by its key name, for checks: all must be finite and not negative, and
+    /// `vio_drift_scale` (a distance) positive.
+    #[must_use]
+    pub fn entries(&self) -> [(&'static str, f64); 6] {
+        [
+            ("pixel", self.pixel),
+            ("vio_position", self.vio_position),
+            ("vio_velocity", self.vio_velocity),
+            ("vio_drift_per_distance", self.vio_drift_per_distance),
+            ("vio_drift_scale", self.vio_drift_scale),
+            ("vio_yaw_drift", self.vio_yaw_drift),
+        ]
+    }
+}
+
 /// The payload as a robot is told it is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AssumedPayload {
@@ -112,7 +128,6 @@ impl AgentConfig {
             ("payload.mass", self.payload.mass),
             ("robot.mass", self.robot.mass),
             ("robot.cable_length", self.robot.cable_length),
-            ("noise.vio_drift_scale", self.noise.vio_drift_scale),
         ];
         let lengths = self.cable_lengths.iter().map(|l| ("cable_lengths[*]", *l));
         let rates = self.camera_rates.iter().map(|r| ("camera_rates[*]", *r));
@@ -121,16 +136,17 @@ impl AgentConfig {
                 return invalid(format!("{what} must be positive and finite, got {v}"));
             }
         }
-        let n = &self.noise;
-        for (what, v) in [
-            ("noise.pixel", n.pixel),
-            ("noise.vio_position", n.vio_position),
-            ("noise.vio_velocity", n.vio_velocity),
-            ("noise.vio_drift_per_distance", n.vio_drift_per_distance),
-            ("noise.vio_yaw_drift", n.vio_yaw_drift),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return invalid(format!("{what} must be finite and not negative, got {v}"));
+        for (what, v) in self.noise.entries() {
+            let ok = v.is_finite() && (v > 0.0 || (v == 0.0 && what != "vio_drift_scale"));
+            if !ok {
+                return invalid(format!(
+                    "noise.{what} must be finite and {}, got {v}",
+                    if what == "vio_drift_scale" {
+                        "positive"
+                    } else {
+                        "not negative"
+                    }
+                ));
             }
         }
         if self.attach_points[self.id] != self.robot.attach_point

@@ -973,7 +973,6 @@ impl Agent {
             }
         }
         let s = eskf.state();
-        self.unrealized.update(t, &s.velocity)?;
         let finite = [s.position, s.velocity, s.angular_velocity]
             .iter()
             .all(|v| v.iter().all(|x| x.is_finite()))
@@ -985,6 +984,7 @@ impl Agent {
                 time: t,
             });
         }
+        self.unrealized.update(t, &s.velocity)?;
         Ok(())
     }
 

@@ -721,14 +721,17 @@ impl CableEkf {
         checks::vector("acceleration", &input.acceleration)?;
         checks::matrix("attitude", input.attitude.matrix())?;
         checks::vector("rate", &input.rate)?;
-        if let Some(twin) = self.twin.as_mut() {
+        let twin_failed = self.twin.as_mut().is_some_and(|twin| {
             twin.q = self.q;
             twin.q_gain = self.q;
-            twin.predict(t, input)?;
-        }
+            twin.predict(t, input).is_err()
+        });
         let dt = t - self.time;
         if dt <= 0.0 {
             self.last_input = Some(*input);
+            if twin_failed {
+                self.restart_twin();
+            }
             return Ok(());
         }
         let held = self.last_input.unwrap_or(*input);
@@ -752,7 +755,28 @@ impl CableEkf {
         self.p_gain = pg;
         self.time = t;
         self.last_input = Some(*input);
+        if twin_failed {
+            self.restart_twin();
+        }
         Ok(())
+    }
+
+    /// Starts the twin again from this filter's state, covariance and history (the error
+    /// model's covariance standing for the twin's own), after a step of the twin could not be
+    /// held. The twin only measures innovations for the adaptation: its failure costs the
+    /// adaptation a detection, never the filter its estimate.
+    fn restart_twin(&mut self) {
+        let Some(twin) = self.twin.as_mut() else {
+            return;
+        };
+        twin.time = self.time;
+        twin.x = self.x;
+        twin.p = self.p;
+        twin.p_gain = self.p;
+        twin.last_input = self.last_input;
+        twin.history.clear();
+        twin.history
+            .extend(self.history.iter().map(|s| Step { p_gain: s.p, ..*s }));
     }
 
     /// Fuses a detection at its exposure time: a measurement older than the newest state is
@@ -773,16 +797,17 @@ impl CableEkf {
             checks::matrix("rate_covariance", rate_cov)?;
             checks::matrix("cross_covariance", cross)?;
         }
-        // The twin's innovation is the one the adaptation reads.
-        let twin_ratio = match self.twin.as_mut() {
+        // The twin's innovation is the one the adaptation reads (none when the twin could
+        // not take the detection: it is started again below).
+        let (twin_ratio, twin_failed) = match self.twin.as_mut() {
             Some(twin) => {
                 twin.q = self.q;
                 twin.q_gain = self.q;
                 twin.last_ratio = None;
-                twin.update(m)?;
-                Some(twin.last_ratio)
+                let failed = twin.update(m).is_err();
+                (Some(twin.last_ratio.filter(|_| !failed)), failed)
             }
-            None => None,
+            None => (None, false),
         };
         // The step that contains the stamp, or the present.
         let index = self
@@ -807,6 +832,9 @@ impl CableEkf {
         let adapting = twin_ratio.unwrap_or(ratio);
         if !outcome.applied() {
             self.adapt(m.stamp, ratio, adapting);
+            if twin_failed {
+                self.restart_twin();
+            }
             return Ok(outcome);
         }
         if let Some(i) = start_of_replay {
@@ -841,6 +869,9 @@ impl CableEkf {
         self.p = p;
         self.p_gain = pg;
         self.adapt(m.stamp, ratio, adapting);
+        if twin_failed {
+            self.restart_twin();
+        }
         Ok(outcome)
     }
 
@@ -980,4 +1011,54 @@ fn tangent_nis<const M: usize, const D: usize>(
     (t * s * t.transpose())
         .cholesky()
         .map_or(f64::NAN, |c| v.dot(&c.solve(&v)) / D as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hanging_input(mass: f64) -> CableInput {
+        CableInput {
+            thrust: Vector3::z() * (mass * 9.81),
+            acceleration: Vector3::z() * 9.81,
+            attitude: Rotation3::identity(),
+            rate: Vector3::zeros(),
+        }
+    }
+
+    #[test]
+    fn a_twin_that_fails_is_started_again_and_the_filter_goes_on() {
+        let (mass, length, dt) = (0.25, 0.5, 0.004);
+        let mut ekf = CableEkf::new(mass, length, &CableFilter::default(), dt).unwrap();
+        // A gain of its own, so that the twin's covariance is not the filter's.
+        ekf.follow_mode(7.0, 0.002, 0.04).unwrap();
+        ekf.set_adapting(true);
+        let input = hanging_input(mass);
+        let detection = |stamp: f64, x: f64| AttachMeasurement {
+            stamp,
+            position: Vector3::new(x, 0.0, -length),
+            position_covariance: Matrix3::identity() * 1e-6,
+            rate: None,
+        };
+        for i in 1..=40 {
+            ekf.predict(f64::from(i) * dt, &input).unwrap();
+        }
+        ekf.update(&detection(19.5 * dt, 0.0)).unwrap();
+        let mut sound = ekf.clone();
+        // A twin whose cable turns faster than any cable: its next step cannot be held.
+        ekf.twin.as_mut().unwrap().x[3] = 2.0 * MAX_CABLE_RATE;
+        ekf.predict(41.0 * dt, &input).unwrap();
+        sound.predict(41.0 * dt, &input).unwrap();
+        let twin = ekf.twin.as_ref().unwrap();
+        assert!(twin.x == ekf.x && twin.p == ekf.p && twin.time == ekf.time);
+        assert_eq!(twin.history.len(), ekf.history.len());
+        assert_ne!(
+            sound.twin.as_ref().unwrap().p,
+            sound.p,
+            "a sound twin runs on its own gain"
+        );
+        // The filter itself went on as if its twin had not failed.
+        assert_eq!((ekf.x, ekf.p), (sound.x, sound.p));
+        assert!(ekf.update(&detection(39.5 * dt, 0.003)).unwrap().applied());
+    }
 }

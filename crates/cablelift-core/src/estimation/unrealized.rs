@@ -61,12 +61,6 @@ impl UnrealizedAcceleration {
         Self::new(1.0 / omega)
     }
 
-    /// The averaging time constant, s.
-    #[must_use]
-    pub fn time_constant(&self) -> f64 {
-        self.time_constant
-    }
-
     /// The commanded payload acceleration (m/s² in I, without gravity) that holds from now to
     /// the next [`Self::update`] (which refuses a step whose result is not finite).
     pub fn set_command(&mut self, acceleration: &Vector3<f64>) {

@@ -211,14 +211,15 @@ impl Scenario {
 
     /// What robot `id` (0-based) is told: its airframe, cable and attach point, the team's
     /// attach geometry, cable lengths and camera rates, the payload, gravity, rates, gains,
-    /// filter tuning, the mission, and the noise of `[belief]`. `InvalidInput` when the team
-    /// has no such robot.
+    /// filter tuning, the mission, and the noise of `[belief]` (checked by
+    /// [`crate::agent::Agent::new`],
+    /// through [`AgentConfig::check`]). `InvalidInput` when the team has no such robot.
     pub fn agent_config(&self, id: usize) -> Result<AgentConfig> {
         let team = &self.team;
         let robot = team.robots.get(id).ok_or_else(|| {
             Error::InvalidInput(format!("no robot {id} in a team of {}", team.len()))
         })?;
-        let config = AgentConfig {
+        Ok(AgentConfig {
             id,
             robot: robot.clone(),
             attach_points: team.robots.iter().map(|r| r.attach_point).collect(),
@@ -238,9 +239,7 @@ impl Scenario {
             state: self.state,
             phases: self.phases.clone(),
             trajectory: self.trajectory.clone(),
-        };
-        config.check()?;
-        Ok(config)
+        })
     }
 
     /// Physics step, s.
@@ -582,16 +581,14 @@ impl Checker<'_> {
             vio_drift_scale: b.vio_drift_scale.unwrap_or(world.vio_drift_scale),
             vio_yaw_drift: b.vio_yaw_drift.unwrap_or(world.vio_yaw_drift),
         };
-        for (name, v) in [
-            ("pixel", noise.pixel),
-            ("vio_position", noise.vio_position),
-            ("vio_velocity", noise.vio_velocity),
-            ("vio_drift_per_distance", noise.vio_drift_per_distance),
-            ("vio_yaw_drift", noise.vio_yaw_drift),
-        ] {
-            self.at_least(&format!("belief.noise.{name}"), v, 0.0)?;
+        for (name, v) in noise.entries() {
+            let key = format!("belief.noise.{name}");
+            if name == "vio_drift_scale" {
+                self.positive(&key, v)?;
+            } else {
+                self.at_least(&key, v, 0.0)?;
+            }
         }
-        self.positive("belief.noise.vio_drift_scale", noise.vio_drift_scale)?;
         Ok(Belief { noise })
     }
 

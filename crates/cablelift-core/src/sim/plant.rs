@@ -274,7 +274,8 @@ impl AnalyticPlant {
     /// Puts back what [`Self::snapshot`] took, from this plant or another of the same
     /// scenario. Refused (`InvalidInput`), leaving the plant as it was, when the snapshot's
     /// state is not one of this team (sizes, finite numbers, unit quaternions) or its solver
-    /// buffers are of another size.
+    /// buffers are of another size. A snapshot of another scenario with a team of the same
+    /// size is not told apart: it then continues under this plant's parameters.
     pub fn restore(&mut self, snapshot: &PlantSnapshot) -> Result<()> {
         if snapshot.warm.len() != self.warm.len()
             || snapshot.impulse.len() != self.impulse.len()
