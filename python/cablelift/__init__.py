@@ -19,12 +19,14 @@ from cablelift._native import (
     builtin_scenarios,
     load_config,
 )
-from cablelift import control, dynamics, estimation, metrics, sweep
+from cablelift import agent, control, dynamics, estimation, metrics, sweep
+from cablelift.agent import Agent
 from cablelift.experiment import Experiment, Result
 from cablelift.sim import SimState, Simulator
 from cablelift.world import FlightSummary, fly
 
 __all__ = [
+    "Agent",
     "CableliftError",
     "Camera",
     "Config",
@@ -39,6 +41,7 @@ __all__ = [
     "SimulationError",
     "Simulator",
     "__version__",
+    "agent",
     "builtin_scenario_text",
     "builtin_scenarios",
     "control",

@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "Agent",
     "CableEkf",
     "CableliftError",
     "Camera",
@@ -182,6 +183,37 @@ class Flight:
     def advance(self, until: float) -> None: ...
     def log(self) -> dict[str, Any]: ...
     def summary(self) -> dict[str, Any]: ...
+    def record_inputs(self) -> None: ...
+    def recording(
+        self, robot: int
+    ) -> tuple[list[tuple[str, Any]], npt.NDArray[np.float64]] | None: ...
+
+@final
+class Agent:
+    """One robot's on-board stack, built from a configuration and a robot index (from 0), fed
+    the robot's own readings, detections and the others' messages."""
+
+    def __new__(cls, config: Config, robot: int) -> Agent: ...
+    @property
+    def robot(self) -> int: ...
+    @property
+    def phase(self) -> str: ...
+    @property
+    def control_rate(self) -> float: ...
+    def on_imu(
+        self,
+        stamp: float,
+        position: npt.ArrayLike,
+        velocity: npt.ArrayLike,
+        attitude: npt.ArrayLike,
+        gyro: npt.ArrayLike,
+        rotor_speeds: npt.ArrayLike,
+    ) -> None: ...
+    def on_detection(
+        self, stamp: float, pixel: npt.ArrayLike, range: float
+    ) -> tuple[str, float | None]: ...
+    def on_message(self, message: dict[str, Any]) -> None: ...
+    def control(self, time: float) -> dict[str, Any]: ...
 
 @final
 class Camera:

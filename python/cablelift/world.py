@@ -101,12 +101,17 @@ def drive(
     progress: ProgressCallback | None = None,
     on_frame: FrameCallback | None = None,
     chunk_s: float = 1.0,
+    record_inputs: bool = False,
 ) -> tuple[_native.Flight, dict[str, Any]]:
     """Flies ``config``'s whole flight and returns the finished native flight (its ``log()``)
     and its summary. In ``pixels`` mode the flight runs in Rust, ``chunk_s`` simulated seconds
     per call with the GIL released, and ``progress`` gets the time after each; in ``images``
-    mode every camera frame is rendered and detected here (see :func:`fly`)."""
+    mode every camera frame is rendered and detected here (see :func:`fly`). With
+    ``record_inputs`` every robot's inputs and commands are kept (``flight.recording(k)``,
+    see :mod:`cablelift.agent`)."""
     flight = _native.Flight(config)
+    if record_inputs:
+        flight.record_inputs()
     if config.get("measurement") == "images":
         return flight, _fly_images(config, flight, progress, on_frame)
     while not flight.done:

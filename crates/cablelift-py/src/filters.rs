@@ -5,168 +5,30 @@ use cablelift_core::estimation::{
     AttachMeasurement, CableEkf as CoreCableEkf, CableInput, PayloadEskf as CorePayloadEskf,
     PayloadState, Update,
 };
-use cablelift_core::math::{
-    eigenvalue_range3, eigenvalue_range6, quaternion_from_wxyz, rotation_from_matrix,
-};
 use cablelift_core::model::{CableFilter, PayloadFilter, Tuning};
-use nalgebra::{Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn};
+use nalgebra::{Matrix3, Matrix6};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
+use crate::args::{
+    covariance, covariance_arg, matrix_arg, nonzero_vector_arg, optional_vector_arg,
+    quaternion_arg, rotation_arg, vector_arg, ArrayArg,
+};
 use crate::config::Config;
 use crate::convert::{matrix_array, vector3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
-
-type ArrayArg<'py> = PyArrayLikeDyn<'py, f64, AllowTypeChange>;
 
 /// The outcome of an update as Python sees it: its name and the normalised innovation squared
 /// (`None` when none was computed).
 type Outcome = (&'static str, Option<f64>);
 
-fn outcome(update: Update) -> Outcome {
+pub(crate) fn outcome(update: Update) -> Outcome {
     match update {
         Update::Applied { nis } => ("applied", Some(nis)),
         Update::Rejected { nis } => ("rejected", Some(nis)),
         Update::TooOld => ("too_old", None),
         Update::Singular => ("singular", None),
     }
-}
-
-/// A shape as Python writes it: `(3,)`, `(3, 3)`.
-fn shape_text(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(ToString::to_string)
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
-/// An array of exactly `shape` with finite entries, in row-major order.
-fn finite_entries(
-    py: Python<'_>,
-    name: &str,
-    a: &ArrayArg<'_>,
-    shape: &[usize],
-) -> PyResult<Vec<f64>> {
-    let view = a.as_array();
-    if view.shape() != shape {
-        return Err(input_error(
-            py,
-            format!(
-                "{name} has shape {}, expected {}",
-                shape_text(view.shape()),
-                shape_text(shape)
-            ),
-        ));
-    }
-    let values: Vec<f64> = view.iter().copied().collect();
-    if !values.iter().all(|v| v.is_finite()) {
-        return Err(input_error(py, format!("{name} has non-finite entries")));
-    }
-    Ok(values)
-}
-
-fn vector_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<Vector3<f64>> {
-    let v = finite_entries(py, name, a, &[3])?;
-    Ok(Vector3::new(v[0], v[1], v[2]))
-}
-
-/// A vector argument that may be omitted (zero then).
-fn optional_vector_arg(
-    py: Python<'_>,
-    name: &str,
-    a: Option<&Floats<'_>>,
-) -> PyResult<Vector3<f64>> {
-    a.map_or_else(|| Ok(Vector3::zeros()), |a| vector_arg(py, name, a))
-}
-
-fn nonzero_vector_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<Vector3<f64>> {
-    let v = vector_arg(py, name, a)?;
-    if v.norm() < 1e-12 {
-        return Err(input_error(
-            py,
-            format!("{name} must be a non-zero vector, got {v:?}"),
-        ));
-    }
-    Ok(v)
-}
-
-fn matrix_arg<const N: usize>(
-    py: Python<'_>,
-    name: &str,
-    a: &ArrayArg<'_>,
-) -> PyResult<SMatrix<f64, N, N>> {
-    let v = finite_entries(py, name, a, &[N, N])?;
-    Ok(SMatrix::<f64, N, N>::from_row_slice(&v))
-}
-
-/// `m` symmetrised, refused unless it is symmetric and positive semi-definite to rounding.
-fn covariance<const N: usize>(
-    py: Python<'_>,
-    name: &str,
-    m: SMatrix<f64, N, N>,
-) -> PyResult<SMatrix<f64, N, N>> {
-    let scale = m.abs().max();
-    let tolerance = 1e-9 * scale;
-    let asymmetry = (m - m.transpose()).abs().max();
-    if asymmetry > tolerance {
-        return Err(input_error(
-            py,
-            format!("{name} must be symmetric, max |C − Cᵀ| = {asymmetry:e}"),
-        ));
-    }
-    let m = (m + m.transpose()) * 0.5;
-    let lowest = smallest_eigenvalue(&m).ok_or_else(|| {
-        input_error(
-            py,
-            format!("{name}: its eigenvalues cannot be computed (entries too large)"),
-        )
-    })?;
-    if lowest < -tolerance {
-        return Err(input_error(
-            py,
-            format!("{name} must be positive semi-definite, its smallest eigenvalue is {lowest:e}"),
-        ));
-    }
-    Ok(m)
-}
-
-/// The smallest eigenvalue of a symmetric 3×3 or 6×6 matrix (bounded in time).
-fn smallest_eigenvalue<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<f64> {
-    match N {
-        3 => eigenvalue_range3(&Matrix3::from_fn(|i, j| m[(i, j)])).map(|r| r.0),
-        6 => eigenvalue_range6(&Matrix6::from_fn(|i, j| m[(i, j)])).map(|r| r.0),
-        _ => unreachable!("covariances are 3×3 or 6×6"),
-    }
-}
-
-fn covariance_arg<const N: usize>(
-    py: Python<'_>,
-    name: &str,
-    a: &ArrayArg<'_>,
-) -> PyResult<SMatrix<f64, N, N>> {
-    covariance(py, name, matrix_arg::<N>(py, name, a)?)
-}
-
-fn rotation_arg(
-    py: Python<'_>,
-    name: &str,
-    a: &ArrayArg<'_>,
-) -> PyResult<nalgebra::Rotation3<f64>> {
-    let m = matrix_arg::<3>(py, name, a)?;
-    rotation_from_matrix(&m).map_err(|e| input_error(py, format!("{name}: {e}")))
-}
-
-fn quaternion_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<UnitQuaternion<f64>> {
-    let v = finite_entries(py, name, a, &[4])?;
-    quaternion_from_wxyz([v[0], v[1], v[2], v[3]])
-        .map_err(|e| input_error(py, format!("{name}: {e}")))
 }
 
 /// The cable EKF (27)–(30) of one robot: the direction ξ of its cable (unit, from the robot

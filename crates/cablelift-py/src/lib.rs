@@ -4,6 +4,8 @@
 //! the core. Every entry point that computes runs inside `errors::guard`, so a Rust panic
 //! becomes `InternalError` instead of crossing into Python (plain field reads cannot panic).
 
+mod agent;
+mod args;
 mod config;
 mod control;
 mod convert;
@@ -34,6 +36,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::distribute_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(world::time_agent_step, m)?)?;
     m.add_class::<world::Flight>()?;
+    m.add_class::<agent::Agent>()?;
     m.add_class::<estimation::Camera>()?;
     m.add_class::<filters::CableEkf>()?;
     m.add_class::<filters::PayloadEskf>()?;

@@ -3,13 +3,14 @@
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::math::wxyz_from_quaternion;
 use cablelift_core::sim::{AnalyticPlant, Plant, PlantSnapshot};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArrayMethods};
 use std::sync::{Mutex, MutexGuard};
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::args::{get_array1, get_array2, quaternion};
 use crate::config::Config;
 use crate::convert::{Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
@@ -119,68 +120,6 @@ fn state_dict<'py>(
     d.set_item("cable_tension", flat(py, tensions.to_vec(), &[n])?)?;
     d.set_item("cable_taut", PyArray1::from_iter(py, taut.iter().copied()))?;
     Ok(d)
-}
-
-fn get_array1(py: Python<'_>, d: &Bound<'_, PyDict>, key: &str, len: usize) -> PyResult<Vec<f64>> {
-    let item = d
-        .get_item(key)?
-        .ok_or_else(|| input_error(py, format!("the state has no `{key}`")))?;
-    let array: PyReadonlyArray1<'_, f64> = item.extract().map_err(|_| {
-        input_error(
-            py,
-            format!("`{key}` must be a float64 array of shape ({len},)"),
-        )
-    })?;
-    let v = array
-        .as_slice()
-        .map(<[f64]>::to_vec)
-        .unwrap_or_else(|_| array.as_array().to_vec());
-    if v.len() != len {
-        return Err(input_error(
-            py,
-            format!("`{key}` has {} elements, expected {len}", v.len()),
-        ));
-    }
-    Ok(v)
-}
-
-fn get_array2(
-    py: Python<'_>,
-    d: &Bound<'_, PyDict>,
-    key: &str,
-    rows: usize,
-    cols: usize,
-) -> PyResult<Vec<f64>> {
-    let item = d
-        .get_item(key)?
-        .ok_or_else(|| input_error(py, format!("the state has no `{key}`")))?;
-    let array: PyReadonlyArray2<'_, f64> = item.extract().map_err(|_| {
-        input_error(
-            py,
-            format!("`{key}` must be a float64 array of shape ({rows}, {cols})"),
-        )
-    })?;
-    let view = array.as_array();
-    let shape = view.shape();
-    if shape != [rows, cols] {
-        return Err(input_error(
-            py,
-            format!("`{key}` has shape {shape:?}, expected ({rows}, {cols})"),
-        ));
-    }
-    Ok(view.iter().copied().collect())
-}
-
-fn quaternion(py: Python<'_>, key: &str, q: &[f64]) -> PyResult<UnitQuaternion<f64>> {
-    let raw = Quaternion::new(q[0], q[1], q[2], q[3]);
-    let norm = raw.norm();
-    if !norm.is_finite() || (norm - 1.0).abs() > 1e-6 {
-        return Err(input_error(
-            py,
-            format!("`{key}` must be a unit quaternion [w, x, y, z], got norm {norm}"),
-        ));
-    }
-    Ok(UnitQuaternion::new_normalize(raw))
 }
 
 /// A `TeamState` from the dict that `state_dict` makes (every key checked).

@@ -173,6 +173,43 @@ impl Flight {
         })
     }
 
+    /// Records, from now on, every robot's inputs and commands (see `recording`). Only before
+    /// the flight starts, and only on estimates (`state = "estimated"`); otherwise an
+    /// `InputError`.
+    fn record_inputs(&self, py: Python<'_>) -> PyResult<()> {
+        guard(py, || self.lock(py)?.world.record_inputs().py_err(py))
+    }
+
+    /// Robot `robot`'s (from 0) recorded inputs, in their order, as `(kind, value)` pairs (see
+    /// `cablelift.Agent`), and the rotor speeds its agent commanded at each control step,
+    /// ``(m, 4)`` rad/s. `None` unless `record_inputs` was called.
+    fn recording<'py>(
+        &self,
+        py: Python<'py>,
+        robot: Arg<i64>,
+    ) -> PyResult<Option<(Bound<'py, PyList>, Bound<'py, PyAny>)>> {
+        guard(py, || {
+            let flying = self.lock(py)?;
+            let n = flying.world.agents().len();
+            let k = usize::try_from(robot.0)
+                .ok()
+                .filter(|&k| k < n)
+                .ok_or_else(|| input_error(py, format!("no robot {} in a team of {n}", robot.0)))?;
+            let Some(r) = flying.world.recording(k) else {
+                return Ok(None);
+            };
+            let inputs = PyList::empty(py);
+            for input in &r.inputs {
+                inputs.append(crate::agent::input_tuple(py, input)?)?;
+            }
+            let flat: Vec<f64> = r.commands.iter().flatten().copied().collect();
+            let commands = PyArray1::from_vec(py, flat)
+                .reshape([r.commands.len(), 4])?
+                .into_any();
+            Ok(Some((inputs, commands)))
+        })
+    }
+
     /// Whether the flight has ended (every robot landed, or it was aborted: see `outcome`).
     #[getter]
     fn done(&self, py: Python<'_>) -> PyResult<bool> {

@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
 use super::scenario::Scenario;
-use super::spec::{
-    CircleTrajectory, HoverTrajectory, LissajousTrajectory, ScenarioSpec, WaypointsTrajectory,
-};
 use super::value::{
     check_depth, check_finite, depth, depth_present, lookup, merge, overlaps, parse_value, set,
     table_depth, KeyPath,
+};
+use super::{
+    CircleTrajectory, HoverTrajectory, LissajousTrajectory, ScenarioSpec, WaypointsTrajectory,
 };
 use crate::error::{Error, Result};
 

@@ -2,22 +2,18 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::spec::{
+use super::value::check_finite;
+use super::{
     Airframe, BeliefSpec, CameraSpec, Estimation, Gains, Inertia, Measurement, Network, Noise,
     Phases, PhysicsSpec, PoseMethodSpec, Rates, RobotSpec, Safety, ScenarioSpec, StateSource,
-    Trajectory, WaypointsTrajectory, Wind,
+    Trajectory, WaypointsTrajectory, Wind, RANK_TOLERANCE,
 };
-use super::team::{Camera, Payload, Robot, Team};
-use super::value::check_finite;
+use super::{Camera, Payload, Robot, Team};
 use crate::agent::{AgentConfig, AssumedNoise, AssumedPayload};
 use crate::error::{Error, Result};
 use crate::estimation::cable::MAX_TUNING_RATE;
 use crate::estimation::payload::PayloadBounds;
 use crate::math::{eigenvalue_range6, rotation_from_matrix, symmetric_eigen3};
-
-/// Smallest ratio λ_min/λ_max of `P Pᵀ` taken as rank 6. Collinear attach points give exactly
-/// zero; 1e-9 leaves room for rounding in attach points of any sensible size.
-pub const RANK_TOLERANCE: f64 = 1e-9;
 
 /// The most points of a `waypoints` trajectory: the minimum-snap spline through them is one
 /// dense solve of 8 unknowns per segment, a tenth of a second at this size.

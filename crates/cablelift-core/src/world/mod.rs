@@ -50,7 +50,7 @@ const LANDED_TOLERANCE: f64 = 0.05;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::agent::{Agent, AgentOptions, Message, Oracle};
+use crate::agent::{Agent, AgentOptions, Input, Message, Oracle};
 use crate::control::robot::CableState;
 use crate::dynamics::BodyState;
 use crate::error::{Error, Result};
@@ -229,6 +229,17 @@ pub struct World {
     trajectory_duration: f64,
     /// See [`time_limit`].
     time_limit: f64,
+    /// Every robot's inputs and commands, when asked for ([`World::record_inputs`]).
+    recordings: Option<Vec<AgentRecording>>,
+}
+
+/// What one robot's on-board stack was given and what it answered, in a flight's order: fed
+/// `inputs` one by one ([`Agent::apply`]), an agent built from the same configuration gives
+/// `commands` to the bit, one per [`Input::Control`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AgentRecording {
+    pub inputs: Vec<Input>,
+    pub commands: Vec<[f64; 4]>,
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -303,6 +314,7 @@ impl World {
             fly_steps: 0,
             trajectory_duration: crate::agent::trajectory_duration(&scenario.trajectory),
             time_limit: time_limit(scenario),
+            recordings: None,
             scenario: scenario.clone(),
             plant,
         })
@@ -356,6 +368,38 @@ impl World {
     #[must_use]
     pub fn agents(&self) -> &[Agent] {
         &self.agents
+    }
+
+    /// Records, from now on, every input of every robot's agent and the commands it gives
+    /// ([`World::recording`]). Only from the start of a flight (a recording must hold all an
+    /// agent saw) and only on estimates: with `state = "truth"` the controllers read the
+    /// simulator's state, which no recording of the robot's inputs holds.
+    pub fn record_inputs(&mut self) -> Result<()> {
+        if self.step != 0 {
+            return Err(Error::InvalidInput(
+                "inputs are recorded from a flight's start only".into(),
+            ));
+        }
+        if self.scenario.state == StateSource::Truth {
+            return Err(Error::InvalidInput(
+                "a flight with state = \"truth\" cannot be recorded: its agents read the simulator's state".into(),
+            ));
+        }
+        self.recordings = Some(vec![AgentRecording::default(); self.agents.len()]);
+        Ok(())
+    }
+
+    /// Robot `robot`'s recorded inputs and commands (from 0), when [`World::record_inputs`]
+    /// was asked for.
+    #[must_use]
+    pub fn recording(&self, robot: usize) -> Option<&AgentRecording> {
+        self.recordings.as_ref()?.get(robot)
+    }
+
+    fn note(&mut self, robot: usize, input: Input) {
+        if let Some(r) = &mut self.recordings {
+            r[robot].inputs.push(input);
+        }
     }
 
     /// Robot 1's phase.
@@ -631,6 +675,7 @@ impl World {
         if self.step.is_multiple_of(self.imu_steps) {
             for k in 0..n {
                 let reading = self.sensors.imu(self.plant.state(), k);
+                self.note(k, Input::Imu(reading));
                 self.agents[k].on_imu(&reading).map_err(|e| (e, Some(k)))?;
             }
         }
@@ -657,21 +702,31 @@ impl World {
         while i < self.detections.len() {
             if self.detections[i].0 <= t + 1e-9 {
                 let (_, k, d) = self.detections.swap_remove(i);
+                self.note(k, Input::Detection(d));
                 self.agents[k].on_detection(&d).map_err(|e| (e, Some(k)))?;
             } else {
                 i += 1;
             }
         }
         let agents = &mut self.agents;
-        self.links
-            .deliver(t + 1e-9, |to, m| agents[to].on_message(m));
+        let recordings = &mut self.recordings;
+        self.links.deliver(t + 1e-9, |to, m| {
+            if let Some(r) = recordings {
+                r[to].inputs.push(Input::Message(Box::new(*m)));
+            }
+            agents[to].on_message(m);
+        });
         if self.step.is_multiple_of(self.control_steps) {
             for k in 0..n {
                 let oracle = (self.scenario.state == StateSource::Truth).then(|| self.oracle(k));
                 let local = self.sensors.local_time(k, t);
+                self.note(k, Input::Control(local));
                 let command = self.agents[k]
                     .control(local, oracle.as_ref())
                     .map_err(|e| (e, Some(k)))?;
+                if let Some(r) = &mut self.recordings {
+                    r[k].commands.push(command.rotor_speeds);
+                }
                 self.commands[k] = command.rotor_speeds;
                 self.links.send(t, k, command.message);
             }

@@ -34,6 +34,9 @@ pub use mission::{planned_duration, trajectory_duration, Mission, Phase, Planned
 
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 
+use crate::config::{
+    Camera, Drag, Estimation, Gains, PayloadModel, PoseMethodSpec, Robot, StateSource, Tuning,
+};
 use crate::control::mixer::Mixer;
 use crate::control::robot::{
     attach_acceleration, attitude_for_thrust, attitude_moment, cable_thrust, position_thrust,
@@ -48,10 +51,7 @@ use crate::estimation::{
     UnrealizedAcceleration, Update, VioOffset,
 };
 use crate::math::hat;
-use crate::model::{
-    Camera, Drag, Estimation, Gains, PayloadModel, PoseMethodSpec, Robot, StateSource, Tuning,
-};
-pub use inputs::{Detection, ImuReading};
+pub use inputs::{Detection, ImuReading, Input};
 
 /// What one control step gives: the rotor speeds for the robot's speed controllers and the
 /// message for the other robots.
@@ -462,6 +462,21 @@ impl Agent {
         let kf = self.robot.rotor.thrust_coefficient;
         let f: f64 = imu.rotor_speeds.iter().map(|w| kf * w * w).sum();
         imu.attitude * Vector3::z() * f
+    }
+
+    /// Feeds one [`Input`]: a control step gives its [`Command`], the others `None`. A robot's
+    /// inputs in the order they came, fed to a new agent of the same configuration and options,
+    /// give the same commands to the bit.
+    pub fn apply(&mut self, input: &Input) -> Result<Option<Command>> {
+        match input {
+            Input::Imu(reading) => self.on_imu(reading).map(|()| None),
+            Input::Detection(detection) => self.on_detection(detection).map(|_| None),
+            Input::Message(message) => {
+                self.on_message(message);
+                Ok(None)
+            }
+            Input::Control(time) => self.control(*time, None).map(Some),
+        }
     }
 
     /// A reading of the robot's own IMU, VIO and rotor speeds: the cable EKF's process

@@ -3,13 +3,13 @@
 //! sensors. An [`super::Agent`] is built from this alone; it never sees the world it flies in.
 //!
 //! A simulated flight builds each robot's configuration from its scenario
-//! ([`crate::model::Scenario::agent_config`]): the world's parameters where the scenario says
+//! (`cablelift_core::model::Scenario::agent_config`): the world's parameters where the scenario says
 //! nothing else, its `[belief]` section where it does.
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::config::{Drag, Estimation, Gains, Phases, Robot, StateSource, Trajectory};
 use crate::error::{Error, Result};
-use crate::model::{Drag, Estimation, Gains, Phases, Robot, StateSource, Trajectory};
 
 /// The sensor noise a robot's filters assume, 1σ: its belief, which may differ from what its
 /// sensors do.

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use crate::model::{Camera, Lens};
+use crate::config::{Camera, Lens};
 
 /// The unit bearing, in the camera frame, of pixel `(u, v)`: `K⁻¹ [u v 1]ᵀ` normalised for a
 /// pinhole; for the equidistant fisheye, the angle θ from the optical axis solves
@@ -126,25 +126,15 @@ pub fn passes_range_gate(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::ScenarioDocument;
     use proptest::prelude::*;
 
     fn camera(lens: &str) -> Camera {
-        ScenarioDocument::builtin("circle")
-            .unwrap()
-            .with_override_str("team.airframe.camera.lens", lens)
-            .unwrap()
-            .with_override_str(
-                "team.airframe.camera.distortion",
-                "[0.02, -0.01, 0.003, -0.0005]",
-            )
-            .unwrap()
-            .scenario()
-            .unwrap()
-            .team
-            .robots[0]
-            .camera
-            .clone()
+        let lens = if lens == "fisheye" {
+            Lens::Fisheye
+        } else {
+            Lens::Pinhole
+        };
+        crate::fixtures::camera(lens, [0.02, -0.01, 0.003, -0.0005])
     }
 
     proptest! {

@@ -5,8 +5,8 @@
 
 use nalgebra::{Rotation3, Vector3};
 
+use crate::config::{Phases, Trajectory};
 use crate::control::{Circle, FlatOutput, Lissajous, MinSnapPath, MinSnapSegment, Reference};
-use crate::model::{Phases, Trajectory};
 
 /// The phases of a flight, in order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]

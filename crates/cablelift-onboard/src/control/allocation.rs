@@ -5,11 +5,30 @@
 //! Cholesky solve with `P Pᵀ` factored once per team, then `μ_k^L = y₁ + y₂ × ρ_k` for
 //! `y = (P Pᵀ)⁻¹ w` (the k-th block of `Pᵀ y` is `y₁ + ρ̂_kᵀ y₂`).
 
-use nalgebra::{Cholesky, Const, Rotation3, Vector3, Vector6};
+use nalgebra::{Cholesky, Const, Matrix3, Matrix6, Rotation3, SMatrix, Vector3, Vector6};
 
 use crate::error::{Error, Result};
-use crate::math::eigenvalue_range6;
-use crate::model::{allocation_gram, RANK_TOLERANCE};
+use crate::math::{eigenvalue_range6, hat};
+
+/// Smallest ratio λ_min/λ_max of `P Pᵀ` taken as rank 6. Collinear attach points give exactly
+/// zero; 1e-9 leaves room for rounding in attach points of any sensible size.
+pub const RANK_TOLERANCE: f64 = 1e-9;
+
+/// `P Pᵀ` of (10), `P = [I₃ … I₃; ρ̂_1 … ρ̂_n]` (6 × 3n), accumulated block by block so that no
+/// 6 × 3n matrix is formed. It is positive definite exactly when rank(P) = 6.
+#[must_use]
+pub fn allocation_gram(rho: &[Vector3<f64>]) -> Matrix6<f64> {
+    let mut gram = Matrix6::zeros();
+    for r in rho {
+        let mut block = SMatrix::<f64, 6, 3>::zeros();
+        block
+            .fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        block.fixed_view_mut::<3, 3>(3, 0).copy_from(&hat(r));
+        gram += block * block.transpose();
+    }
+    gram
+}
 
 /// The allocation of one team, with `P Pᵀ` factored.
 #[derive(Debug, Clone)]

@@ -42,9 +42,9 @@ use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vec
 
 use super::checks;
 use super::kalman::{chi_square_quantile, kalman_update, Update};
+use crate::config::PayloadFilter;
 use crate::error::{Error, Result};
 use crate::math::hat;
-use crate::model::PayloadFilter;
 
 /// The domain of the payload filter's numbers: a state or a 1σ beyond these is not a payload
 /// carried by quadrotors on cables, and means the filter has diverged. Initial uncertainties

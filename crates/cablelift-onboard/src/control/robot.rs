@@ -17,8 +17,8 @@
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use super::trajectory::FlatOutput;
+use crate::config::{CableGains, RobotGains};
 use crate::math::{angular_velocity_error, attitude_error, hat, tangent_projector};
-use crate::model::{CableGains, RobotGains};
 
 /// A cable's desired direction and its rates, from the desired force and its derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -2,8 +2,8 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use crate::config::PayloadGains;
 use crate::math::{angular_velocity_error, attitude_error};
-use crate::model::PayloadGains;
 
 /// The payload's pose and rates as the controller sees them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -128,17 +128,12 @@ impl PayloadController {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::load_scenario;
+    use crate::fixtures::{payload_gains, payload_mass_inertia};
     use approx::assert_relative_eq;
 
     fn controller() -> PayloadController {
-        let s = load_scenario("circle").unwrap();
-        PayloadController::new(
-            &s.gains.payload,
-            s.team.payload.mass,
-            s.team.payload.inertia,
-            9.81,
-        )
+        let (mass, inertia) = payload_mass_inertia();
+        PayloadController::new(&payload_gains(), mass, inertia, 9.81)
     }
 
     fn level(position: Vector3<f64>) -> PayloadPose {
@@ -225,7 +220,7 @@ mod tests {
         t.angular_acceleration = dw;
         let cmd = c.update(&pose, &t, 0.004);
         // Euler's equation: M = J Ω̇ + Ω × J Ω.
-        let j = load_scenario("circle").unwrap().team.payload.inertia;
+        let j = payload_mass_inertia().1;
         assert_relative_eq!(cmd.moment, j * dw + w.cross(&(j * w)), epsilon = 1e-15);
     }
 }

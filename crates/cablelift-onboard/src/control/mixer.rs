@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-use crate::model::Robot;
+use crate::config::Robot;
 
 /// Sign of each rotor's yaw moment `±k_m ω²` in the X layout: rotor i at angle π/4 + iπ/2 from
 /// the body x axis (0 front-left, 1 rear-left, 2 rear-right, 3 front-right, seen from above
@@ -95,41 +95,5 @@ impl Mixer {
             *w = (fi.clamp(self.thrust_min, self.thrust_max) / self.kf).sqrt();
         }
         speeds
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::dynamics::quadrotor::rotor_wrench;
-    use crate::model::load_scenario;
-    use approx::assert_relative_eq;
-
-    #[test]
-    fn feasible_commands_are_reproduced_exactly() {
-        let s = load_scenario("circle").unwrap();
-        let robot = &s.team.robots[0];
-        let mixer = Mixer::new(robot);
-        let moment = Vector3::new(0.02, -0.015, 0.002);
-        let speeds = mixer.speeds(3.0, &moment);
-        let (thrust, m) = rotor_wrench(robot, &speeds);
-        assert_relative_eq!(thrust, 3.0, epsilon = 1e-12);
-        assert_relative_eq!(m, moment, epsilon = 1e-12);
-    }
-
-    #[test]
-    fn saturation_gives_up_yaw_before_roll_and_pitch() {
-        let s = load_scenario("circle").unwrap();
-        let robot = &s.team.robots[0];
-        let mixer = Mixer::new(robot);
-        // Near full thrust, a large yaw demand cannot fit; roll and pitch still do.
-        let moment = Vector3::new(0.01, 0.01, 0.05);
-        let speeds = mixer.speeds(3.9, &moment);
-        let (thrust, m) = rotor_wrench(robot, &speeds);
-        assert_relative_eq!(thrust, 3.9, epsilon = 1e-9);
-        assert_relative_eq!(m.x, 0.01, epsilon = 1e-9);
-        assert_relative_eq!(m.y, 0.01, epsilon = 1e-9);
-        assert!(m.z.abs() < 0.05 && m.z >= 0.0, "{}", m.z);
-        assert!(speeds.iter().all(|&w| w <= robot.rotor.speed_max + 1e-9));
     }
 }

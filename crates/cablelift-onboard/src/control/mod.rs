@@ -6,6 +6,6 @@ pub mod payload;
 pub mod robot;
 pub mod trajectory;
 
-pub use allocation::{distribute_wrench, Allocation};
+pub use allocation::{allocation_gram, distribute_wrench, Allocation, RANK_TOLERANCE};
 pub use payload::{PayloadCommand, PayloadController, PayloadPose, PayloadTarget};
 pub use trajectory::{Circle, FlatOutput, Lissajous, MinSnapPath, MinSnapSegment, Reference};

@@ -34,9 +34,9 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, SVector, Vector3, Vector6};
 
 use super::checks;
 use super::kalman::{chi_square_quantile, kalman_update, kalman_update_with_gain, Update};
+use crate::config::{CableFilter, Tuning};
 use crate::error::{Error, Result};
 use crate::math::{hat, pseudo_inverse3, pseudo_inverse6};
-use crate::model::{CableFilter, Tuning};
 
 /// The fastest cable rate ‖ξ̇‖ the filter holds, 1/s: the attach point turning about its robot
 /// at 1000 rad/s (100 m/s on a 0.1 m cable) is no flight. A state or a 1σ rate uncertainty

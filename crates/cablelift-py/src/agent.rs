@@ -1,0 +1,269 @@
+//! `cablelift.Agent`: one robot's on-board stack, built from a configuration and a robot index
+//! and fed from Python with the robot's IMU readings, tag detections and the other robots'
+//! messages; and the conversions of its inputs and messages to and from Python values.
+//!
+//! An input is a pair `(kind, value)`: `("imu", {stamp, position, velocity, attitude, gyro,
+//! rotor_speeds})` and `("detection", {stamp, pixel, range})` (the keyword arguments of
+//! `on_imu` and `on_detection`), `("message", message)` (a message dict) and
+//! `("control", time)`. A flight recorded with `Flight.record_inputs()` gives its robots'
+//! inputs in this form, in their order.
+
+use std::sync::{Mutex, MutexGuard};
+
+use cablelift_core::agent::{
+    Agent as CoreAgent, AgentOptions, Detection, ImuReading, Input, Message, SharedPoint,
+};
+use cablelift_core::math::wxyz_from_quaternion;
+use nalgebra::{Matrix3, Vector3};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::args::{
+    covariance, finite_entries, get_array1, get_array2, get_float, quaternion, vector_arg, ArrayArg,
+};
+use crate::config::Config;
+use crate::convert::{matrix3, vector3, Arg};
+use crate::errors::{guard, input_error, IntoPyResult};
+use crate::filters::outcome;
+
+/// A message as a dict: `robot` (its sender, from 0), `stamp` (the sender's clock, s),
+/// `taut_since` (s or None) and `attach` (None, or a dict of the attach point in I:
+/// `position`, `velocity` and their covariances `position_covariance`, `velocity_covariance`,
+/// and the cable EKF's share of them, `cable_position_covariance`,
+/// `cable_velocity_covariance`).
+pub fn message_dict<'py>(py: Python<'py>, m: &Message) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("robot", m.robot)?;
+    d.set_item("stamp", m.stamp)?;
+    d.set_item("taut_since", m.taut_since)?;
+    match &m.attach {
+        None => d.set_item("attach", py.None())?,
+        Some(p) => {
+            let a = PyDict::new(py);
+            a.set_item("position", vector3(py, &p.position))?;
+            a.set_item("position_covariance", matrix3(py, &p.position_covariance)?)?;
+            a.set_item("velocity", vector3(py, &p.velocity))?;
+            a.set_item("velocity_covariance", matrix3(py, &p.velocity_covariance)?)?;
+            a.set_item(
+                "cable_position_covariance",
+                matrix3(py, &p.cable_position_covariance)?,
+            )?;
+            a.set_item(
+                "cable_velocity_covariance",
+                matrix3(py, &p.cable_velocity_covariance)?,
+            )?;
+            d.set_item("attach", a)?;
+        }
+    }
+    Ok(d)
+}
+
+/// The message of a dict as [`message_dict`] writes it (every key checked).
+fn message_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Message> {
+    let robot: usize = d
+        .get_item("robot")?
+        .ok_or_else(|| input_error(py, "the message has no `robot`".into()))?
+        .extract()
+        .map_err(|_| input_error(py, "`robot` of the message must be an index ≥ 0".into()))?;
+    let stamp = get_float(py, d, "message", "stamp")?;
+    let taut_since = match d.get_item("taut_since")? {
+        Some(v) if !v.is_none() => Some(get_float(py, d, "message", "taut_since")?),
+        _ => None,
+    };
+    let attach = match d.get_item("attach")? {
+        Some(a) if !a.is_none() => {
+            let a = a.cast_into::<PyDict>().map_err(|_| {
+                input_error(py, "`attach` of the message must be a dict or None".into())
+            })?;
+            let v3 = |key: &str| -> PyResult<Vector3<f64>> {
+                let v = get_array1(py, &a, key, 3)?;
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(input_error(py, format!("`{key}` has non-finite entries")));
+                }
+                Ok(Vector3::from_column_slice(&v))
+            };
+            let m3 = |key: &str| -> PyResult<Matrix3<f64>> {
+                let v = get_array2(py, &a, key, 3, 3)?;
+                if !v.iter().all(|x| x.is_finite()) {
+                    return Err(input_error(py, format!("`{key}` has non-finite entries")));
+                }
+                covariance(py, key, Matrix3::from_row_slice(&v))
+            };
+            Some(SharedPoint {
+                position: v3("position")?,
+                position_covariance: m3("position_covariance")?,
+                velocity: v3("velocity")?,
+                velocity_covariance: m3("velocity_covariance")?,
+                cable_position_covariance: m3("cable_position_covariance")?,
+                cable_velocity_covariance: m3("cable_velocity_covariance")?,
+            })
+        }
+        _ => None,
+    };
+    Ok(Message {
+        robot,
+        stamp,
+        taut_since,
+        attach,
+    })
+}
+
+/// An input as the pair `(kind, value)` described in the module's documentation.
+pub fn input_tuple<'py>(py: Python<'py>, input: &Input) -> PyResult<Bound<'py, PyTuple>> {
+    let (kind, value): (&str, Bound<'py, PyAny>) = match input {
+        Input::Imu(r) => {
+            let d = PyDict::new(py);
+            d.set_item("stamp", r.stamp)?;
+            d.set_item("position", vector3(py, &r.position))?;
+            d.set_item("velocity", vector3(py, &r.velocity))?;
+            d.set_item(
+                "attitude",
+                PyArray1::from_slice(py, &wxyz_from_quaternion(&r.attitude)),
+            )?;
+            d.set_item("gyro", vector3(py, &r.gyro))?;
+            d.set_item("rotor_speeds", PyArray1::from_slice(py, &r.rotor_speeds))?;
+            ("imu", d.into_any())
+        }
+        Input::Detection(det) => {
+            let d = PyDict::new(py);
+            d.set_item("stamp", det.stamp)?;
+            d.set_item("pixel", PyArray1::from_slice(py, &det.pixel))?;
+            d.set_item("range", det.range)?;
+            ("detection", d.into_any())
+        }
+        Input::Message(m) => ("message", message_dict(py, m)?.into_any()),
+        Input::Control(t) => ("control", t.into_pyobject(py)?.into_any()),
+    };
+    PyTuple::new(py, [kind.into_pyobject(py)?.into_any(), value])
+}
+
+/// One robot's on-board stack (`cablelift_onboard::agent::Agent`), built from what the robot is
+/// told: the configuration's `agent_config` for robot `robot` (from 0; its `[belief]` where it
+/// differs from the world). It sees only what it is fed: `on_imu` with its IMU-rate VIO, gyro
+/// and rotor-speed reading, `on_detection` with its camera's tag detections (stamped at their
+/// exposure), `on_message` with the other robots' messages; `control(time)` runs one control
+/// step and returns ``{"rotor_speeds": (4,), "message": dict}``. Fed a recorded flight's inputs
+/// in their order (`cablelift.agent.replay`), it gives the flight's commands to the bit. An
+/// agent belongs to one thread at a time.
+#[pyclass(module = "cablelift._native", name = "Agent", frozen)]
+pub struct Agent {
+    agent: Mutex<CoreAgent>,
+}
+
+impl Agent {
+    fn lock(&self, py: Python<'_>) -> PyResult<MutexGuard<'_, CoreAgent>> {
+        crate::errors::lock(py, &self.agent, "Agent")
+    }
+}
+
+#[pymethods]
+impl Agent {
+    #[new]
+    fn new(py: Python<'_>, config: Arg<Bound<'_, Config>>, robot: Arg<i64>) -> PyResult<Self> {
+        guard(py, || {
+            let config = config.get();
+            let k = config.robot_index(py, robot.0)?;
+            let told = config.scenario.agent_config(k).py_err(py)?;
+            let agent = CoreAgent::new(&told, AgentOptions::default()).py_err(py)?;
+            Ok(Self {
+                agent: Mutex::new(agent),
+            })
+        })
+    }
+
+    /// The robot's index, from 0.
+    #[getter]
+    fn robot(&self, py: Python<'_>) -> PyResult<usize> {
+        guard(py, || Ok(self.lock(py)?.id()))
+    }
+
+    /// The mission's phase (`"rest"`, `"takeoff"`, …, `"done"`).
+    #[getter]
+    fn phase(&self, py: Python<'_>) -> PyResult<&'static str> {
+        guard(py, || Ok(self.lock(py)?.phase().name()))
+    }
+
+    /// The control rate the agent was configured for, Hz.
+    #[getter]
+    fn control_rate(&self, py: Python<'_>) -> PyResult<f64> {
+        guard(py, || Ok(self.lock(py)?.control_rate()))
+    }
+
+    /// One IMU-rate reading: `stamp` (the robot's clock, s), VIO `position` (m) and `velocity`
+    /// (m/s) in the robot's VIO frame, VIO `attitude` (unit quaternion [w, x, y, z], body to VIO
+    /// frame), `gyro` (rad/s, body) and the measured `rotor_speeds` (rad/s, 4).
+    #[pyo3(signature = (stamp, position, velocity, attitude, gyro, rotor_speeds))]
+    // One Python keyword argument per field of the reading.
+    #[allow(clippy::too_many_arguments)]
+    fn on_imu(
+        &self,
+        py: Python<'_>,
+        stamp: Arg<f64>,
+        position: ArrayArg<'_>,
+        velocity: ArrayArg<'_>,
+        attitude: ArrayArg<'_>,
+        gyro: ArrayArg<'_>,
+        rotor_speeds: ArrayArg<'_>,
+    ) -> PyResult<()> {
+        guard(py, || {
+            let q = finite_entries(py, "attitude", &attitude, &[4])?;
+            let w = finite_entries(py, "rotor_speeds", &rotor_speeds, &[4])?;
+            let reading = ImuReading {
+                stamp: stamp.0,
+                position: vector_arg(py, "position", &position)?,
+                velocity: vector_arg(py, "velocity", &velocity)?,
+                attitude: quaternion(py, "attitude", &q)?,
+                gyro: vector_arg(py, "gyro", &gyro)?,
+                rotor_speeds: [w[0], w[1], w[2], w[3]],
+            };
+            self.lock(py)?.on_imu(&reading).py_err(py)
+        })
+    }
+
+    /// A tag detection: `stamp` (its exposure on the robot's clock, s), the tag centre's
+    /// `pixel` (u, v) and its `range` from the camera (m, from its apparent size). Returns
+    /// ``(outcome, nis)`` of the cable EKF's update, as `CableEkf.update` does.
+    #[pyo3(signature = (stamp, pixel, range))]
+    fn on_detection(
+        &self,
+        py: Python<'_>,
+        stamp: Arg<f64>,
+        pixel: ArrayArg<'_>,
+        range: Arg<f64>,
+    ) -> PyResult<(&'static str, Option<f64>)> {
+        guard(py, || {
+            let p = finite_entries(py, "pixel", &pixel, &[2])?;
+            let detection = Detection {
+                stamp: stamp.0,
+                pixel: [p[0], p[1]],
+                range: range.0,
+            };
+            Ok(outcome(self.lock(py)?.on_detection(&detection).py_err(py)?))
+        })
+    }
+
+    /// Another robot's message, a dict as `control` returns it.
+    fn on_message(&self, py: Python<'_>, message: Arg<Bound<'_, PyDict>>) -> PyResult<()> {
+        guard(py, || {
+            let m = message_from_dict(py, &message)?;
+            self.lock(py)?.on_message(&m);
+            Ok(())
+        })
+    }
+
+    /// One control step at `time` (the robot's clock, s), on the agent's own estimates: its
+    /// ``rotor_speeds`` (rad/s, (4,)) and its ``message`` for the others.
+    fn control<'py>(&self, py: Python<'py>, time: Arg<f64>) -> PyResult<Bound<'py, PyDict>> {
+        guard(py, || {
+            let command = self.lock(py)?.control(time.0, None).py_err(py)?;
+            let d = PyDict::new(py);
+            d.set_item(
+                "rotor_speeds",
+                PyArray1::from_slice(py, &command.rotor_speeds),
+            )?;
+            d.set_item("message", message_dict(py, &command.message)?)?;
+            Ok(d)
+        })
+    }
+}

@@ -1,0 +1,89 @@
+"""``cablelift.Agent``: a robot's on-board stack built in Python, fed a recorded flight's inputs,
+gives that flight's rotor commands to the bit; bad inputs are refused with a clear error and
+leave the agent as it was."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+import cablelift
+from cablelift.agent import record, replay
+
+
+@pytest.fixture(scope="module")
+def recorded() -> tuple[cablelift.Config, list, dict]:
+    # Half a period of the paper's circle, every phase from rest to landing, with lossy links.
+    config = cablelift.load_config("circle").with_overrides(
+        {"trajectory.periods": 0.5, "network.loss": 0.2, "seed": 3}
+    )
+    recordings, summary = record(config)
+    return config, recordings, summary
+
+
+def test_every_robot_replays_its_flight_bit_for_bit(recorded) -> None:
+    config, recordings, summary = recorded
+    assert summary["outcome"]["status"] == "completed"
+    for k, (inputs, flown) in enumerate(recordings):
+        kinds = {kind: sum(1 for i in inputs if i[0] == kind) for kind in
+                 ("imu", "detection", "message", "control")}
+        assert kinds["imu"] > 1000 and kinds["detection"] > 100 and kinds["message"] > 1000
+        assert kinds["control"] == len(flown) > 2000
+        commands = replay(cablelift.Agent(config, k), inputs)
+        # The bits, not a tolerance: the agent sees nothing but these inputs.
+        assert commands.shape == flown.shape
+        assert np.array_equal(commands.view(np.uint64), flown.view(np.uint64)), k
+
+
+def test_a_message_round_trips_through_python(recorded) -> None:
+    config, recordings, _ = recorded
+    inputs, _ = recordings[0]
+    message = next(v for kind, v in inputs if kind == "message" and v["attach"] is not None)
+    assert set(message) == {"robot", "stamp", "taut_since", "attach"}
+    assert message["attach"]["position_covariance"].shape == (3, 3)
+    agent = cablelift.Agent(config, 0)
+    agent.on_message(message)
+    out = agent.control(0.0)
+    assert out["rotor_speeds"].shape == (4,)
+    assert out["message"]["robot"] == 0 and out["message"]["attach"] is None
+
+
+def test_bad_inputs_are_refused_and_lose_nothing(recorded) -> None:
+    config, recordings, _ = recorded
+    inputs, flown = recordings[1]
+    imu = next(v for kind, v in inputs if kind == "imu")
+    message = next(v for kind, v in inputs if kind == "message" and v["attach"] is not None)
+    agent = cablelift.Agent(config, 1)
+    assert agent.robot == 1 and agent.phase == "rest" and agent.control_rate > 0
+    with pytest.raises(cablelift.InputError, match="robot index 7"):
+        cablelift.Agent(config, 7)
+    with pytest.raises(cablelift.InputError, match="position has shape"):
+        agent.on_imu(**{**imu, "position": [0.0, 0.0]})
+    with pytest.raises(cablelift.InputError, match="gyro has non-finite"):
+        agent.on_imu(**{**imu, "gyro": [np.nan, 0.0, 0.0]})
+    with pytest.raises(cablelift.InputError, match="unit quaternion"):
+        agent.on_imu(**{**imu, "attitude": [2.0, 0.0, 0.0, 0.0]})
+    broken = copy.deepcopy(message)
+    broken["attach"]["position_covariance"] = -np.eye(3)
+    with pytest.raises(cablelift.InputError, match="positive semi-definite"):
+        agent.on_message(broken)
+    broken = {k: v for k, v in message.items() if k != "stamp"}
+    with pytest.raises(cablelift.InputError, match="has no `stamp`"):
+        agent.on_message(broken)
+    with pytest.raises(cablelift.InputError, match="kind 'lidar'"):
+        replay(agent, [("lidar", {})])
+    # None of the refused inputs reached the agent: it still replays the flight to the bit.
+    assert np.array_equal(replay(agent, inputs).view(np.uint64), flown.view(np.uint64))
+
+
+def test_a_recording_needs_estimates_and_the_start() -> None:
+    truth = cablelift.load_config("circle").with_overrides({"state": "truth"})
+    with pytest.raises(cablelift.InputError, match="truth"):
+        cablelift._native.Flight(truth).record_inputs()
+    flight = cablelift._native.Flight(cablelift.load_config("circle"))
+    assert flight.recording(0) is None
+    flight.advance(0.05)
+    with pytest.raises(cablelift.InputError, match="start"):
+        flight.record_inputs()
