@@ -73,23 +73,35 @@ def test_points_behind_or_beyond_90_degrees_are_nan() -> None:
 
 
 @pytest.mark.parametrize("lens", ["pinhole", "fisheye"])
-def test_bearings_match_rust_and_invert_the_projection(lens: str) -> None:
+def test_bearings_invert_the_projection(lens: str) -> None:
     cam = _camera(lens)
-    native = cam.to_native()
     rng = np.random.default_rng(3)
     pixels = np.stack([rng.uniform(0, cam.width, 200), rng.uniform(0, cam.height, 200)], axis=1)
     ours = bearings(cam, pixels)
-    for px, b in zip(pixels, ours, strict=True):
-        rust = native.bearing((float(px[0]), float(px[1])))
-        assert rust is not None
-        np.testing.assert_allclose(b, rust, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(ours, axis=1), 1.0, atol=1e-12)
     np.testing.assert_allclose(project_points(cam, ours), pixels, atol=1e-8)
+    # OpenCV's own inverse of its model, on the normalised image points.
+    undistorted = (
+        cv2.undistortPoints(pixels.reshape(-1, 1, 2), cam.K, np.zeros(5))
+        if lens == "pinhole"
+        else cv2.fisheye.undistortPoints(pixels.reshape(-1, 1, 2), cam.K, np.array(DISTORTION))
+    ).reshape(-1, 2)
+    np.testing.assert_allclose(ours[:, :2] / ours[:, 2:], undistorted, atol=1e-7)
+
+
+def test_a_distortion_without_inverse_gives_no_bearing() -> None:
+    # θ_d = θ (1 − θ²) peaks at θ_d = 0.385 (θ = 1/√3): a radius beyond it has no θ.
+    cam = CameraModel(fx=300.0, fy=300.0, cx=320.0, cy=240.0, lens="fisheye",
+                      distortion=(-1.0, 0.0, 0.0, 0.0))
+    b = bearings(cam, np.array([[320.0 + 300.0 * 0.2, 240.0], [320.0 + 300.0 * 0.6, 240.0]]))
+    assert np.isfinite(b[0]).all() and np.isnan(b[1]).all()
+    assert cam.native.bearing((320.0 + 300.0 * 0.6, 240.0)) is None
 
 
 @pytest.mark.parametrize("lens", ["pinhole", "fisheye"])
 def test_attach_point_from_pixel_round_trip(lens: str) -> None:
-    # A point 0.5 m from the robot, below it, projected by the NumPy model, is found again by
-    # the Rust core from its pixel.
+    # A point 0.5 m from the robot, below it, projected through the lens, is found again by
+    # the attach-point geometry (25)–(26) from its pixel.
     cam = _camera(lens)
     native = cam.to_native()
     rng = np.random.default_rng(4)

@@ -1,4 +1,5 @@
-"""The tag camera's model in NumPy, the same as the Rust core's (``estimation::tag``).
+"""The tag camera's model for the vision code: the on-board stack's own (Rust
+``cablelift_onboard::estimation::tag``), called on arrays of points and pixels.
 
 A pixel ``(u, v)`` and the normalised image point ``(x, y) = ((u - cx) / fx, (v - cy) / fy)``
 are related to a point ``p`` of the camera frame (z along the optical axis) by
@@ -8,9 +9,10 @@ are related to a point ``p`` of the camera frame (z along the optical axis) by
   ``θ_d = θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸)`` and ``(x, y) = θ_d (p_x, p_y) / |p_xy|``,
   defined for ``θ < 90°``.
 
-:class:`cablelift.Camera` (the native class) does not expose its intrinsics, so the vision
-code works with :class:`CameraModel`, built from a scenario with :meth:`CameraModel.from_config`
-and turned into the native class with :meth:`CameraModel.to_native`.
+:class:`CameraModel` adds the image size and checked NumPy views of the camera's pose to the
+native :class:`cablelift.Camera`; it is built from a scenario with
+:meth:`CameraModel.from_config`, and :func:`project_points` and :func:`bearings` run the native
+camera's ``project`` and ``bearings``.
 """
 
 from __future__ import annotations
@@ -35,11 +37,6 @@ __all__ = [
 
 F64 = npt.NDArray[np.float64]
 Lens = Literal["pinhole", "fisheye"]
-
-#: Newton steps of the fisheye inversion; from θ = θ_d they converge to machine precision for
-#: the distortions of real lenses well within this.
-NEWTON_STEPS = 10
-
 
 def _vector3(value: npt.ArrayLike, name: str) -> F64:
     v = np.asarray(value, dtype=np.float64)
@@ -89,6 +86,8 @@ class CameraModel:
     height: int = 480
     R_body_camera: F64 = field(default_factory=lambda: np.eye(3))
     p_body_camera: F64 = field(default_factory=lambda: np.zeros(3))
+    #: The same camera as the native :class:`cablelift.Camera`, made once.
+    native: _native.Camera = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if self.lens not in ("pinhole", "fisheye"):
@@ -111,6 +110,7 @@ class CameraModel:
         object.__setattr__(self, "R_body_camera", r)
         object.__setattr__(self, "p_body_camera", p)
         object.__setattr__(self, "distortion", tuple(float(k) for k in self.distortion))
+        object.__setattr__(self, "native", self.to_native())
 
     @classmethod
     def from_dict(cls, spec: dict[str, Any]) -> CameraModel:
@@ -186,82 +186,19 @@ def project_points(camera: CameraModel, points_camera: npt.ArrayLike) -> F64:
     """Pixels (N, 2) of points (N, 3) given in the camera frame (m).
 
     A row is NaN for a point behind the camera (pinhole), at 90° or more from the optical axis
-    (fisheye), or not finite. Points outside the image keep their pixel coordinates (the Rust
-    ``project`` also rejects those; compare with ``0 <= u < width``, ``0 <= v < height``).
+    (fisheye), or not finite. Points outside the image keep their pixel coordinates (the
+    on-board ``project`` also rejects those; compare with ``0 <= u < width``,
+    ``0 <= v < height``).
     """
-    p = np.asarray(points_camera, dtype=np.float64)
-    if p.ndim != 2 or p.shape[1] != 3:
-        raise _native.InputError(f"points_camera has shape {p.shape}, expected (N, 3)")
-    x, y, z = p[:, 0], p[:, 1], p[:, 2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        if camera.lens == "pinhole":
-            valid = z > 0.0
-            xn = x / z
-            yn = y / z
-        else:
-            r = np.hypot(x, y)
-            theta = np.arctan2(r, z)
-            valid = theta < 0.5 * np.pi
-            k1, k2, k3, k4 = camera.distortion
-            t2 = theta * theta
-            d = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))))
-            scale = np.where(r < 1e-15, 0.0, d / np.where(r < 1e-15, 1.0, r))
-            xn = x * scale
-            yn = y * scale
-    out = np.empty((p.shape[0], 2))
-    out[:, 0] = camera.fx * xn + camera.cx
-    out[:, 1] = camera.fy * yn + camera.cy
-    out[~(valid & np.all(np.isfinite(out), axis=1))] = np.nan
-    return out
+    return camera.native.project(points_camera)
 
 
 def bearings(camera: CameraModel, pixels: npt.ArrayLike) -> F64:
     """Unit bearings (N, 3) in the camera frame of pixels (N, 2): the inverse of
     :func:`project_points` (for the fisheye, θ from θ_d by Newton's method). NaN rows for
-    pixels that are not finite or whose angle would reach 90°."""
-    uv = np.asarray(pixels, dtype=np.float64)
-    if uv.ndim != 2 or uv.shape[1] != 2:
-        raise _native.InputError(f"pixels has shape {uv.shape}, expected (N, 2)")
-    x = (uv[:, 0] - camera.cx) / camera.fx
-    y = (uv[:, 1] - camera.cy) / camera.fy
-    out = np.empty((uv.shape[0], 3))
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        if camera.lens == "pinhole":
-            n = np.sqrt(x * x + y * y + 1.0)
-            out[:, 0] = x / n
-            out[:, 1] = y / n
-            out[:, 2] = 1.0 / n
-            valid = np.isfinite(n)
-        else:
-            r = np.hypot(x, y)
-            theta = _invert_distortion(r, camera.distortion)
-            valid = np.isfinite(theta) & (theta >= 0.0) & (theta < 0.5 * np.pi)
-            small = r < 1e-12
-            s = np.where(small, 1.0, np.sin(theta) / np.where(small, 1.0, r))
-            out[:, 0] = np.where(small, 0.0, x * s)
-            out[:, 1] = np.where(small, 0.0, y * s)
-            out[:, 2] = np.where(small, 1.0, np.cos(theta))
-    out[~valid] = np.nan
-    return out
-
-
-def _invert_distortion(r: F64, distortion: tuple[float, float, float, float]) -> F64:
-    """θ with θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸) = r, elementwise (Newton from θ = r)."""
-    k1, k2, k3, k4 = distortion
-    theta = r.copy()
-    if k1 == k2 == k3 == k4 == 0.0:
-        return theta
-    for _ in range(NEWTON_STEPS):
-        t2 = theta * theta
-        f = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))) - r
-        df = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)))
-        theta = theta - f / df
-    # Where Newton did not converge, the distortion has no inverse there: no bearing.
-    t2 = theta * theta
-    residual = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))) - r
-    bad = ~(np.abs(residual) <= 1e-9 * np.maximum(1.0, r))
-    theta[bad] = np.nan
-    return theta
+    pixels that are not finite, whose angle would reach 90°, or where the distortion has no
+    inverse."""
+    return camera.native.bearings(pixels)
 
 
 def camera_pose_in_world(

@@ -20,5 +20,5 @@ pub use kalman::{chi_square_quantile, Update};
 pub use offset::VioOffset;
 pub use payload::{PayloadEskf, PayloadState};
 pub use pose::{payload_pose, pose_covariance, rigid_velocity, PoseMethod};
-pub use tag::{attach_point_from_pixel, bearing, passes_range_gate, project};
+pub use tag::{attach_point_from_pixel, bearing, passes_range_gate, project, project_through_lens};
 pub use unrealized::UnrealizedAcceleration;

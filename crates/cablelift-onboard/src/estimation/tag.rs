@@ -23,10 +23,14 @@ pub fn bearing(camera: &Camera, pixel: [f64; 2]) -> Option<Vector3<f64>> {
                 return Some(Vector3::z());
             }
             let [k1, k2, k3, k4] = camera.distortion;
+            let distort = |theta: f64| {
+                let t2 = theta * theta;
+                theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4))))
+            };
             let mut theta = r;
             for _ in 0..20 {
                 let t2 = theta * theta;
-                let f = theta * (1.0 + t2 * (k1 + t2 * (k2 + t2 * (k3 + t2 * k4)))) - r;
+                let f = distort(theta) - r;
                 let df = 1.0 + t2 * (3.0 * k1 + t2 * (5.0 * k2 + t2 * (7.0 * k3 + t2 * 9.0 * k4)));
                 let step = f / df;
                 theta -= step;
@@ -34,7 +38,10 @@ pub fn bearing(camera: &Camera, pixel: [f64; 2]) -> Option<Vector3<f64>> {
                     break;
                 }
             }
-            if !(theta.is_finite() && theta > 0.0 && theta < std::f64::consts::FRAC_PI_2) {
+            // Where Newton's method did not converge the distortion has no inverse: no bearing.
+            if !(theta.is_finite() && theta > 0.0 && theta < std::f64::consts::FRAC_PI_2)
+                || (distort(theta) - r).abs() > 1e-9 * r.max(1.0)
+            {
                 return None;
             }
             let s = theta.sin() / r;
@@ -43,12 +50,12 @@ pub fn bearing(camera: &Camera, pixel: [f64; 2]) -> Option<Vector3<f64>> {
     }
 }
 
-/// The pixel at which a point at `p` (camera frame, m) appears: the inverse of [`bearing`]
-/// (the pinhole `K [x/z, y/z, 1]`, or OpenCV's equidistant fisheye). `None` for a point
-/// behind the camera (pinhole) or at 90° or more from the optical axis (fisheye), or outside
-/// the image.
+/// The pixel at which a point at `p` (camera frame, m) appears through the lens, wherever it
+/// falls: the inverse of [`bearing`] (the pinhole `K [x/z, y/z, 1]`, or OpenCV's equidistant
+/// fisheye `θ_d = θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸)` along the point's azimuth). `None` for
+/// a point behind the camera (pinhole) or at 90° or more from the optical axis (fisheye).
 #[must_use]
-pub fn project(camera: &Camera, p: &Vector3<f64>) -> Option<[f64; 2]> {
+pub fn project_through_lens(camera: &Camera, p: &Vector3<f64>) -> Option<[f64; 2]> {
     let (x, y) = match camera.lens {
         Lens::Pinhole => {
             if p.z <= 0.0 {
@@ -72,7 +79,14 @@ pub fn project(camera: &Camera, p: &Vector3<f64>) -> Option<[f64; 2]> {
             }
         }
     };
-    let pixel = [camera.fx * x + camera.cx, camera.fy * y + camera.cy];
+    Some([camera.fx * x + camera.cx, camera.fy * y + camera.cy])
+}
+
+/// The pixel at which a point at `p` (camera frame, m) is seen: [`project_through_lens`], and
+/// `None` as well outside the image.
+#[must_use]
+pub fn project(camera: &Camera, p: &Vector3<f64>) -> Option<[f64; 2]> {
+    let pixel = project_through_lens(camera, p)?;
     let inside = (0.0..f64::from(camera.width)).contains(&pixel[0])
         && (0.0..f64::from(camera.height)).contains(&pixel[1]);
     inside.then_some(pixel)
