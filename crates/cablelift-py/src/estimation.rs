@@ -214,7 +214,7 @@ impl Camera {
                     .unwrap_or([f64::NAN; 2]);
                 out.extend_from_slice(&pixel);
             }
-            Ok(PyArray1::from_vec(py, out).reshape([n, 2])?)
+            PyArray1::from_vec(py, out).reshape([n, 2])
         })
     }
 
@@ -241,7 +241,7 @@ impl Camera {
                     .map_or([f64::NAN; 3], |b| [b.x, b.y, b.z]);
                 out.extend_from_slice(&b);
             }
-            Ok(PyArray1::from_vec(py, out).reshape([n, 3])?)
+            PyArray1::from_vec(py, out).reshape([n, 3])
         })
     }
 
