@@ -27,8 +27,12 @@ __all__ = [
     "attach_point_from_pixel",
     "builtin_scenario_text",
     "builtin_scenarios",
+    "cable_angles",
     "chi_square_quantile",
     "distribute_wrench",
+    "error_stats",
+    "euler_rpy",
+    "flight_metrics",
     "fly",
     "load_config",
     "payload_pose",
@@ -400,3 +404,10 @@ class PayloadEskf:
     ) -> float: ...
 
 def chi_square_quantile(dof: int, p: float) -> float: ...
+
+def flight_metrics(log: dict[str, Any]) -> dict[str, Any]: ...
+def error_stats(errors: npt.ArrayLike) -> dict[str, float]: ...
+def euler_rpy(q: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+def cable_angles(
+    xi: npt.ArrayLike,
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...

@@ -1,5 +1,5 @@
-"""cablelift.metrics: Tables II–V from logged arrays, on a hand-computed synthetic log and
-against the Rust core's own statistics of the same flight."""
+"""cablelift.metrics: Tables II–V from logged arrays, on a hand-computed synthetic log, and a
+saved log giving back its flight's own statistics."""
 
 from __future__ import annotations
 
@@ -110,18 +110,34 @@ def _flatten(d: Any, prefix: str = "") -> dict[str, float]:
 
 
 @pytest.mark.parametrize("scenario", ["circle", "square4"])
-def test_the_python_and_rust_statistics_of_a_flight_agree(scenario: str) -> None:
+def test_a_logs_arrays_give_back_the_flights_own_statistics_exactly(scenario: str) -> None:
+    # The log as log.npz holds it (through numpy's own file), read back by compute, against
+    # the statistics the flight computed on its rows in memory: the same numbers to the bit.
+    import io
+
     config = cablelift.load_config(scenario).with_overrides({"trajectory.periods": 0.5})
     flight = _native.Flight(config)
     while not flight.done:
         flight.advance(flight.time + 5.0)
-    log = flight.log()
-    log["phase"] = np.asarray(log["phase"])
-    python = _flatten(compute(log))
-    rust = _flatten(flight.summary()["metrics"])
-    assert python.keys() == rust.keys()
-    for key, value in rust.items():
-        assert python[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    buffer = io.BytesIO()
+    np.savez(buffer, **{k: np.asarray(v) for k, v in flight.log().items()})
+    buffer.seek(0)
+    saved = dict(np.load(buffer))
+    from_file = _flatten(compute(saved))
+    in_flight = _flatten(flight.summary()["metrics"])
+    assert from_file.keys() == in_flight.keys()
+    for key, value in in_flight.items():
+        assert from_file[key] == value or (math.isnan(value) and math.isnan(from_file[key])), key
+
+
+def test_a_log_missing_an_array_or_of_the_wrong_shape_is_refused() -> None:
+    log = _synthetic()
+    with pytest.raises(cablelift.InputError, match="no `cable_rate`"):
+        compute({k: v for k, v in log.items() if k != "cable_rate"})
+    with pytest.raises(cablelift.InputError, match="`payload_position` has shape"):
+        compute({**log, "payload_position": np.zeros((4, 2))})
+    with pytest.raises(cablelift.InputError, match='unknown phase "hover"'):
+        compute({**log, "phase": np.array(["lift", "hover", "fly", "land"])})
 
 
 def test_a_sweep_statistic_is_made_of_the_runs_that_have_the_number_and_says_how_many(

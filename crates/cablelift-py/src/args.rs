@@ -216,8 +216,9 @@ pub(crate) fn get_array2(
 }
 
 /// A unit quaternion `[w, x, y, z]` given as one: its norm within 1e-6 of 1, else an
-/// `InputError`. One whose norm is 1 to rounding is taken as it is, bit for bit (the state a
-/// simulator or a robot wrote comes back unchanged); the others are normalised.
+/// `InputError`. One whose norm is 1 to accumulated rounding (within 1e-12) is taken as it is,
+/// bit for bit, so that what a simulator, a filter or a robot wrote comes back unchanged; the
+/// others are normalised.
 pub(crate) fn quaternion(py: Python<'_>, key: &str, q: &[f64]) -> PyResult<UnitQuaternion<f64>> {
     let raw = Quaternion::new(q[0], q[1], q[2], q[3]);
     let norm = raw.norm();
@@ -227,7 +228,7 @@ pub(crate) fn quaternion(py: Python<'_>, key: &str, q: &[f64]) -> PyResult<UnitQ
             format!("`{key}` must be a unit quaternion [w, x, y, z], got norm {norm}"),
         ));
     }
-    if (norm - 1.0).abs() <= 4.0 * f64::EPSILON {
+    if (norm - 1.0).abs() <= 1e-12 {
         Ok(UnitQuaternion::new_unchecked(raw))
     } else {
         Ok(UnitQuaternion::new_normalize(raw))

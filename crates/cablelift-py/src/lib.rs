@@ -13,6 +13,7 @@ mod dynamics;
 mod errors;
 mod estimation;
 mod filters;
+mod metrics;
 mod sim;
 mod world;
 
@@ -37,6 +38,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(world::time_agent_step, m)?)?;
     m.add_class::<world::Flight>()?;
     m.add_class::<agent::Agent>()?;
+    m.add_function(wrap_pyfunction!(metrics::flight_metrics, m)?)?;
+    m.add_function(wrap_pyfunction!(metrics::error_stats, m)?)?;
+    m.add_function(wrap_pyfunction!(metrics::euler_rpy, m)?)?;
+    m.add_function(wrap_pyfunction!(metrics::cable_angles, m)?)?;
     m.add_class::<estimation::Camera>()?;
     m.add_class::<filters::CableEkf>()?;
     m.add_class::<filters::PayloadEskf>()?;

@@ -6,7 +6,7 @@ use std::sync::{Mutex, MutexGuard};
 
 use cablelift_core::math::wxyz_from_quaternion;
 use cablelift_core::sim::Plant;
-use cablelift_core::world::{AgentReplay, FlightLog, Metrics, Outcome, Stats, World};
+use cablelift_core::world::{AgentReplay, FlightLog, Outcome, World};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -70,7 +70,7 @@ fn summary<'py>(
     d.set_item("last_phase", format!("{:?}", s.last_phase).to_lowercase())?;
     d.set_item("simulated_s", log.time.last().copied().unwrap_or(0.0))?;
     d.set_item("wall_s", wall)?;
-    d.set_item("metrics", metrics(py, &log.metrics())?)?;
+    d.set_item("metrics", crate::metrics::metrics_dict(py, &log.metrics())?)?;
     Ok(d)
 }
 
@@ -324,7 +324,7 @@ fn log_arrays<'py>(
     let phases: Vec<String> = log
         .phase
         .iter()
-        .map(|p| p.map_or_else(String::new, |p| format!("{p:?}").to_lowercase()))
+        .map(|p| p.map_or_else(String::new, |p| p.name().to_owned()))
         .collect();
     d.set_item("phase", phases)?;
     d.set_item(
@@ -486,56 +486,6 @@ fn log_arrays<'py>(
         "cable_taut",
         PyArray1::from_vec(py, taut).reshape([n, robots])?,
     )?;
-    Ok(d)
-}
-
-fn stats<'py>(py: Python<'py>, s: &Stats) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("mean", s.mean)?;
-    d.set_item("rmse", s.rmse)?;
-    d.set_item("std", s.std)?;
-    d.set_item("max", s.max)?;
-    Ok(d)
-}
-
-fn axes<'py>(py: Python<'py>, names: [&str; 6], s: &[Stats; 6]) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (name, st) in names.iter().zip(s) {
-        d.set_item(*name, stats(py, st)?)?;
-    }
-    Ok(d)
-}
-
-/// Tables II–V in the layout of the run folder's `metrics.json`.
-fn metrics<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
-    let pose = ["x", "y", "z", "roll", "pitch", "yaw"];
-    let d = PyDict::new(py);
-    d.set_item("tracking", axes(py, pose, &m.tracking)?)?;
-    d.set_item("pose_estimation", axes(py, pose, &m.pose_estimation)?)?;
-    d.set_item(
-        "velocity_estimation",
-        axes(
-            py,
-            ["vx", "vy", "vz", "wx", "wy", "wz"],
-            &m.velocity_estimation,
-        )?,
-    )?;
-    let cable = PyList::empty(py);
-    for (k, c) in m.cable.iter().enumerate() {
-        let e = PyDict::new(py);
-        e.set_item("robot", k + 1)?;
-        e.set_item("angle", stats(py, &c.angle)?)?;
-        e.set_item("rate", stats(py, &c.rate)?)?;
-        e.set_item("nees", c.nees)?;
-        cable.append(e)?;
-    }
-    d.set_item("cable", cable)?;
-    d.set_item("payload_nees", m.payload_nees)?;
-    let window = PyDict::new(py);
-    window.set_item("start_s", m.window.0)?;
-    window.set_item("end_s", m.window.1)?;
-    d.set_item("window", window)?;
-    d.set_item("samples", m.samples)?;
     Ok(d)
 }
 

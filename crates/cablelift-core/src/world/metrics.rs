@@ -1,10 +1,12 @@
-//! The paper's error statistics (Tables II–V) over the trajectory phase of a flight log.
+//! The paper's error statistics (Tables II–V) over the trajectory phase of a flight log: the one
+//! implementation, which Python's `cablelift.metrics.compute` calls on a saved log's arrays.
 
 use std::f64::consts::PI;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::FlightLog;
+use crate::math::rpy_from_rotation;
 
 /// Statistics of an absolute error over the window.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -84,9 +86,10 @@ fn angle_difference(a: f64, b: f64) -> f64 {
     (a - b + PI).rem_euclid(2.0 * PI) - PI
 }
 
-fn rpy(q: &UnitQuaternion<f64>) -> Vector3<f64> {
-    let (r, p, y) = q.euler_angles();
-    Vector3::new(r, p, y)
+/// Roll, pitch, yaw of a unit quaternion ([`rpy_from_rotation`] of its rotation).
+#[must_use]
+pub fn rpy(q: &UnitQuaternion<f64>) -> Vector3<f64> {
+    rpy_from_rotation(&q.to_rotation_matrix())
 }
 
 /// The mean of `values`, NaN when there are none.
@@ -100,7 +103,8 @@ fn mean(values: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// (33)'s angles of a cable direction: φ_x = atan(−ξ₂/ξ₃), φ_y = −atan(−ξ₁/ξ₃).
-fn cable_angles(xi: &Vector3<f64>) -> (f64, f64) {
+#[must_use]
+pub fn cable_angles(xi: &Vector3<f64>) -> (f64, f64) {
     ((-xi.y / xi.z).atan(), -(-xi.x / xi.z).atan())
 }
 

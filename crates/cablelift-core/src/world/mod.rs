@@ -26,7 +26,7 @@ mod metrics;
 mod outcome;
 
 pub use crate::agent::Phase;
-pub use metrics::{CableMetrics, Metrics, Stats};
+pub use metrics::{cable_angles, rpy, CableMetrics, Metrics, Stats};
 pub use outcome::{AbortReason, Outcome};
 
 /// Simulated seconds after which a flight of `scenario` that has not ended is stopped (the

@@ -44,6 +44,24 @@ impl Phase {
             Phase::Done => "done",
         }
     }
+
+    /// Every phase, in the order a flight goes through them.
+    pub const ALL: [Phase; 8] = [
+        Phase::Rest,
+        Phase::Takeoff,
+        Phase::Calibration,
+        Phase::Lift,
+        Phase::Transfer,
+        Phase::Fly,
+        Phase::Land,
+        Phase::Done,
+    ];
+
+    /// The phase of a [`Phase::name`].
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Phase> {
+        Phase::ALL.into_iter().find(|p| p.name() == name)
+    }
 }
 
 /// The scenario's trajectory as a reference.
