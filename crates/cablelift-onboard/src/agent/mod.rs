@@ -25,18 +25,18 @@
 //! arrive, at their exposure time.
 
 mod config;
+mod cooperative;
 mod inputs;
 mod mission;
 
 pub use config::{AgentConfig, AssumedNoise, AssumedPayload};
+use cooperative::CooperativeEstimate;
 pub(crate) use mission::climb_profile;
 pub use mission::{planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task};
 
-use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use crate::config::{
-    Camera, Drag, Estimation, Gains, PayloadModel, PoseMethodSpec, Robot, StateSource, Tuning,
-};
+use crate::config::{Camera, Drag, Estimation, Gains, PayloadModel, Robot, StateSource};
 use crate::control::mixer::Mixer;
 use crate::control::robot::{
     attach_acceleration, attitude_for_thrust, attitude_moment, cable_thrust, position_thrust,
@@ -46,9 +46,8 @@ use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, Pay
 use crate::error::{Error, Result};
 use crate::estimation::cable::payload_mode_frequency;
 use crate::estimation::{
-    attach_point_from_pixel, passes_range_gate, payload_pose, pose_covariance, rigid_velocity,
-    AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, PoseMethod,
-    UnrealizedAcceleration, Update, VioOffset,
+    attach_point_from_pixel, passes_range_gate, AttachMeasurement, CableEkf, CableInput,
+    PayloadEskf, PayloadState, UnrealizedAcceleration, Update, VioOffset,
 };
 use crate::math::hat;
 pub use inputs::{Detection, ImuReading, Input};
@@ -73,6 +72,17 @@ struct Expectation {
     /// The payload's linear (m/s², I) and angular (rad/s², L) acceleration, the payload
     /// filter's input with the `commanded` model (zero with the constant-velocity model).
     payload: (Vector3<f64>, Vector3<f64>),
+}
+
+/// What the position or payload and cable controllers ask of the robot's attitude loop in one
+/// control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ThrustCommand {
+    /// The thrust vector u, N in I.
+    thrust: Vector3<f64>,
+    /// In the payload phases, the feed-forward part of u̇ and ü from the trajectory (N/s,
+    /// N/s², I): what Ω_des and Ω̇_des in (13) follow. `None` in the hover phases.
+    rates: Option<(Vector3<f64>, Vector3<f64>)>,
 }
 
 /// What a robot tells the others, every control step.
@@ -179,10 +189,6 @@ const TAG_TIMEOUT: f64 = 1.0;
 /// 1σ on the rate of a detected attach point beyond its pixels' share (the difference of two
 /// frames stands for the rate at the later one), m/s.
 const RATE_FLOOR: f64 = 0.02;
-/// 1σ per second of age on the velocity of a shared attach point extrapolated to now, m/s.
-const MESSAGE_AGE_SPEED: f64 = 0.1;
-/// Speed below which the VIO drift of a hovering robot is still counted, m/s.
-const DRIFT_SPEED_FLOOR: f64 = 0.05;
 
 /// The on-board stack of one robot.
 #[derive(Debug, Clone)]
@@ -199,14 +205,12 @@ pub struct Agent {
     estimation: Estimation,
     noise: AssumedNoise,
     camera_period: f64,
-    /// Every robot's camera period over the control period: the control steps that see one
-    /// detection's cable error.
-    steps_per_frame: Vec<f64>,
     oracle_mode: bool,
     options: AgentOptions,
     mission: Mission,
     cable: CableEkf,
-    payload: Option<PayloadEskf>,
+    /// The payload from the team's attach points, from the lift on.
+    payload: CooperativeEstimate,
     /// The VIO offset d_k0 (17): its samples, and the offset once fixed at the lift.
     offset: VioOffset,
     imu: Option<ImuReading>,
@@ -226,22 +230,10 @@ pub struct Agent {
     payload_controller: PayloadController,
     allocation: Allocation,
     mixer: Mixer,
-    /// The feed-forward part of the thrust vector's first and second derivatives (N/s, N/s²,
-    /// I) from the trajectory, in the payload phases: what Ω_des and Ω̇_des in (13) follow.
-    thrust_rates: Option<(Vector3<f64>, Vector3<f64>)>,
     mu: Vec<Vector3<f64>>,
     mu_dot: Vec<Vector3<f64>>,
     mu_ddot: Vec<Vector3<f64>>,
     work: Vec<Vector3<f64>>,
-    points: Vec<Vector3<f64>>,
-    point_rho: Vec<Vector3<f64>>,
-    point_cov: Vec<Matrix3<f64>>,
-    point_velocity: Vec<Vector3<f64>>,
-    velocity_cov: Vec<Matrix3<f64>>,
-    /// The lasting (cable) part of each point's velocity covariance, with
-    /// `velocity_correlation = "auto"`.
-    lasting_cov: Vec<Matrix3<f64>>,
-    drift_cov: Vec<Matrix3<f64>>,
     last_time: f64,
     control_dt: f64,
     /// When the robot started to land early for want of detections (its clock, s).
@@ -299,11 +291,6 @@ impl Agent {
             cable,
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.rate,
-            steps_per_frame: config
-                .camera_rates
-                .iter()
-                .map(|rate| (config.control_rate / rate).max(1.0))
-                .collect(),
             share: payload.mass * gravity / n as f64,
             payload_mass: payload.mass,
             payload_inertia: payload.inertia,
@@ -321,7 +308,14 @@ impl Agent {
             oracle_mode: config.state == StateSource::Truth,
             options,
             mission: Mission::new(&config.phases, &config.trajectory),
-            payload: None,
+            payload: CooperativeEstimate::new(
+                id,
+                &rho,
+                &config.camera_rates,
+                config.control_rate,
+                &config.estimation,
+                config.noise,
+            ),
             offset: VioOffset::new(),
             imu: None,
             last_detection: None,
@@ -336,18 +330,10 @@ impl Agent {
             unrealized,
             received: vec![None; n],
             counts: DetectionCounts::default(),
-            thrust_rates: None,
             mu: vec![Vector3::zeros(); n],
             mu_dot: vec![Vector3::zeros(); n],
             mu_ddot: vec![Vector3::zeros(); n],
             work: vec![Vector3::zeros(); 3 * n],
-            points: Vec::with_capacity(n),
-            point_rho: Vec::with_capacity(n),
-            point_cov: Vec::with_capacity(n),
-            point_velocity: Vec::with_capacity(n),
-            velocity_cov: Vec::with_capacity(n),
-            lasting_cov: Vec::with_capacity(n),
-            drift_cov: Vec::with_capacity(n),
             last_time: 0.0,
             control_dt: 1.0 / config.control_rate,
             lost_tag_at: None,
@@ -408,7 +394,7 @@ impl Agent {
     /// The payload ESKF, once running.
     #[must_use]
     pub fn payload_filter(&self) -> Option<&PayloadEskf> {
-        self.payload.as_ref()
+        self.payload.filter()
     }
 
     /// The payload's unrealized acceleration as the agent estimates it (m/s² in I): what the
@@ -424,7 +410,7 @@ impl Agent {
         Estimates {
             cable_direction: self.cable.direction(),
             cable_rate: self.cable.direction_rate(),
-            payload: self.payload.as_ref().map(|p| *p.state()),
+            payload: self.payload.state().copied(),
             offset: self.offset.offset(),
             phase: self.mission.phase(),
         }
@@ -720,17 +706,28 @@ impl Agent {
         self.cable.set_adapting(
             self.taut_since.is_some() && phase >= Phase::Calibration && phase < Phase::Land,
         );
-        self.estimate_payload(t, &sensed)?;
+        if self.payload.state().is_some() {
+            let own_point = self.own_point(&sensed);
+            let step = self
+                .payload
+                .step(t, own_point, &self.received, &self.expected.payload)?;
+            if let Some(estimate) = step {
+                self.unrealized.update(t, &estimate.velocity)?;
+            }
+        }
         let (thrust, expected) = match self.mission.task(t) {
             Task::Hover { climb, since } => {
-                self.thrust_rates = None;
                 // The attach point is held (up to what the cable EKF's noise covers); the
                 // payload filter, not yet running or landed, keeps its last input.
                 let expected = Expectation {
                     attach: Vector3::z() * self.gravity,
                     ..self.expected
                 };
-                (self.hover_thrust(&own, climb, since), expected)
+                let thrust = ThrustCommand {
+                    thrust: self.hover_thrust(&own, climb, since),
+                    rates: None,
+                };
+                (thrust, expected)
             }
             Task::Payload {
                 reference,
@@ -740,9 +737,8 @@ impl Agent {
                     Some(o) => o.payload,
                     None => *self
                         .payload
-                        .as_ref()
-                        .expect("the payload filter starts with the lift")
-                        .state(),
+                        .state()
+                        .expect("the payload filter starts with the lift"),
                 };
                 let cable = match oracle {
                     Some(o) => o.cable,
@@ -755,7 +751,7 @@ impl Agent {
             }
         };
         self.expected = expected;
-        self.thrust_demand = thrust.norm();
+        self.thrust_demand = thrust.thrust.norm();
         let speeds = self.rotor_speeds(&own, &thrust);
         if !speeds.iter().all(|w| w.is_finite()) {
             return Err(Error::NonFinite {
@@ -828,178 +824,12 @@ impl Agent {
             Phase::Lift => {
                 self.payload_controller.reset();
                 self.offset.fix();
-                // The plan's start: the payload at rest at the origin, L = I.
-                let start = PayloadState {
-                    position: Vector3::zeros(),
-                    attitude: UnitQuaternion::identity(),
-                    velocity: Vector3::zeros(),
-                    angular_velocity: Vector3::zeros(),
-                };
-                let mut eskf = PayloadEskf::new(
-                    self.last_time,
-                    &start,
-                    [0.005, 0.01, 0.01, 0.02],
-                    &self.estimation.payload,
-                )?;
-                // The mean of the n robots' heading random walks (σ_ψ² per second each) turns
-                // the pose and the velocities they share about the payload's start; it has
-                // drifted since the robots' VIOs started (their clocks' zero).
-                let growth = self.noise.vio_yaw_drift.powi(2) / self.rho.len() as f64;
-                eskf.set_heading_drift(
-                    growth,
-                    &Vector3::zeros(),
-                    growth * self.last_time.max(0.0),
-                )?;
-                self.payload = Some(eskf);
+                self.payload.start(self.last_time)?;
                 self.unrealized.reset();
             }
             Phase::Done => self.hold = Some(own.position),
             _ => {}
         }
-        Ok(())
-    }
-
-    /// The payload ESKF's step: predict to `t`, then fuse the pose of the attach points known
-    /// now (its own and the fresh ones received).
-    fn estimate_payload(&mut self, t: f64, own: &Own) -> Result<()> {
-        let Some(state) = self.payload.as_ref().map(|f| *f.state()) else {
-            return Ok(());
-        };
-        let own_point = self.own_point(own);
-        let timeout = self.estimation.payload.message_timeout;
-        self.points.clear();
-        self.point_rho.clear();
-        self.point_cov.clear();
-        self.drift_cov.clear();
-        let r_l = state.attitude.to_rotation_matrix();
-        let n = &self.noise;
-        let speed = state.velocity.norm().max(DRIFT_SPEED_FLOOR);
-        let accel = self.expected.payload.0;
-        self.point_velocity.clear();
-        self.velocity_cov.clear();
-        self.lasting_cov.clear();
-        // The frames of the robots whose points are fused, summed, for the lasting error's
-        // correlation time.
-        let mut frames = 0.0;
-        for j in 0..self.rho.len() {
-            let entry = if j == self.id {
-                Some(own_point)
-            } else {
-                self.received[j].and_then(|m| {
-                    let age = t - m.stamp;
-                    let point = m.attach?;
-                    (age <= timeout).then(|| {
-                        // Moved on to now with its own velocity and the payload's commanded
-                        // acceleration (the attach point's, but for the payload's turning).
-                        let age = age.max(0.0);
-                        let spread = MESSAGE_AGE_SPEED * age;
-                        SharedPoint {
-                            position: point.position
-                                + point.velocity * age
-                                + accel * (0.5 * age * age),
-                            position_covariance: point.position_covariance
-                                + Matrix3::identity() * (spread * spread),
-                            velocity: point.velocity + accel * age,
-                            ..point
-                        }
-                    })
-                })
-            };
-            if let Some(point) = entry {
-                let p = point.position;
-                self.points.push(p);
-                self.point_rho.push(self.rho[j]);
-                let steps = self.steps_per_frame[j];
-                let counted =
-                    |tuning: Tuning, total: Matrix3<f64>, cable: Matrix3<f64>| match tuning {
-                        Tuning::Fixed(factor) => total * factor,
-                        Tuning::Auto => total + cable * (steps - 1.0),
-                    };
-                let e = &self.estimation.payload;
-                self.point_cov.push(counted(
-                    e.correlation,
-                    point.position_covariance,
-                    point.cable_position_covariance,
-                ));
-                self.point_velocity.push(point.velocity);
-                // The velocity's cable part `l² P_ξ̇` holds from one of the robot's detections
-                // to the next: with "auto" it is the payload filter's lasting error state (its
-                // correlation time from the frame, below), and the VIO's white noise is the
-                // measurement's own. A number inflates the whole covariance instead.
-                match e.velocity_correlation {
-                    Tuning::Fixed(factor) => {
-                        self.velocity_cov.push(point.velocity_covariance * factor);
-                        self.lasting_cov.push(Matrix3::zeros());
-                    }
-                    Tuning::Auto => {
-                        self.velocity_cov
-                            .push(point.velocity_covariance - point.cable_velocity_covariance);
-                        self.lasting_cov.push(point.cable_velocity_covariance);
-                    }
-                }
-                frames += steps * self.control_dt;
-                // Drift per second of this robot's VIO: its random walk in distance, and its
-                // yaw error turning its frame about its start.
-                // The robots' mean heading error is a state of the filter's own (ψ̄), so only
-                // each heading's departure from the mean, (1 − 1/n) of its variance, is left
-                // to the bias.
-                let reach = (p - self.rho[j]).xy().norm() + self.rho[j].xy().norm();
-                let own_share = 1.0 - 1.0 / self.rho.len() as f64;
-                let rate = n.vio_drift_per_distance.powi(2) * n.vio_drift_scale / 3.0 * speed
-                    + (n.vio_yaw_drift * reach).powi(2) * own_share;
-                self.drift_cov.push(Matrix3::identity() * rate);
-            }
-        }
-        let growth =
-            pose_covariance(&self.point_rho, &r_l, &self.drift_cov).unwrap_or_else(Matrix6::zeros);
-        let eskf = self.payload.as_mut().expect("checked above");
-        eskf.predict(t, &self.expected.payload, &growth)?;
-        let method = match self.estimation.pose {
-            PoseMethodSpec::Svd => PoseMethod::Svd,
-            PoseMethodSpec::Kabsch => PoseMethod::Kabsch,
-        };
-        // (19) names points 1 and 3: with the paper's method they must be among those known.
-        let complete = match method {
-            PoseMethod::Svd => self.points.len() == self.rho.len(),
-            PoseMethod::Kabsch => self.points.len() >= 3,
-        };
-        if complete {
-            if let (Ok((x, r)), Some(cov)) = (
-                payload_pose(&self.points, &self.point_rho, method),
-                pose_covariance(&self.point_rho, &r_l, &self.point_cov),
-            ) {
-                eskf.update(&x, &UnitQuaternion::from_rotation_matrix(&r), &cov)?;
-            }
-            if self.estimation.payload.velocity_measurement {
-                let r_l = eskf.state().attitude.to_rotation_matrix();
-                // An error that holds for a frame T has the zero-frequency weight of a
-                // Gauss–Markov error of time constant T / 2 (the robots' mean frame here).
-                let correlation_time = match self.estimation.payload.velocity_correlation {
-                    Tuning::Fixed(_) => 0.0,
-                    Tuning::Auto => 0.5 * frames / self.points.len() as f64,
-                };
-                if let (Some((v, w)), Some(cov), Some(lasting)) = (
-                    rigid_velocity(&self.point_rho, &r_l, &self.point_velocity),
-                    pose_covariance(&self.point_rho, &r_l, &self.velocity_cov),
-                    pose_covariance(&self.point_rho, &r_l, &self.lasting_cov),
-                ) {
-                    eskf.update_velocity_correlated(&v, &w, &cov, &lasting, correlation_time)?;
-                }
-            }
-        }
-        let s = eskf.state();
-        let finite = [s.position, s.velocity, s.angular_velocity]
-            .iter()
-            .all(|v| v.iter().all(|x| x.is_finite()))
-            && s.attitude.coords.iter().all(|x| x.is_finite());
-        if !finite {
-            return Err(Error::NonFinite {
-                body: format!("payload estimate of robot {}", self.id + 1),
-                quantity: "state",
-                time: t,
-            });
-        }
-        self.unrealized.update(t, &s.velocity)?;
         Ok(())
     }
 
@@ -1039,7 +869,7 @@ impl Agent {
         cable: &CableState,
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
-    ) -> (Vector3<f64>, Expectation) {
+    ) -> (ThrustCommand, Expectation) {
         let r_l = payload.attitude.to_rotation_matrix();
         let pose = PayloadPose {
             position: payload.position,
@@ -1136,7 +966,7 @@ impl Agent {
         // u ≈ μ_k + m_k (ẍ + g e3); the robot moves with the payload, so the trajectory gives
         // the feed-forward of its rates: u̇ = μ̇_k + m_k x⃛_des, ü = μ̈_k + m_k x⃜_des.
         let m = self.robot.mass;
-        self.thrust_rates = Some((
+        let rates = Some((
             self.mu_dot[k] + jerk / m_l * m,
             self.mu_ddot[k] + snap / m_l * m,
         ));
@@ -1155,14 +985,15 @@ impl Agent {
             }
             None => Vector3::z() * self.robot.mass * self.gravity,
         };
-        (thrust, expected)
+        (ThrustCommand { thrust, rates }, expected)
     }
 
     /// Thrust vector → desired attitude → moment (13) → rotor speeds.
-    fn rotor_speeds(&mut self, own: &Own, u: &Vector3<f64>) -> [f64; 4] {
+    fn rotor_speeds(&mut self, own: &Own, command: &ThrustCommand) -> [f64; 4] {
+        let u = &command.thrust;
         let target = attitude_for_thrust(u, 0.0);
         let thrust = u.dot(&(own.attitude * Vector3::z()));
-        let (rate, rate_dot) = match (self.options.attitude_rate_feedforward, self.thrust_rates) {
+        let (rate, rate_dot) = match (self.options.attitude_rate_feedforward, command.rates) {
             (true, Some((u_dot, u_ddot))) => desired_body_rates(u, &u_dot, &u_ddot, &target),
             _ => (Vector3::zeros(), Vector3::zeros()),
         };
