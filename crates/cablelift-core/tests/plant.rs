@@ -8,7 +8,7 @@ mod common;
 use cablelift_core::dynamics::quadrotor::{rotor_wrench, speed_for_thrust};
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::model::{load_scenario, Scenario};
-use cablelift_core::sim::{AnalyticPlant, Plant};
+use cablelift_core::sim::{AnalyticPlant, Plant, SolverParameters};
 use cablelift_core::Error;
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -897,4 +897,55 @@ fn a_failed_call_can_be_repeated_with_the_same_result() {
     plant.step(&[[w; 4]; 3], 100).unwrap();
     twin.step(&[[w; 4]; 3], 100).unwrap();
     assert_eq!(plant.state(), twin.state());
+}
+
+#[test]
+fn a_stretched_cable_is_taken_back_at_the_solvers_correction_speed() {
+    // A taut hover with robot 1 set 2 mm beyond its cable: the solver pulls the stretch back at
+    // most at `max_correction_speed`, so one 1 ms step takes back that speed × dt (and what
+    // the step's forces add, the same for both settings), never the whole 2 mm at once.
+    let s = scenario(&[("physics.ground", "false")]);
+    let speeds = shared_hover_speeds(&s);
+    let down = vec![-Vector3::z(); 3];
+    let rotors: Vec<[f64; 4]> = speeds.iter().map(|&w| [w; 4]).collect();
+    let zero = vec![Vector3::zeros(); 3];
+    let mut state = taut_state(
+        &s,
+        1.0,
+        UnitQuaternion::identity(),
+        &down,
+        Vector3::zeros(),
+        Vector3::zeros(),
+        &zero,
+        &rotors,
+    );
+    state.robots[0].body.position.z += 0.002;
+    let mut taken_back = Vec::new();
+    for speed in [0.05, 0.01] {
+        let params = SolverParameters {
+            max_correction_speed: speed,
+            ..SolverParameters::default()
+        };
+        let mut plant = AnalyticPlant::with_parameters(&s, params).unwrap();
+        assert_eq!(plant.model().parameters(), &params);
+        plant.set_state(&state).unwrap();
+        plant.step(&rotors, 1).unwrap();
+        let stretch = length_errors(&s, plant.state())[0];
+        taken_back.push(0.002 - stretch);
+    }
+    let dt = s.physics_step();
+    for (got, speed) in taken_back.iter().zip([0.05, 0.01]) {
+        assert!(
+            (got - speed * dt).abs() < 0.1 * speed * dt,
+            "{got} vs {}",
+            speed * dt
+        );
+    }
+    // Parameters out of their domain are refused, naming the field.
+    let bad = SolverParameters {
+        refinement_tolerance: -1.0,
+        ..SolverParameters::default()
+    };
+    let e = AnalyticPlant::with_parameters(&s, bad).unwrap_err();
+    assert!(e.to_string().contains("refinement_tolerance"), "{e}");
 }

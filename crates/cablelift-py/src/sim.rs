@@ -2,7 +2,7 @@
 
 use cablelift_core::dynamics::{BodyState, RobotState, TeamState};
 use cablelift_core::math::wxyz_from_quaternion;
-use cablelift_core::sim::{AnalyticPlant, Plant, PlantSnapshot};
+use cablelift_core::sim::{AnalyticPlant, Plant, PlantData};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArrayMethods};
 use std::sync::{Mutex, MutexGuard};
@@ -33,7 +33,7 @@ pub struct Simulator {
 /// start. Opaque; `Simulator.restore` puts it back.
 #[pyclass(module = "cablelift._native", name = "PlantSnapshot", frozen)]
 pub struct Snapshot {
-    inner: PlantSnapshot,
+    inner: PlantData,
 }
 
 #[pymethods]

@@ -7,6 +7,6 @@ mod sensors;
 mod wind;
 
 pub use network::Links;
-pub use plant::{AnalyticPlant, Plant, PlantSnapshot, StepReport};
+pub use plant::{AnalyticPlant, Plant, PlantData, PlantModel, SolverParameters, StepReport};
 pub use sensors::{Detection, ImuReading, Sensors};
 pub use wind::WindField;

@@ -17,6 +17,8 @@
 //! and angular momentum are conserved to rounding without gravity, rotors, drag and ground.
 //! The ground is frictionless.
 
+use std::sync::Arc;
+
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -33,26 +35,66 @@ use crate::model::{Drag, Scenario};
 
 use super::wind::WindField;
 
-/// A constraint whose predicted gap at the end of the step is below this joins the step's
-/// problem, m. Rows that stay open get no impulse, so a generous margin costs only time.
-const SPECULATIVE_MARGIN: f64 = 1e-4;
+/// The constants of the analytic plant's constraint solver. The defaults are those every
+/// scenario is simulated with; a study of the solver itself may change them
+/// ([`AnalyticPlant::with_parameters`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverParameters {
+    /// A constraint whose predicted gap at the end of the step is below this joins the step's
+    /// problem, m. Rows that stay open get no impulse, so a generous margin costs only time.
+    pub speculative_margin: f64,
+    /// Largest speed at which a violated constraint is pushed back, m/s. Drift in flight is of
+    /// the order of 1e-9 m and is taken back in one step; a state set with a cable far beyond
+    /// its length is brought back gradually instead of with an impulse that would throw the
+    /// bodies.
+    pub max_correction_speed: f64,
+    /// A step whose impulses move a predicted gap by more than this (m) takes its second-order
+    /// terms again: 1 % of the micrometre a taut cable may stretch, and well above what steady
+    /// flight produces (a few nanometres), where the step stays a single solve.
+    pub refinement_tolerance: f64,
+    /// Most times the second-order terms are taken again within one step.
+    pub max_refinements: usize,
+    /// Relative diagonal regularisation of contact rows: four or more contact points on one
+    /// flat payload are linearly dependent, which would make K singular.
+    pub contact_regularization: f64,
+}
 
-/// Largest speed at which a violated constraint is pushed back, m/s. Drift in flight is of the
-/// order of 1e-9 m and is taken back in one step; a state set with a cable far beyond its
-/// length is brought back gradually instead of with an impulse that would throw the bodies.
-const MAX_CORRECTION_SPEED: f64 = 0.05;
+impl Default for SolverParameters {
+    fn default() -> Self {
+        Self {
+            speculative_margin: 1e-4,
+            max_correction_speed: 0.05,
+            refinement_tolerance: 1e-8,
+            max_refinements: 2,
+            contact_regularization: 1e-9,
+        }
+    }
+}
 
-/// A step whose impulses move a predicted gap by more than this (m) takes its second-order
-/// terms again: 1 % of the micrometre a taut cable may stretch, and well above what steady
-/// flight produces (a few nanometres), where the step stays a single solve.
-const REFINEMENT_TOLERANCE: f64 = 1e-8;
-
-/// Most times the second-order terms are taken again within one step.
-const MAX_REFINEMENTS: usize = 2;
-
-/// Relative diagonal regularisation of contact rows: four or more contact points on one flat
-/// payload are linearly dependent, which would make K singular.
-const CONTACT_REGULARIZATION: f64 = 1e-9;
+impl SolverParameters {
+    /// Refused (`InvalidInput`, naming the field) unless every length, speed and tolerance is
+    /// positive and finite and the regularisation is in [0, 1).
+    pub fn check(&self) -> Result<()> {
+        for (name, v) in [
+            ("speculative_margin", self.speculative_margin),
+            ("max_correction_speed", self.max_correction_speed),
+            ("refinement_tolerance", self.refinement_tolerance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::InvalidInput(format!(
+                    "solver parameter {name} must be positive and finite, got {v}"
+                )));
+            }
+        }
+        if !(0.0..1.0).contains(&self.contact_regularization) {
+            return Err(Error::InvalidInput(format!(
+                "solver parameter contact_regularization must be in [0, 1), got {}",
+                self.contact_regularization
+            )));
+        }
+        Ok(())
+    }
+}
 
 /// What a plant offers whatever its physics.
 pub trait Plant {
@@ -80,12 +122,12 @@ pub struct StepReport {
     pub pivots: usize,
 }
 
-/// Everything of an [`AnalyticPlant`] that evolves, apart from what it is (its scenario and
-/// the constants derived from it): the bodies' state, the random stream of the gusts and the
-/// wind, and the solver's warm start and last tensions. [`AnalyticPlant::restore`] of a
-/// snapshot continues bit for bit as the plant it was taken from would have.
+/// Everything of a plant that evolves (MuJoCo's `mjData`; [`PlantModel`] holds what does
+/// not): the bodies' state, the random stream of the gusts and the wind, and the solver's warm
+/// start and last tensions. [`AnalyticPlant::restore`] of a copy continues bit for bit as the
+/// plant it was taken from would have.
 #[derive(Debug, Clone)]
-pub struct PlantSnapshot {
+pub struct PlantData {
     state: TeamState,
     rng: Xoshiro256PlusPlus,
     wind: WindField,
@@ -96,41 +138,66 @@ pub struct PlantSnapshot {
     max_stretch: f64,
 }
 
-impl PlantSnapshot {
-    /// The bodies' state when the snapshot was taken.
+impl PlantData {
+    /// The bodies' state.
     #[must_use]
     pub fn state(&self) -> &TeamState {
         &self.state
     }
 }
 
-/// The analytic plant of the module documentation.
-#[derive(Debug, Clone)]
-pub struct AnalyticPlant {
+/// What a plant simulates and never changes (MuJoCo's `mjModel`): the scenario, the step, the
+/// constants derived from the team, and the solver's parameters. Shared by every copy of a
+/// plant.
+#[derive(Debug)]
+pub struct PlantModel {
     scenario: Scenario,
     dt: f64,
     ground: Option<f64>,
     inv: InverseMass,
     rotor_decay: Vec<f64>,
-    state: TeamState,
-    backup: TeamState,
-    rng: Xoshiro256PlusPlus,
-    wind: WindField,
-    rows: Vec<Row>,
-    k: Vec<f64>,
-    q: Vec<f64>,
-    impulse: Vec<f64>,
-    active: Vec<bool>,
-    warm: Vec<bool>,
-    lcp: Lcp,
-    tensions: Vec<f64>,
-    taut: Vec<bool>,
-    report: StepReport,
-    max_stretch: f64,
     /// Largest distance of a payload contact point from the centre of mass, m.
     contact_reach: f64,
     payload_inertia: BodyInertia,
     robot_inertia: Vec<BodyInertia>,
+    params: SolverParameters,
+}
+
+impl PlantModel {
+    /// The scenario simulated.
+    #[must_use]
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The physics step, s.
+    #[must_use]
+    pub fn step(&self) -> f64 {
+        self.dt
+    }
+
+    /// The solver's parameters.
+    #[must_use]
+    pub fn parameters(&self) -> &SolverParameters {
+        &self.params
+    }
+}
+
+/// The analytic plant of the module documentation.
+#[derive(Debug, Clone)]
+pub struct AnalyticPlant {
+    model: Arc<PlantModel>,
+    data: PlantData,
+    /// Scratch of one step, rebuilt by each (kept to allocate nothing per step): the state
+    /// before it, the constraint rows, K and q of the complementarity problem, its active set,
+    /// the solver's workspace and counters.
+    backup: TeamState,
+    rows: Vec<Row>,
+    k: Vec<f64>,
+    q: Vec<f64>,
+    active: Vec<bool>,
+    lcp: Lcp,
+    report: StepReport,
     /// Robots' free velocities, kept while the second-order terms are taken again.
     saved_velocity: Vec<Vector3<f64>>,
 }
@@ -140,6 +207,13 @@ impl AnalyticPlant {
     /// L = I, each robot at rest `l_k − start_slack` above its attach point with its rotors
     /// holding its own weight.
     pub fn new(scenario: &Scenario) -> Result<Self> {
+        Self::with_parameters(scenario, SolverParameters::default())
+    }
+
+    /// [`AnalyticPlant::new`] with the solver's parameters `params` (refused, `InvalidInput`,
+    /// when [`SolverParameters::check`] refuses them).
+    pub fn with_parameters(scenario: &Scenario, params: SolverParameters) -> Result<Self> {
+        params.check()?;
         let team = &scenario.team;
         let n = team.len();
         let dt = scenario.physics_step();
@@ -149,7 +223,7 @@ impl AnalyticPlant {
         let wind = WindField::new(&scenario.wind, dt, &mut rng);
         let state = Self::initial_state(scenario);
         let inv = InverseMass::new(team)?;
-        Ok(Self {
+        let model = PlantModel {
             payload_inertia: BodyInertia::new(&team.payload.inertia, &inv.payload_inertia),
             robot_inertia: team
                 .robots
@@ -166,29 +240,47 @@ impl AnalyticPlant {
                 .iter()
                 .map(|r| (-dt / r.rotor.time_constant).exp())
                 .collect(),
-            backup: state.clone(),
-            state,
-            rng,
-            wind,
-            rows: Vec::with_capacity(capacity),
-            k: vec![0.0; capacity * capacity],
-            q: vec![0.0; capacity],
-            impulse: vec![0.0; capacity],
-            active: vec![false; capacity],
-            warm: vec![false; capacity],
-            lcp: Lcp::with_capacity(capacity),
-            tensions: vec![0.0; n],
-            taut: vec![false; n],
-            saved_velocity: vec![Vector3::zeros(); n],
-            report: StepReport::default(),
-            max_stretch: 0.0,
             contact_reach: team
                 .payload
                 .contact_points
                 .iter()
                 .map(|c| c.norm())
                 .fold(0.0, f64::max),
+            params,
+        };
+        Ok(Self {
+            model: Arc::new(model),
+            backup: state.clone(),
+            data: PlantData {
+                state,
+                rng,
+                wind,
+                impulse: vec![0.0; capacity],
+                warm: vec![false; capacity],
+                tensions: vec![0.0; n],
+                taut: vec![false; n],
+                max_stretch: 0.0,
+            },
+            rows: Vec::with_capacity(capacity),
+            k: vec![0.0; capacity * capacity],
+            q: vec![0.0; capacity],
+            active: vec![false; capacity],
+            lcp: Lcp::with_capacity(capacity),
+            saved_velocity: vec![Vector3::zeros(); n],
+            report: StepReport::default(),
         })
+    }
+
+    /// What the plant simulates and never changes.
+    #[must_use]
+    pub fn model(&self) -> &PlantModel {
+        &self.model
+    }
+
+    /// What evolves, as [`AnalyticPlant::snapshot`] copies it.
+    #[must_use]
+    pub fn data(&self) -> &PlantData {
+        &self.data
     }
 
     /// The scenario's initial state (see [`AnalyticPlant::new`]).
@@ -245,7 +337,7 @@ impl AnalyticPlant {
     /// plant was made or its state set, m: the constraint drift that the solver takes back.
     #[must_use]
     pub fn max_cable_stretch(&self) -> f64 {
-        self.max_stretch
+        self.data.max_stretch
     }
 
     /// Counters of the last physics step.
@@ -254,57 +346,43 @@ impl AnalyticPlant {
         self.report
     }
 
-    /// Everything that evolves, to [`Self::restore`] later (see [`PlantSnapshot`]). The
-    /// trait's [`Plant::set_state`] replaces the bodies' state only: the gusts then go on from
-    /// where the plant's stream is, and the solver starts cold.
+    /// Everything that evolves, to [`Self::restore`] later (see [`PlantData`]). The trait's
+    /// [`Plant::set_state`] replaces the bodies' state only: the gusts then go on from where
+    /// the plant's stream is, and the solver starts cold.
     #[must_use]
-    pub fn snapshot(&self) -> PlantSnapshot {
-        PlantSnapshot {
-            state: self.state.clone(),
-            rng: self.rng.clone(),
-            wind: self.wind.clone(),
-            warm: self.warm.clone(),
-            impulse: self.impulse.clone(),
-            tensions: self.tensions.clone(),
-            taut: self.taut.clone(),
-            max_stretch: self.max_stretch,
-        }
+    pub fn snapshot(&self) -> PlantData {
+        self.data.clone()
     }
 
     /// Puts back what [`Self::snapshot`] took, from this plant or another of the same
     /// scenario. Refused (`InvalidInput`), leaving the plant as it was, when the snapshot's
     /// state is not one of this team (sizes, finite numbers, unit quaternions) or its solver
     /// buffers are of another size. A snapshot of another scenario with a team of the same
-    /// size is not told apart: it then continues under this plant's parameters.
-    pub fn restore(&mut self, snapshot: &PlantSnapshot) -> Result<()> {
-        if snapshot.warm.len() != self.warm.len()
-            || snapshot.impulse.len() != self.impulse.len()
-            || snapshot.tensions.len() != self.tensions.len()
-            || snapshot.taut.len() != self.taut.len()
+    /// size is not told apart: it then continues under this plant's model.
+    pub fn restore(&mut self, snapshot: &PlantData) -> Result<()> {
+        let d = &self.data;
+        if snapshot.warm.len() != d.warm.len()
+            || snapshot.impulse.len() != d.impulse.len()
+            || snapshot.tensions.len() != d.tensions.len()
+            || snapshot.taut.len() != d.taut.len()
         {
             return Err(Error::InvalidInput(
                 "the snapshot is of a plant of another team".into(),
             ));
         }
         self.set_state(&snapshot.state)?;
-        self.rng.clone_from(&snapshot.rng);
-        self.wind.clone_from(&snapshot.wind);
-        self.warm.clone_from(&snapshot.warm);
-        self.impulse.clone_from(&snapshot.impulse);
-        self.tensions.clone_from(&snapshot.tensions);
-        self.taut.clone_from(&snapshot.taut);
-        self.max_stretch = snapshot.max_stretch;
+        self.data.clone_from(snapshot);
         Ok(())
     }
 
     /// Wind velocity now, m/s in I.
     #[must_use]
     pub fn wind_velocity(&self) -> Vector3<f64> {
-        self.wind.velocity()
+        self.data.wind.velocity()
     }
 
     fn check_commands(&self, commands: &[[f64; 4]]) -> Result<()> {
-        let n = self.scenario.team.len();
+        let n = self.model.scenario.team.len();
         if commands.len() != n {
             return Err(Error::InvalidInput(format!(
                 "rotor speed commands have {} rows, the team has {n} robots (shape (n, 4))",
@@ -339,22 +417,25 @@ impl AnalyticPlant {
                 + Vector3::repeat(b.orientation.w)
         };
         let total = self
+            .data
             .state
             .robots
             .iter()
-            .fold(lanes(&self.state.payload), |acc, r| acc + lanes(&r.body));
+            .fold(lanes(&self.data.state.payload), |acc, r| {
+                acc + lanes(&r.body)
+            });
         if total.sum().is_finite() {
             return Ok(());
         }
         let error = |body: String, quantity| Error::NonFinite {
             body,
             quantity,
-            time: self.state.time,
+            time: self.data.state.time,
         };
-        if let Some(quantity) = self.state.payload.non_finite() {
+        if let Some(quantity) = self.data.state.payload.non_finite() {
             return Err(error("payload".to_owned(), quantity));
         }
-        for (k, robot) in self.state.robots.iter().enumerate() {
+        for (k, robot) in self.data.state.robots.iter().enumerate() {
             if let Some(quantity) = robot.body.non_finite() {
                 return Err(error(format!("robot {}", k + 1), quantity));
             }
@@ -372,8 +453,8 @@ impl AnalyticPlant {
     fn second_order_shift_exceeds(&self, m: usize, dt: f64, tolerance: f64) -> bool {
         let mut dv_payload = Vector3::zeros();
         let mut dw_payload = Vector3::zeros();
-        for (row, &lambda) in self.rows[..m].iter().zip(&self.impulse) {
-            dv_payload += row.payload_linear * (lambda * self.inv.payload_mass);
+        for (row, &lambda) in self.rows[..m].iter().zip(&self.data.impulse) {
+            dv_payload += row.payload_linear * (lambda * self.model.inv.payload_mass);
             dw_payload += row.payload_angular_response * lambda;
         }
         let dw_sq = dw_payload.norm_squared();
@@ -396,20 +477,20 @@ impl AnalyticPlant {
     }
 
     fn step_once(&mut self, commands: &[[f64; 4]]) -> Result<()> {
-        let dt = self.dt;
-        let team = &self.scenario.team;
-        let gravity = Vector3::z() * self.scenario.physics.gravity;
-        let wind = self.wind.velocity();
+        let dt = self.model.dt;
+        let team = &self.model.scenario.team;
+        let gravity = Vector3::z() * self.model.scenario.physics.gravity;
+        let wind = self.data.wind.velocity();
         let drag = |d: &Drag, v: &Vector3<f64>| {
             let rel = v - wind;
             -rel * (d.linear + d.quadratic * rel.norm())
         };
 
         // 1. Free velocities.
-        let payload = &mut self.state.payload;
+        let payload = &mut self.data.state.payload;
         let f_drag = drag(&team.payload.drag, &payload.velocity);
-        payload.velocity += (f_drag * self.inv.payload_mass - gravity) * dt;
-        for (k, robot) in self.state.robots.iter_mut().enumerate() {
+        payload.velocity += (f_drag * self.model.inv.payload_mass - gravity) * dt;
+        for (k, robot) in self.data.state.robots.iter_mut().enumerate() {
             let spec = &team.robots[k];
             let (thrust, moment) = rotor_wrench(spec, &robot.rotor_speeds);
             // Thrust along the body z axis: the third column of R, from the quaternion.
@@ -420,53 +501,53 @@ impl AnalyticPlant {
                 1.0 - 2.0 * (q.i * q.i + q.j * q.j),
             ) * thrust;
             let f = u + drag(&spec.drag, &robot.body.velocity);
-            robot.body.velocity += (f * self.inv.robot_mass[k] - gravity) * dt;
-            robot.body.angular_velocity += self.robot_inertia[k].apply_inverse(&moment) * dt;
+            robot.body.velocity += (f * self.model.inv.robot_mass[k] - gravity) * dt;
+            robot.body.angular_velocity += self.model.robot_inertia[k].apply_inverse(&moment) * dt;
             rotor_step(
                 &spec.rotor,
                 &mut robot.rotor_speeds,
                 &commands[k],
-                self.rotor_decay[k],
+                self.model.rotor_decay[k],
             );
         }
 
         // 2. Rows that could close within the step, and their impulses.
         self.rows.clear();
-        let frame = PayloadFrame::new(&self.state.payload, &self.inv);
+        let frame = PayloadFrame::new(&self.data.state.payload, &self.model.inv);
         let predicted = |row: &Row| row.gap + dt * row.rate + 0.5 * dt * dt * row.velocity_term;
         for k in 0..team.len() {
             let row = cable_row(
                 team,
                 k,
-                &self.state.payload,
+                &self.data.state.payload,
                 &frame,
-                &self.state.robots[k].body,
+                &self.data.state.robots[k].body,
             );
-            self.max_stretch = self.max_stretch.max(-row.gap);
-            if predicted(&row) <= SPECULATIVE_MARGIN {
+            self.data.max_stretch = self.data.max_stretch.max(-row.gap);
+            if predicted(&row) <= self.model.params.speculative_margin {
                 self.rows.push(row);
             }
         }
-        if let Some(ground) = self.ground {
+        if let Some(ground) = self.model.ground {
             // No contact point can be lower than the centre of mass less the farthest point's
             // distance; while that is well clear of the ground, no contact row is made.
-            let p = &self.state.payload;
-            let reach = self.contact_reach;
+            let p = &self.data.state.payload;
+            let reach = self.model.contact_reach;
             let lowest = p.position.z
                 - reach
                 - dt * (p.velocity.z.abs() + p.angular_velocity.norm() * reach);
-            if lowest - ground <= SPECULATIVE_MARGIN {
+            if lowest - ground <= self.model.params.speculative_margin {
                 for i in 0..team.payload.contact_points.len() {
                     let row = payload_contact_row(team, i, p, &frame, ground);
-                    if predicted(&row) <= SPECULATIVE_MARGIN {
+                    if predicted(&row) <= self.model.params.speculative_margin {
                         self.rows.push(row);
                     }
                 }
             }
             for k in 0..team.len() {
-                let body = &self.state.robots[k].body;
+                let body = &self.data.state.robots[k].body;
                 let gap = body.position.z - team.robots[k].gear_height - ground;
-                if gap + dt * body.velocity.z <= SPECULATIVE_MARGIN {
+                if gap + dt * body.velocity.z <= self.model.params.speculative_margin {
                     self.rows.push(robot_contact_row(team, k, body, ground));
                 }
             }
@@ -475,43 +556,55 @@ impl AnalyticPlant {
         for i in 0..m {
             let row = &self.rows[i];
             // ġ⁺ ≥ −(g + ½dt² J̇V)/dt; only the drift part, g < 0, is limited in speed.
-            self.q[i] =
-                row.rate + 0.5 * dt * row.velocity_term + (row.gap / dt).max(-MAX_CORRECTION_SPEED);
+            self.q[i] = row.rate
+                + 0.5 * dt * row.velocity_term
+                + (row.gap / dt).max(-self.model.params.max_correction_speed);
             for j in 0..m {
-                self.k[i * m + j] = self.inv.coupling(row, &self.rows[j]);
+                self.k[i * m + j] = self.model.inv.coupling(row, &self.rows[j]);
             }
             if !matches!(row.kind, ConstraintKind::Cable(_)) {
-                self.k[i * m + i] *= 1.0 + CONTACT_REGULARIZATION;
+                self.k[i * m + i] *= 1.0 + self.model.params.contact_regularization;
             }
         }
         for i in 0..m {
-            self.active[i] = self.warm[slot(self.rows[i].kind, team)];
+            self.active[i] = self.data.warm[slot(self.rows[i].kind, team)];
         }
-        self.warm.fill(false);
-        let time = self.state.time;
+        self.data.warm.fill(false);
+        let time = self.data.state.time;
         let solver_error = |failure| Error::Solver {
             reason: format!("{failure:?} with {m} constraint rows"),
             time,
         };
         let mut pivots = self
             .lcp
-            .solve(&self.k, m, &self.q, &mut self.impulse, &mut self.active)
+            .solve(
+                &self.k,
+                m,
+                &self.q,
+                &mut self.data.impulse,
+                &mut self.active,
+            )
             .map_err(solver_error)?;
         // The second-order term ½dt² J̇V was taken at the free velocities; the impulses change
-        // them. Where that moves a predicted gap by more than REFINEMENT_TOLERANCE (hard
+        // them. Where that moves a predicted gap by more than the refinement tolerance (hard
         // catches, fast swings) the term is taken again at the new velocities and the problem
         // solved again.
         let mut refinements = 0;
-        while refinements < MAX_REFINEMENTS
-            && self.second_order_shift_exceeds(m, dt, REFINEMENT_TOLERANCE)
+        while refinements < self.model.params.max_refinements
+            && self.second_order_shift_exceeds(m, dt, self.model.params.refinement_tolerance)
         {
             refinements += 1;
-            let saved_payload = self.state.payload;
-            for (v, r) in self.saved_velocity.iter_mut().zip(&self.state.robots) {
+            let saved_payload = self.data.state.payload;
+            for (v, r) in self.saved_velocity.iter_mut().zip(&self.data.state.robots) {
                 *v = r.body.velocity;
             }
-            apply_impulses(&mut self.state, &self.rows[..m], &self.impulse, &self.inv);
-            let frame = PayloadFrame::new(&self.state.payload, &self.inv);
+            apply_impulses(
+                &mut self.data.state,
+                &self.rows[..m],
+                &self.data.impulse,
+                &self.model.inv,
+            );
+            let frame = PayloadFrame::new(&self.data.state.payload, &self.model.inv);
             for i in 0..m {
                 let row = &mut self.rows[i];
                 row.velocity_term = match row.kind {
@@ -519,55 +612,76 @@ impl AnalyticPlant {
                         cable_row(
                             team,
                             k,
-                            &self.state.payload,
+                            &self.data.state.payload,
                             &frame,
-                            &self.state.robots[k].body,
+                            &self.data.state.robots[k].body,
                         )
                         .velocity_term
                     }
                     ConstraintKind::PayloadContact(c) => {
-                        let ground = self.ground.unwrap_or(0.0);
-                        payload_contact_row(team, c, &self.state.payload, &frame, ground)
+                        let ground = self.model.ground.unwrap_or(0.0);
+                        payload_contact_row(team, c, &self.data.state.payload, &frame, ground)
                             .velocity_term
                     }
                     ConstraintKind::RobotContact(_) => 0.0,
                 };
                 self.q[i] = row.rate
                     + 0.5 * dt * row.velocity_term
-                    + (row.gap / dt).max(-MAX_CORRECTION_SPEED);
+                    + (row.gap / dt).max(-self.model.params.max_correction_speed);
             }
-            self.state.payload = saved_payload;
-            for (r, v) in self.state.robots.iter_mut().zip(&self.saved_velocity) {
+            self.data.state.payload = saved_payload;
+            for (r, v) in self.data.state.robots.iter_mut().zip(&self.saved_velocity) {
                 r.body.velocity = *v;
             }
             pivots += self
                 .lcp
-                .solve(&self.k, m, &self.q, &mut self.impulse, &mut self.active)
+                .solve(
+                    &self.k,
+                    m,
+                    &self.q,
+                    &mut self.data.impulse,
+                    &mut self.active,
+                )
                 .map_err(solver_error)?;
         }
         self.report = StepReport { rows: m, pivots };
 
         // Apply the impulses.
-        apply_impulses(&mut self.state, &self.rows[..m], &self.impulse, &self.inv);
-        self.tensions.fill(0.0);
-        self.taut.fill(false);
+        apply_impulses(
+            &mut self.data.state,
+            &self.rows[..m],
+            &self.data.impulse,
+            &self.model.inv,
+        );
+        self.data.tensions.fill(0.0);
+        self.data.taut.fill(false);
         for (i, row) in self.rows[..m].iter().enumerate() {
-            self.warm[slot(row.kind, team)] = self.active[i];
+            self.data.warm[slot(row.kind, team)] = self.active[i];
             if let ConstraintKind::Cable(k) = row.kind {
-                if self.impulse[i] > 0.0 {
-                    self.tensions[k] = self.impulse[i] / dt;
-                    self.taut[k] = true;
+                if self.data.impulse[i] > 0.0 {
+                    self.data.tensions[k] = self.data.impulse[i] / dt;
+                    self.data.taut[k] = true;
                 }
             }
         }
 
         // 3. Positions and attitudes.
-        advance(&mut self.state.payload, &self.payload_inertia, dt);
-        for (robot, inertia) in self.state.robots.iter_mut().zip(&self.robot_inertia) {
+        advance(
+            &mut self.data.state.payload,
+            &self.model.payload_inertia,
+            dt,
+        );
+        for (robot, inertia) in self
+            .data
+            .state
+            .robots
+            .iter_mut()
+            .zip(&self.model.robot_inertia)
+        {
             advance(&mut robot.body, inertia, dt);
         }
-        self.state.time += dt;
-        self.wind.step(&mut self.rng);
+        self.data.state.time += dt;
+        self.data.wind.step(&mut self.data.rng);
         Ok(())
     }
 }
@@ -682,15 +796,15 @@ fn exp_so3(theta: &Vector3<f64>) -> UnitQuaternion<f64> {
 
 impl Plant for AnalyticPlant {
     fn scenario(&self) -> &Scenario {
-        &self.scenario
+        &self.model.scenario
     }
 
     fn state(&self) -> &TeamState {
-        &self.state
+        &self.data.state
     }
 
     fn set_state(&mut self, state: &TeamState) -> Result<()> {
-        let n = self.scenario.team.len();
+        let n = self.model.scenario.team.len();
         if state.robots.len() != n {
             return Err(Error::InvalidInput(format!(
                 "a state of {} robots for a team of {n}",
@@ -715,7 +829,7 @@ impl Plant for AnalyticPlant {
             return Err(Error::InvalidInput("the time is not finite".into()));
         }
         for (k, r) in state.robots.iter().enumerate() {
-            let limit = self.scenario.team.robots[k].rotor.speed_max;
+            let limit = self.model.scenario.team.robots[k].rotor.speed_max;
             if r.rotor_speeds
                 .iter()
                 .any(|w| !w.is_finite() || *w < 0.0 || *w > limit)
@@ -727,25 +841,25 @@ impl Plant for AnalyticPlant {
                 )));
             }
         }
-        self.state.clone_from(state);
-        self.warm.fill(false);
-        self.tensions.fill(0.0);
-        self.taut.fill(false);
-        self.max_stretch = 0.0;
+        self.data.state.clone_from(state);
+        self.data.warm.fill(false);
+        self.data.tensions.fill(0.0);
+        self.data.taut.fill(false);
+        self.data.max_stretch = 0.0;
         Ok(())
     }
 
     fn step(&mut self, commands: &[[f64; 4]], steps: usize) -> Result<()> {
         self.check_commands(commands)?;
-        self.backup.clone_from(&self.state);
-        let (rng, wind) = (self.rng.clone(), self.wind.clone());
+        self.backup.clone_from(&self.data.state);
+        let (rng, wind) = (self.data.rng.clone(), self.data.wind.clone());
         for _ in 0..steps {
             let result = self.step_once(commands).and_then(|()| self.check_finite());
             if let Err(e) = result {
                 // Everything that evolves goes back, so the same call gives the same result.
-                self.state.clone_from(&self.backup);
-                self.rng = rng;
-                self.wind = wind;
+                self.data.state.clone_from(&self.backup);
+                self.data.rng = rng;
+                self.data.wind = wind;
                 return Err(e);
             }
         }
@@ -753,11 +867,11 @@ impl Plant for AnalyticPlant {
     }
 
     fn cable_tensions(&self) -> &[f64] {
-        &self.tensions
+        &self.data.tensions
     }
 
     fn cable_taut(&self) -> &[bool] {
-        &self.taut
+        &self.data.taut
     }
 }
 
