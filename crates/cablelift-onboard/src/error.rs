@@ -1,4 +1,4 @@
-//! The one error type of the core.
+//! The one error type of cablelift, on board and in the simulated world.
 
 use thiserror::Error;
 
@@ -55,5 +55,5 @@ fn located(origin: &str, key: &str, message: &str) -> String {
     }
 }
 
-/// `Result` with the core's [`Error`].
+/// `Result` with cablelift's [`enum@Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;

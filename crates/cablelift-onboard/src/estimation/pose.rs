@@ -93,7 +93,7 @@ fn rigid_fit_gains<'a>(
 
 /// The covariance of the pose error `[δx (in I), δΘ (in L)]` (m, rad) that independent errors
 /// of covariance `covariances[k]` (m²) on the points give, to first order (see
-/// [`rigid_fit_gains`]). It is the Procrustes fit's exactly and a close description of
+/// `rigid_fit_gains`). It is the Procrustes fit's exactly and a close description of
 /// (18)–(20), which use the same points. `None` when the points do not fix the pose.
 #[must_use]
 pub fn pose_covariance(
