@@ -207,9 +207,9 @@ class Agent:
     def on_imu(
         self,
         stamp: float,
-        position: npt.ArrayLike,
-        velocity: npt.ArrayLike,
-        attitude: npt.ArrayLike,
+        vio_position: npt.ArrayLike,
+        vio_velocity: npt.ArrayLike,
+        vio_attitude: npt.ArrayLike,
         gyro: npt.ArrayLike,
         rotor_speeds: npt.ArrayLike,
     ) -> None: ...

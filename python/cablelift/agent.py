@@ -5,9 +5,9 @@ from a configuration and a robot index: what that robot is told (its airframe, t
 attach geometry, gains, filter tuning, and the noise it assumes of its sensors: the
 configuration's ``[belief]`` where it differs from the world). It sees only what it is fed:
 
-- ``agent.on_imu(stamp, position, velocity, attitude, gyro, rotor_speeds)``: one IMU-rate
-  reading of its VIO (position, velocity and attitude ``[w, x, y, z]`` in its own VIO frame),
-  gyro and measured rotor speeds, on the robot's own clock;
+- ``agent.on_imu(stamp, vio_position, vio_velocity, vio_attitude, gyro, rotor_speeds)``: one
+  IMU-rate reading of its VIO (position, velocity and attitude ``[w, x, y, z]`` in its own VIO
+  frame), gyro and measured rotor speeds, on the robot's own clock;
 - ``agent.on_detection(stamp, pixel, range)``: a tag detection of its camera, stamped at its
   exposure, fed when it comes out of the image processing;
 - ``agent.on_message(message)``: another robot's message, a dict as ``control`` returns it;

@@ -59,12 +59,12 @@ def test_bad_inputs_are_refused_and_lose_nothing(recorded) -> None:
     assert agent.robot == 1 and agent.phase == "rest" and agent.control_rate > 0
     with pytest.raises(cablelift.InputError, match="robot index 7"):
         cablelift.Agent(config, 7)
-    with pytest.raises(cablelift.InputError, match="position has shape"):
-        agent.on_imu(**{**imu, "position": [0.0, 0.0]})
+    with pytest.raises(cablelift.InputError, match="vio_position has shape"):
+        agent.on_imu(**{**imu, "vio_position": [0.0, 0.0]})
     with pytest.raises(cablelift.InputError, match="gyro has non-finite"):
         agent.on_imu(**{**imu, "gyro": [np.nan, 0.0, 0.0]})
     with pytest.raises(cablelift.InputError, match="unit quaternion"):
-        agent.on_imu(**{**imu, "attitude": [2.0, 0.0, 0.0, 0.0]})
+        agent.on_imu(**{**imu, "vio_attitude": [2.0, 0.0, 0.0, 0.0]})
     broken = copy.deepcopy(message)
     broken["attach"]["position_covariance"] = -np.eye(3)
     with pytest.raises(cablelift.InputError, match="positive semi-definite"):

@@ -65,7 +65,7 @@ fn robot(c: &mut Criterion) {
     let mu = Vector3::new(0.1, -0.05, 0.8);
     let cable = CableState {
         direction: Vector3::new(-0.1, 0.05, -1.0).normalize(),
-        rate: Vector3::new(0.02, 0.1, 0.0),
+        angular_velocity: Vector3::new(0.02, 0.1, 0.0),
     };
     let attitude = Rotation3::from_euler_angles(0.05, -0.03, 0.1);
     let rate = Vector3::new(0.1, -0.2, 0.05);

@@ -20,7 +20,7 @@ fn input(t: f64) -> CableInput {
         thrust: Vector3::new(0.3 * t.sin(), 0.2, 3.27),
         acceleration: Vector3::new(0.0, 0.0, 9.81),
         attitude: Rotation3::from_euler_angles(0.05, -0.02, 0.3),
-        rate: Vector3::new(0.02, 0.01, 0.0),
+        angular_velocity: Vector3::new(0.02, 0.01, 0.0),
     }
 }
 

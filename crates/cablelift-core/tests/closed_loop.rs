@@ -160,10 +160,10 @@ fn an_agent_flying_on_estimates_ignores_any_truth_offered() {
         position: Vector3::new(5.0, -3.0, 2.0),
         velocity: Vector3::new(1.0, 1.0, 1.0),
         attitude: Rotation3::from_euler_angles(0.3, 0.2, 0.1),
-        rate: Vector3::new(2.0, 0.0, 0.0),
+        angular_velocity: Vector3::new(2.0, 0.0, 0.0),
         cable: CableState {
             direction: Vector3::x(),
-            rate: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
         },
         payload: PayloadState {
             position: Vector3::new(9.0, 9.0, 9.0),
@@ -291,7 +291,7 @@ fn the_take_off_calibration_finds_each_vio_offset() {
     let mut sensors = world.sensors().clone();
     for (k, agent) in world.agents().iter().enumerate() {
         let offset = agent.estimates().offset.unwrap();
-        let vio = sensors.imu(&state, k).position;
+        let vio = sensors.imu(&state, k).vio_position;
         let error = (vio + offset - state.robots[k].body.position).norm();
         eprintln!("robot {}: d_k0 off by {error:.5} m", k + 1);
         assert!(error < 0.003, "robot {k}: {error} m");

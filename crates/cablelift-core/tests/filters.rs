@@ -49,7 +49,7 @@ fn input(i: usize) -> CableInput {
         thrust: Vector3::new(0.4 * (1.3 * t).sin(), 0.3 * (0.7 * t).cos(), 3.27),
         acceleration: Vector3::new(0.0, 0.0, 9.81),
         attitude: Rotation3::from_euler_angles(0.1 * (0.5 * t).sin(), -0.05, 0.3 * t),
-        rate: Vector3::new(0.05 * (0.5 * t).cos(), 0.0, 0.3),
+        angular_velocity: Vector3::new(0.05 * (0.5 * t).cos(), 0.0, 0.3),
     }
 }
 

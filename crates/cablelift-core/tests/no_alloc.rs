@@ -96,7 +96,7 @@ fn controller_calls_do_not_allocate() {
         let t = CableTarget::new(mu[0], Vector3::zeros(), Vector3::zeros()).unwrap();
         let cable = CableState {
             direction: t.direction,
-            rate: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
         };
         let u = cable_thrust(
             &s.gains.cable,

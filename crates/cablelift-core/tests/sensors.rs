@@ -85,7 +85,7 @@ fn the_vio_drift_grows_as_specified() {
             }
             state.time = i as f64 * 0.004;
             for (k, l) in last.iter_mut().enumerate() {
-                *l = sensors.imu(&state, k).position;
+                *l = sensors.imu(&state, k).vio_position;
             }
         }
         for k in 0..3 {

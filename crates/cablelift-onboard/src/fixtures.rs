@@ -40,7 +40,7 @@ pub(crate) fn camera(lens: Lens, distortion: [f64; 4]) -> Camera {
             0.0, -1.0, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0, -1.0,
         )),
         position_body_camera: Vector3::new(0.05531, 0.0, 0.00845),
-        rate: 25.0,
+        frame_rate: 25.0,
         latency: 0.03,
         max_view_angle: 1.3,
         exposure: 0.004,

@@ -2,8 +2,8 @@
 //! and fed from Python with the robot's IMU readings, tag detections and the other robots'
 //! messages; and the conversions of its inputs and messages to and from Python values.
 //!
-//! An input is a pair `(kind, value)`: `("imu", {stamp, position, velocity, attitude, gyro,
-//! rotor_speeds})` and `("detection", {stamp, pixel, range})` (the keyword arguments of
+//! An input is a pair `(kind, value)`: `("imu", {stamp, vio_position, vio_velocity,
+//! vio_attitude, gyro, rotor_speeds})` and `("detection", {stamp, pixel, range})` (the keyword arguments of
 //! `on_imu` and `on_detection`), `("message", message)` (a message dict) and
 //! `("control", time)`. A flight recorded with `Flight.record_inputs()` gives its robots'
 //! inputs in this form, in their order.
@@ -115,11 +115,11 @@ pub fn input_tuple<'py>(py: Python<'py>, input: &Input) -> PyResult<Bound<'py, P
         Input::Imu(r) => {
             let d = PyDict::new(py);
             d.set_item("stamp", r.stamp)?;
-            d.set_item("position", vector3(py, &r.position))?;
-            d.set_item("velocity", vector3(py, &r.velocity))?;
+            d.set_item("vio_position", vector3(py, &r.vio_position))?;
+            d.set_item("vio_velocity", vector3(py, &r.vio_velocity))?;
             d.set_item(
-                "attitude",
-                PyArray1::from_slice(py, &wxyz_from_quaternion(&r.attitude)),
+                "vio_attitude",
+                PyArray1::from_slice(py, &wxyz_from_quaternion(&r.vio_attitude)),
             )?;
             d.set_item("gyro", vector3(py, &r.gyro))?;
             d.set_item("rotor_speeds", PyArray1::from_slice(py, &r.rotor_speeds))?;
@@ -190,30 +190,31 @@ impl Agent {
         guard(py, || Ok(self.lock(py)?.control_rate()))
     }
 
-    /// One IMU-rate reading: `stamp` (the robot's clock, s), VIO `position` (m) and `velocity`
-    /// (m/s) in the robot's VIO frame, VIO `attitude` (unit quaternion [w, x, y, z], body to VIO
-    /// frame), `gyro` (rad/s, body) and the measured `rotor_speeds` (rad/s, 4).
-    #[pyo3(signature = (stamp, position, velocity, attitude, gyro, rotor_speeds))]
+    /// One IMU-rate reading: `stamp` (the robot's clock, s), the VIO's `vio_position` (m) and
+    /// `vio_velocity` (m/s) in the robot's VIO frame and its `vio_attitude` (unit quaternion
+    /// [w, x, y, z], body to VIO frame), `gyro` (rad/s, body) and the measured `rotor_speeds`
+    /// (rad/s, 4).
+    #[pyo3(signature = (stamp, vio_position, vio_velocity, vio_attitude, gyro, rotor_speeds))]
     // One Python keyword argument per field of the reading.
     #[allow(clippy::too_many_arguments)]
     fn on_imu(
         &self,
         py: Python<'_>,
         stamp: Arg<f64>,
-        position: ArrayArg<'_>,
-        velocity: ArrayArg<'_>,
-        attitude: ArrayArg<'_>,
+        vio_position: ArrayArg<'_>,
+        vio_velocity: ArrayArg<'_>,
+        vio_attitude: ArrayArg<'_>,
         gyro: ArrayArg<'_>,
         rotor_speeds: ArrayArg<'_>,
     ) -> PyResult<()> {
         guard(py, || {
-            let q = finite_entries(py, "attitude", &attitude, &[4])?;
+            let q = finite_entries(py, "vio_attitude", &vio_attitude, &[4])?;
             let w = finite_entries(py, "rotor_speeds", &rotor_speeds, &[4])?;
             let reading = ImuReading {
                 stamp: stamp.0,
-                position: vector_arg(py, "position", &position)?,
-                velocity: vector_arg(py, "velocity", &velocity)?,
-                attitude: quaternion(py, "attitude", &q)?,
+                vio_position: vector_arg(py, "vio_position", &vio_position)?,
+                vio_velocity: vector_arg(py, "vio_velocity", &vio_velocity)?,
+                vio_attitude: quaternion(py, "vio_attitude", &q)?,
                 gyro: vector_arg(py, "gyro", &gyro)?,
                 rotor_speeds: [w[0], w[1], w[2], w[3]],
             };

@@ -159,7 +159,7 @@ impl Camera {
                     distortion: [k1, k2, k3, k4],
                     rotation_body_camera: rotation,
                     position_body_camera: position,
-                    rate: 0.0,
+                    frame_rate: 0.0,
                     latency: 0.0,
                     max_view_angle: std::f64::consts::FRAC_PI_2,
                     exposure: 0.0,

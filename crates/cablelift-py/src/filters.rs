@@ -156,7 +156,7 @@ impl CableEkf {
                 thrust: vector_arg(py, "thrust", &thrust)?,
                 acceleration: vector_arg(py, "acceleration", &acceleration)?,
                 attitude: rotation_arg(py, "R", &R)?,
-                rate: vector_arg(py, "rate", &rate)?,
+                angular_velocity: vector_arg(py, "rate", &rate)?,
             };
             self.ekf.predict(t.0, &input).py_err(py)
         })
@@ -252,7 +252,7 @@ impl CableEkf {
     /// ω = ξ × ξ̇, rad/s in I, (3,).
     #[getter]
     fn angular_rate<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vector3(py, &self.ekf.angular_rate())
+        vector3(py, &self.ekf.angular_velocity())
     }
 
     /// Covariance of [ξ; ξ̇], (6, 6), rank 4 (its range is the tangent space of

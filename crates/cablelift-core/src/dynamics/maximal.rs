@@ -16,7 +16,7 @@ use super::lcp::Lcp;
 use crate::error::{Error, Result};
 use crate::model::Team;
 
-/// Position, velocity, attitude and body rate of one rigid body.
+/// Position, velocity, attitude and angular velocity of one rigid body.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyState {
     /// Centre of mass in I, m.
@@ -114,7 +114,7 @@ pub(crate) struct Row {
     pub payload_linear: Vector3<f64>,
     /// ∂ġ/∂Ω_L (L).
     pub payload_angular: Vector3<f64>,
-    /// J_L⁻¹ ∂ġ/∂Ω_L: the payload's change of body rate per unit impulse of this row.
+    /// J_L⁻¹ ∂ġ/∂Ω_L: the payload's change of angular velocity per unit impulse of this row.
     pub payload_angular_response: Vector3<f64>,
     /// The robot in the row, or [`NO_ROBOT`].
     pub robot: usize,

@@ -16,7 +16,7 @@ pub struct TautAccelerations {
     pub payload_angular_acceleration: Vector3<f64>,
 }
 
-/// (2)–(5): given the payload attitude `r_l` and body rate `omega_l`, each cable's direction
+/// (2)–(5): given the payload attitude `r_l` and angular velocity `omega_l`, each cable's direction
 /// `xi[k]` (unit, robot to attach point, in I) and `omega[k] = ξ_k × ξ̇_k`, and each robot's
 /// thrust vector `thrust[k] = f_k R_k e3` (N, in I), returns ẍ_L and Ω̇_L and writes ω̇_k into
 /// `omega_dot`. Every cable is taken taut (the model's assumption; see `cable_tensions`).

@@ -220,7 +220,7 @@ impl Scenario {
             robot: robot.clone(),
             attach_points: team.robots.iter().map(|r| r.attach_point).collect(),
             cable_lengths: team.robots.iter().map(|r| r.cable_length).collect(),
-            camera_rates: team.robots.iter().map(|r| r.camera.rate).collect(),
+            camera_rates: team.robots.iter().map(|r| r.camera.frame_rate).collect(),
             payload: AssumedPayload {
                 mass: team.payload.mass,
                 inertia: team.payload.inertia,
@@ -503,7 +503,7 @@ impl Checker<'_> {
             distortion: spec.distortion,
             rotation_body_camera: rotation,
             position_body_camera: Vector3::from(spec.position_body_camera),
-            rate: spec.rate,
+            frame_rate: spec.rate,
             latency: spec.latency,
             max_view_angle: spec.max_view_angle,
             exposure: spec.exposure,

@@ -8,7 +8,7 @@
 //!   (each axis gains variance `σ_d² ℓ / 3` per metre, so the drift's RMS length is the
 //!   fraction σ_d of the distance at ℓ metres), plus white noise on the reported position and
 //!   velocity.
-//! - **Gyro**: the body rate plus white noise. **Rotor speeds**: each speed times `1 + ε`.
+//! - **Gyro**: the angular velocity plus white noise. **Rotor speeds**: each speed times `1 + ε`.
 //! - **Camera**: the tag's centre (the attach point) projected through the robot's camera model
 //!   plus pixel noise; the range to the tag from its apparent size, whose noise follows from the
 //!   pixel noise on its diameter. No detection when the tag is behind the camera, outside the
@@ -144,9 +144,9 @@ impl Sensors {
         }
         ImuReading {
             stamp: self.local_time(k, state.time),
-            position,
-            velocity,
-            attitude: UnitQuaternion::from_rotation_matrix(&frame) * body.orientation,
+            vio_position: position,
+            vio_velocity: velocity,
+            vio_attitude: UnitQuaternion::from_rotation_matrix(&frame) * body.orientation,
             gyro,
             rotor_speeds,
         }

@@ -272,7 +272,7 @@ impl World {
         let control_steps = steps(scenario.rates.control, "control")?;
         let mut camera_steps = 0;
         for robot in &scenario.team.robots {
-            let s = steps(robot.camera.rate, "camera")?;
+            let s = steps(robot.camera.frame_rate, "camera")?;
             if camera_steps != 0 && s != camera_steps {
                 return Err(Error::InvalidInput(
                     "every robot's camera must run at the same rate".into(),
@@ -337,14 +337,14 @@ impl World {
         self.with_agent_options(|o| o.cable_feedforward = false)
     }
 
-    /// The same flight with each robot's desired body rate and its derivative in (13) fed
+    /// The same flight with each robot's desired angular velocity and acceleration in (13) fed
     /// forward from the trajectory (the default).
     #[must_use]
     pub fn with_attitude_rate_feedforward(self) -> Self {
         self.with_agent_options(|o| o.attitude_rate_feedforward = true)
     }
 
-    /// The same flight with each robot's desired body rate and its derivative in (13) set to
+    /// The same flight with each robot's desired angular velocity and acceleration in (13) set to
     /// zero, as the paper leaves them: for measuring what the feed-forward is worth.
     #[must_use]
     pub fn without_attitude_rate_feedforward(self) -> Self {
@@ -780,10 +780,10 @@ impl World {
             position: body.position,
             velocity: body.velocity,
             attitude: body.orientation.to_rotation_matrix(),
-            rate: body.angular_velocity,
+            angular_velocity: body.angular_velocity,
             cable: CableState {
                 direction: xi,
-                rate: xi.cross(&xi_dot),
+                angular_velocity: xi.cross(&xi_dot),
             },
             payload: self.true_payload(),
         }

@@ -151,7 +151,7 @@ impl AgentConfig {
         }
         if self.attach_points[self.id] != self.robot.attach_point
             || self.cable_lengths[self.id] != self.robot.cable_length
-            || self.camera_rates[self.id] != self.robot.camera.rate
+            || self.camera_rates[self.id] != self.robot.camera.frame_rate
         {
             return invalid(format!(
                 "robot {}'s own attach point, cable length or camera rate differs from the \

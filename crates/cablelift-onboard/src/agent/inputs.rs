@@ -16,11 +16,11 @@ use super::Message;
 pub struct ImuReading {
     /// The robot's own clock, s.
     pub stamp: f64,
-    /// VIO position and velocity in the robot's VIO frame I_k, m and m/s.
-    pub position: Vector3<f64>,
-    pub velocity: Vector3<f64>,
-    /// VIO attitude, body to I_k.
-    pub attitude: UnitQuaternion<f64>,
+    /// The VIO's position and velocity of the robot in its VIO frame I_k, m and m/s.
+    pub vio_position: Vector3<f64>,
+    pub vio_velocity: Vector3<f64>,
+    /// The VIO's attitude of the robot, body to I_k.
+    pub vio_attitude: UnitQuaternion<f64>,
     /// Body rate, rad/s in the body frame.
     pub gyro: Vector3<f64>,
     /// Rotor speeds as measured by the speed controllers, rad/s.

@@ -190,7 +190,7 @@ fn smoothstep(x: f64) -> (f64, f64, f64) {
 }
 
 /// From `from` to `to` over `duration` s about one body axis, smoothstep in time: the
-/// attitude `t` s in, with its body rate and rate derivative.
+/// attitude `t` s in, with its angular velocity and acceleration.
 pub fn attitude_blend(
     from: &Rotation3<f64>,
     to: &Rotation3<f64>,
@@ -229,7 +229,7 @@ pub struct PlannedReference {
     /// Time since the lift began, s.
     pub time: f64,
     pub reference: FlatOutput,
-    /// Attitude, body rate and its derivative (the desired frame).
+    /// Attitude, angular velocity and angular acceleration (the desired frame).
     pub attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
 }
 

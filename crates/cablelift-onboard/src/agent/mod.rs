@@ -118,11 +118,12 @@ pub struct SharedPoint {
 /// read the truth (`state = "truth"`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Oracle {
-    /// The robot: position (m, I), velocity (m/s, I), attitude, body rate (rad/s).
+    /// The robot: position (m, I), velocity (m/s, I), attitude, angular velocity (rad/s,
+    /// body).
     pub position: Vector3<f64>,
     pub velocity: Vector3<f64>,
     pub attitude: Rotation3<f64>,
-    pub rate: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
     /// Its cable.
     pub cable: CableState,
     /// The payload.
@@ -248,7 +249,7 @@ struct Own {
     position: Vector3<f64>,
     velocity: Vector3<f64>,
     attitude: Rotation3<f64>,
-    rate: Vector3<f64>,
+    angular_velocity: Vector3<f64>,
 }
 
 impl Agent {
@@ -284,13 +285,13 @@ impl Agent {
         let focal = robot.camera.fx.min(robot.camera.fy);
         let sigma_direction = (config.noise.pixel / focal)
             .hypot(config.estimation.cable.position_floor / robot.cable_length);
-        cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.rate)?;
+        cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.frame_rate)?;
         let unrealized = UnrealizedAcceleration::for_mode(mode)?;
         Ok(Self {
             id,
             cable,
             mixer: Mixer::new(&robot),
-            camera_period: 1.0 / robot.camera.rate,
+            camera_period: 1.0 / robot.camera.frame_rate,
             share: payload.mass * gravity / n as f64,
             payload_mass: payload.mass,
             payload_inertia: payload.inertia,
@@ -447,7 +448,7 @@ impl Agent {
     fn measured_thrust(&self, imu: &ImuReading) -> Vector3<f64> {
         let kf = self.robot.rotor.thrust_coefficient;
         let f: f64 = imu.rotor_speeds.iter().map(|w| kf * w * w).sum();
-        imu.attitude * Vector3::z() * f
+        imu.vio_attitude * Vector3::z() * f
     }
 
     /// Feeds one [`Input`]: a control step gives its [`Command`], the others `None`. A robot's
@@ -476,15 +477,15 @@ impl Agent {
         // velocity in still air) is subtracted from the thrust so that `u` is the net
         // non-cable, non-gravity force.
         let input = CableInput {
-            thrust: self.measured_thrust(imu) - drag_force(&self.robot.drag, &imu.velocity),
+            thrust: self.measured_thrust(imu) - drag_force(&self.robot.drag, &imu.vio_velocity),
             acceleration: self.expected.attach,
-            attitude: imu.attitude.to_rotation_matrix(),
-            rate: imu.gyro,
+            attitude: imu.vio_attitude.to_rotation_matrix(),
+            angular_velocity: imu.gyro,
         };
         if !(imu
-            .position
+            .vio_position
             .iter()
-            .chain(&imu.velocity)
+            .chain(&imu.vio_velocity)
             .all(|v| v.is_finite()))
         {
             return Err(Error::InvalidInput(format!(
@@ -547,7 +548,7 @@ impl Agent {
                 self.cable.input_at(stamp).map(|then| {
                     let dt = detection.stamp - stamp;
                     let turn = (now.attitude.inverse() * then.attitude).into_inner();
-                    let omega = hat(&now.rate);
+                    let omega = hat(&now.angular_velocity);
                     let value = (p - turn * previous) / dt - omega * p;
                     let a = Matrix3::identity() / dt - omega;
                     let b = turn / dt;
@@ -627,15 +628,15 @@ impl Agent {
                 position: o.position,
                 velocity: o.velocity,
                 attitude: o.attitude,
-                rate: o.rate,
+                angular_velocity: o.angular_velocity,
             });
         }
         let imu = self.imu.as_ref()?;
         Some(Own {
-            position: imu.position + self.offset.offset().unwrap_or_else(Vector3::zeros),
-            velocity: imu.velocity,
-            attitude: imu.attitude.to_rotation_matrix(),
-            rate: imu.gyro,
+            position: imu.vio_position + self.offset.offset().unwrap_or_else(Vector3::zeros),
+            velocity: imu.vio_velocity,
+            attitude: imu.vio_attitude.to_rotation_matrix(),
+            angular_velocity: imu.gyro,
         })
     }
 
@@ -744,7 +745,7 @@ impl Agent {
                     Some(o) => o.cable,
                     None => CableState {
                         direction: self.cable.direction(),
-                        rate: self.cable.angular_rate(),
+                        angular_velocity: self.cable.angular_velocity(),
                     },
                 };
                 self.payload_thrust(&payload, &cable, &reference, attitude)
@@ -993,18 +994,21 @@ impl Agent {
         let u = &command.thrust;
         let target = attitude_for_thrust(u, 0.0);
         let thrust = u.dot(&(own.attitude * Vector3::z()));
-        let (rate, rate_dot) = match (self.options.attitude_rate_feedforward, command.rates) {
-            (true, Some((u_dot, u_ddot))) => desired_body_rates(u, &u_dot, &u_ddot, &target),
-            _ => (Vector3::zeros(), Vector3::zeros()),
-        };
+        let (omega_des, omega_dot_des) =
+            match (self.options.attitude_rate_feedforward, command.rates) {
+                (true, Some((u_dot, u_ddot))) => {
+                    desired_angular_velocity_and_acceleration(u, &u_dot, &u_ddot, &target)
+                }
+                _ => (Vector3::zeros(), Vector3::zeros()),
+            };
         let moment = attitude_moment(
             &self.gains.robot,
             &self.robot.inertia,
             &own.attitude,
-            &own.rate,
+            &own.angular_velocity,
             &target,
-            &rate,
-            &rate_dot,
+            &omega_des,
+            &omega_dot_des,
         );
         self.mixer.speeds(thrust, &moment)
     }
@@ -1017,7 +1021,7 @@ impl Agent {
 /// heading held, Ω_z = 0 and ḃ1·ḃ3 = ḃ2·ḃ3 = 0), Ω̇_x = −b2·b̈3, Ω̇_y = b1·b̈3 with
 /// b̈3 = (P ü − (ḃ3 b3ᵀ + b3 ḃ3ᵀ) u̇)/‖u‖ − ḃ3 (b3·u̇)/‖u‖. Analytic rates, unlike differences
 /// of R_des between control steps, carry none of the estimates' noise.
-fn desired_body_rates(
+fn desired_angular_velocity_and_acceleration(
     u: &Vector3<f64>,
     u_dot: &Vector3<f64>,
     u_ddot: &Vector3<f64>,

@@ -64,7 +64,7 @@ pub struct Camera {
     /// x_C^B: camera centre in the body frame, m.
     pub position_body_camera: Vector3<f64>,
     /// Frame rate, Hz.
-    pub rate: f64,
+    pub frame_rate: f64,
     /// Exposure-to-measurement latency, s.
     pub latency: f64,
     /// Largest ray-to-tag-normal angle still detected, rad.

@@ -18,8 +18,8 @@ pub struct PayloadPose {
     pub angular_velocity: Vector3<f64>,
 }
 
-/// What the payload should do now: position and derivatives (I) and attitude with body rate
-/// and its derivative (desired frame).
+/// What the payload should do now: position and derivatives (I), and attitude with angular
+/// velocity and acceleration (desired frame).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PayloadTarget {
     pub position: Vector3<f64>,

@@ -9,7 +9,7 @@
 //! - `Ω̇_L` in (16) is the desired payload angular acceleration (zero for a level payload).
 //! - `R_k,des` has `b3 = u_k/‖u_k‖` and its heading from the desired yaw. `Ω_k,des` and
 //!   `Ω̇_k,des` follow from the trajectory's feed-forward of `u̇_k`, `ü_k` by the flatness of
-//!   the thrust direction (the agent's `desired_body_rates`): without them the attitude loop
+//!   the thrust direction (the agent's `desired_angular_velocity_and_acceleration`): without them the attitude loop
 //!   (ω_n ≈ 20 rad/s, ζ ≈ 1) lets the thrust direction lag a turning one by ≈ 2ζ/ω_n ≈ 0.1 s,
 //!   which on the 3 s circle is 6 cm of tracking. `World::without_attitude_rate_feedforward`
 //!   sets them to zero, as the paper leaves them, and a test measures the difference.
@@ -28,9 +28,9 @@ pub struct CableTarget {
     /// ξ_k,des = −μ/‖μ‖.
     pub direction: Vector3<f64>,
     /// ω_k,des = ξ_des × ξ̇_des, rad/s.
-    pub rate: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
     /// ω̇_k,des = ξ_des × ξ̈_des, rad/s².
-    pub rate_derivative: Vector3<f64>,
+    pub angular_acceleration: Vector3<f64>,
 }
 
 impl CableTarget {
@@ -52,8 +52,8 @@ impl CableTarget {
         Some(Self {
             force: mu,
             direction: xi,
-            rate: xi.cross(&xi_dot),
-            rate_derivative: xi.cross(&xi_ddot),
+            angular_velocity: xi.cross(&xi_dot),
+            angular_acceleration: xi.cross(&xi_ddot),
         })
     }
 }
@@ -62,7 +62,7 @@ impl CableTarget {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CableState {
     pub direction: Vector3<f64>,
-    pub rate: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
 }
 
 /// (14)–(16): the thrust vector `u_k` (N, in I) that makes cable k pull the payload with
@@ -78,14 +78,14 @@ pub fn cable_thrust(
     a_kc: &Vector3<f64>,
 ) -> Vector3<f64> {
     let xi = &cable.direction;
-    let omega = &cable.rate;
+    let omega = &cable.angular_velocity;
     let xi_hat_sq = hat(xi) * hat(xi);
     let xi_dot = omega.cross(xi);
     // (11) μ_k = ξξᵀ μ_des
     let mu = xi * xi.dot(&target.force);
     // (16) errors
     let e_xi = target.direction.cross(xi);
-    let e_omega = omega + xi_hat_sq * target.rate;
+    let e_omega = omega + xi_hat_sq * target.angular_velocity;
     let kxi = Vector3::from(gains.kxi);
     let komega = Vector3::from(gains.komega);
     // (15)
@@ -93,8 +93,8 @@ pub fn cable_thrust(
     // (14)
     let inner = -kxi.component_mul(&e_xi)
         - komega.component_mul(&e_omega)
-        - xi_dot * xi.dot(&target.rate)
-        - xi_hat_sq * target.rate_derivative;
+        - xi_dot * xi.dot(&target.angular_velocity)
+        - xi_hat_sq * target.angular_acceleration;
     let u_perp = xi.cross(&inner) * (mass * length) - xi_hat_sq * a_kc * mass;
     u_par + u_perp
 }
@@ -146,26 +146,32 @@ pub fn attitude_for_thrust(u: &Vector3<f64>, yaw: f64) -> Rotation3<f64> {
     Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[b1, b2, b3]))
 }
 
-/// (13): body moment (N m) that tracks `target` with its body rate `target_rate` and rate
-/// derivative `target_rate_dot` (rad/s, rad/s², in the target's frame):
+/// (13): body moment (N m) of a robot at `attitude` turning at `angular_velocity` (rad/s,
+/// body) that tracks `target` with its angular velocity `target_angular_velocity` and
+/// acceleration `target_angular_acceleration` (rad/s, rad/s², in the target's frame):
 /// `K_R e_R + K_Ω e_Ω + Ω × JΩ − J (Ω̂ Rᵀ R_d Ω_d − Rᵀ R_d Ω̇_d)`.
 #[must_use]
 pub fn attitude_moment(
     gains: &RobotGains,
     inertia: &Matrix3<f64>,
     attitude: &Rotation3<f64>,
-    rate: &Vector3<f64>,
+    angular_velocity: &Vector3<f64>,
     target: &Rotation3<f64>,
-    target_rate: &Vector3<f64>,
-    target_rate_dot: &Vector3<f64>,
+    target_angular_velocity: &Vector3<f64>,
+    target_angular_acceleration: &Vector3<f64>,
 ) -> Vector3<f64> {
+    let (w, w_d, dw_d) = (
+        angular_velocity,
+        target_angular_velocity,
+        target_angular_acceleration,
+    );
     let e_r = attitude_error(attitude, target);
-    let e_omega = angular_velocity_error(attitude, target, rate, target_rate);
+    let e_omega = angular_velocity_error(attitude, target, w, w_d);
     let rel = attitude.inverse() * target;
     Vector3::from(gains.kr).component_mul(&e_r)
         + Vector3::from(gains.komega).component_mul(&e_omega)
-        + rate.cross(&(inertia * rate))
-        - inertia * (rate.cross(&(rel * target_rate)) - rel * target_rate_dot)
+        + w.cross(&(inertia * w))
+        - inertia * (w.cross(&(rel * w_d)) - rel * dw_d)
 }
 
 #[cfg(test)]
@@ -190,9 +196,9 @@ mod tests {
             let h = 1e-5;
             let (lo, mid, hi) = (at(-h), at(0.0), at(h));
             let xi_dot_fd = (hi.direction - lo.direction) / (2.0 * h);
-            prop_assert!((mid.direction.cross(&xi_dot_fd) - mid.rate).norm() < 1e-6);
-            let rate_dot_fd = (hi.rate - lo.rate) / (2.0 * h);
-            prop_assert!((rate_dot_fd - mid.rate_derivative).norm() < 1e-5);
+            prop_assert!((mid.direction.cross(&xi_dot_fd) - mid.angular_velocity).norm() < 1e-6);
+            let rate_dot_fd = (hi.angular_velocity - lo.angular_velocity) / (2.0 * h);
+            prop_assert!((rate_dot_fd - mid.angular_acceleration).norm() < 1e-5);
         }
     }
 
@@ -210,7 +216,7 @@ mod tests {
         let target = CableTarget::new(mu, Vector3::zeros(), Vector3::zeros()).unwrap();
         let cable = CableState {
             direction: target.direction,
-            rate: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
         };
         let a = Vector3::new(0.1, 0.3, 9.81);
         let u = cable_thrust(&gains, m, l, &cable, &target, &a);

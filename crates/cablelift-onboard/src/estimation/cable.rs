@@ -66,8 +66,8 @@ pub struct CableInput {
     pub acceleration: Vector3<f64>,
     /// The robot's attitude, body to I.
     pub attitude: Rotation3<f64>,
-    /// The robot's body rate, rad/s.
-    pub rate: Vector3<f64>,
+    /// The robot's angular velocity, rad/s in its body frame.
+    pub angular_velocity: Vector3<f64>,
 }
 
 /// A measurement of the attach point in the robot's body frame.
@@ -458,7 +458,7 @@ impl CableEkf {
 
     /// `ω = ξ × ξ̇`, rad/s in I.
     #[must_use]
-    pub fn angular_rate(&self) -> Vector3<f64> {
+    pub fn angular_velocity(&self) -> Vector3<f64> {
         self.direction().cross(&self.direction_rate())
     }
 
@@ -720,7 +720,7 @@ impl CableEkf {
         checks::vector("thrust", &input.thrust)?;
         checks::vector("acceleration", &input.acceleration)?;
         checks::matrix("attitude", input.attitude.matrix())?;
-        checks::vector("rate", &input.rate)?;
+        checks::vector("angular_velocity", &input.angular_velocity)?;
         let twin_failed = self.twin.as_mut().is_some_and(|twin| {
             twin.q = self.q;
             twin.q_gain = self.q;
@@ -924,7 +924,7 @@ impl CableEkf {
                 }
             }
             Some((rate, rate_cov, cross)) => {
-                let omega = hat(&input.rate);
+                let omega = hat(&input.angular_velocity);
                 let hv = (rt * v - omega * rt * xi) * l;
                 let mut h = SMatrix::<f64, 6, 6>::zeros();
                 h.fixed_view_mut::<3, 3>(0, 0).copy_from(&(rt * l));
@@ -1022,7 +1022,7 @@ mod tests {
             thrust: Vector3::z() * (mass * 9.81),
             acceleration: Vector3::z() * 9.81,
             attitude: Rotation3::identity(),
-            rate: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
         }
     }
 
