@@ -3,7 +3,10 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
-use crate::config::{Camera, Lens, PayloadGains};
+use crate::config::{
+    AllocationOptions, CableGains, Camera, Drag, Gains, Lens, PayloadGains, Robot, RobotGains,
+    Rotor,
+};
 
 /// The payload controller's gains (6)–(7) of the group's simulator.
 pub(crate) fn payload_gains() -> PayloadGains {
@@ -45,5 +48,51 @@ pub(crate) fn camera(lens: Lens, distortion: [f64; 4]) -> Camera {
         max_view_angle: 1.3,
         exposure: 0.004,
         defocus: 0.5,
+    }
+}
+
+/// The paper's three attach points, in L, m.
+pub(crate) fn attach_points() -> Vec<Vector3<f64>> {
+    vec![
+        Vector3::new(-0.154, 0.267, 0.011),
+        Vector3::new(0.308, 0.0, 0.011),
+        Vector3::new(-0.154, -0.267, 0.011),
+    ]
+}
+
+/// Every gain of the group's simulator.
+pub(crate) fn gains() -> Gains {
+    Gains {
+        payload: payload_gains(),
+        robot: RobotGains {
+            kr: [0.25, 0.25, 0.08],
+            komega: [0.025, 0.025, 0.005],
+        },
+        cable: CableGains {
+            kxi: [16.0; 3],
+            komega: [6.7, 6.7, 3.1],
+        },
+        allocation: AllocationOptions::default(),
+    }
+}
+
+/// Robot `k` of the paper's team: the 250 g airframe on a 0.5 m cable.
+pub(crate) fn robot(k: usize) -> Robot {
+    Robot {
+        mass: 0.25,
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.000601, 0.000589, 0.001076)),
+        arm_length: 0.1075,
+        gear_height: 0.03,
+        rotor: Rotor {
+            thrust_coefficient: 3.593645434875306e-7,
+            moment_coefficient: 5.74983269580049e-9,
+            speed_min: 575.9586531581286,
+            speed_max: 1717.4039839624202,
+            time_constant: 0.03,
+        },
+        drag: Drag::default(),
+        camera: camera(Lens::Fisheye, [0.0; 4]),
+        cable_length: 0.5,
+        attach_point: attach_points()[k],
     }
 }

@@ -28,21 +28,20 @@ mod config;
 mod cooperative;
 mod inputs;
 mod mission;
+mod team_control;
 
 pub use config::{AgentConfig, AssumedNoise, AssumedPayload};
 use cooperative::CooperativeEstimate;
 pub(crate) use mission::climb_profile;
 pub use mission::{planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task};
+use team_control::TeamControl;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 use crate::config::{Camera, Drag, Estimation, Gains, PayloadModel, Robot, StateSource};
 use crate::control::mixer::Mixer;
-use crate::control::robot::{
-    attach_acceleration, attitude_for_thrust, attitude_moment, cable_thrust, position_thrust,
-    CableState, CableTarget,
-};
-use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, PayloadTarget};
+use crate::control::robot::{attitude_for_thrust, attitude_moment, position_thrust, CableState};
+use crate::control::FlatOutput;
 use crate::error::{Error, Result};
 use crate::estimation::cable::payload_mode_frequency;
 use crate::estimation::{
@@ -196,12 +195,9 @@ const RATE_FLOOR: f64 = 0.02;
 pub struct Agent {
     id: usize,
     robot: Robot,
-    rho: Vec<Vector3<f64>>,
     gravity: f64,
+    /// The robot's share of the payload's weight, N.
     share: f64,
-    payload_mass: f64,
-    payload_inertia: Matrix3<f64>,
-    payload_drag: Drag,
     gains: Gains,
     estimation: Estimation,
     noise: AssumedNoise,
@@ -228,13 +224,9 @@ pub struct Agent {
     unrealized: UnrealizedAcceleration,
     received: Vec<Option<Message>>,
     counts: DetectionCounts,
-    payload_controller: PayloadController,
-    allocation: Allocation,
+    /// Its share of the team's control in the payload phases.
+    team: TeamControl,
     mixer: Mixer,
-    mu: Vec<Vector3<f64>>,
-    mu_dot: Vec<Vector3<f64>>,
-    mu_ddot: Vec<Vector3<f64>>,
-    work: Vec<Vector3<f64>>,
     last_time: f64,
     control_dt: f64,
     /// When the robot started to land early for want of detections (its clock, s).
@@ -293,22 +285,23 @@ impl Agent {
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.frame_rate,
             share: payload.mass * gravity / n as f64,
-            payload_mass: payload.mass,
-            payload_inertia: payload.inertia,
-            payload_drag: payload.drag,
-            payload_controller: PayloadController::new(
-                &config.gains.payload,
-                payload.mass,
-                payload.inertia,
-                gravity,
-            ),
-            allocation: Allocation::new(&rho)?,
             gains: config.gains.clone(),
             estimation: config.estimation.clone(),
             noise: config.noise,
             oracle_mode: config.state == StateSource::Truth,
             options,
             mission: Mission::new(&config.phases, &config.trajectory),
+            team: TeamControl::new(
+                id,
+                &robot,
+                &rho,
+                payload.mass,
+                payload.inertia,
+                payload.drag,
+                &config.gains,
+                gravity,
+                config.control_rate,
+            )?,
             payload: CooperativeEstimate::new(
                 id,
                 &rho,
@@ -331,16 +324,11 @@ impl Agent {
             unrealized,
             received: vec![None; n],
             counts: DetectionCounts::default(),
-            mu: vec![Vector3::zeros(); n],
-            mu_dot: vec![Vector3::zeros(); n],
-            mu_ddot: vec![Vector3::zeros(); n],
-            work: vec![Vector3::zeros(); 3 * n],
             last_time: 0.0,
             control_dt: 1.0 / config.control_rate,
             lost_tag_at: None,
             thrust_demand: 0.0,
             gravity,
-            rho,
             robot,
         })
     }
@@ -823,7 +811,7 @@ impl Agent {
     fn on_phase(&mut self, own: &Own) -> Result<()> {
         match self.mission.phase() {
             Phase::Lift => {
-                self.payload_controller.reset();
+                self.team.reset();
                 self.offset.fix();
                 self.payload.start(self.last_time)?;
                 self.unrealized.reset();
@@ -862,8 +850,8 @@ impl Agent {
         )
     }
 
-    /// The payload controller, the allocation and this robot's cable controller: the thrust
-    /// vector, and what the command expects of the next interval (the filters' inputs).
+    /// The payload phases' step: this robot's share of the team's control (the thrust vector),
+    /// and what the command expects of the next interval (the filters' inputs).
     fn payload_thrust(
         &mut self,
         payload: &PayloadState,
@@ -871,122 +859,22 @@ impl Agent {
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
     ) -> (ThrustCommand, Expectation) {
-        let r_l = payload.attitude.to_rotation_matrix();
-        let pose = PayloadPose {
-            position: payload.position,
-            velocity: payload.velocity,
-            attitude: r_l,
-            angular_velocity: payload.angular_velocity,
-        };
-        let target = PayloadTarget {
-            position: reference.position,
-            velocity: reference.velocity,
-            acceleration: reference.acceleration,
-            attitude: attitude.0,
-            angular_velocity: attitude.1,
-            angular_acceleration: attitude.2,
-        };
-        let mut cmd = self
-            .payload_controller
-            .update(&pose, &target, self.control_dt);
-        // The air drag the payload meets at its desired velocity (still air), which the cables'
-        // force must overcome: fed forward from the plan, as the payload's mass is. It is a
-        // force, not an acceleration: the payload's motion (a_L,c in (16), the robots' own
-        // share m_k a_k,c, the filters' inputs) stays the commanded one.
-        cmd.force += drag_force(&self.payload_drag, &reference.velocity);
-        let m_l = self.payload_mass;
-        match self.gains.allocation.max_cable_angle {
-            Some(angle) => {
-                self.allocation.distribute_within_angle(
-                    &self.rho,
-                    &r_l,
-                    &cmd.force,
-                    &cmd.moment,
-                    angle,
-                    &mut self.mu,
-                    &mut self.work,
-                );
-            }
-            None => {
-                self.allocation
-                    .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu)
-            }
-        }
-        // Rates of μ_des from the trajectory: the allocation is linear in the force.
-        let (jerk, snap) = if self.options.cable_feedforward {
-            (reference.jerk * m_l, reference.snap * m_l)
-        } else {
-            (Vector3::zeros(), Vector3::zeros())
-        };
-        let none = Vector3::zeros();
-        self.allocation
-            .distribute(&self.rho, &r_l, &jerk, &none, &mut self.mu_dot);
-        self.allocation
-            .distribute(&self.rho, &r_l, &snap, &none, &mut self.mu_ddot);
-        // Ω̇_L in (16): the desired one, or the one the payload controller's moment asks for,
-        // J_L⁻¹ (M_des − Ω × J_L Ω).
-        let alpha = if self.options.implied_payload_alpha {
-            let w = &payload.angular_velocity;
-            self.payload_inertia
-                .try_inverse()
-                .map_or(Vector3::zeros(), |inv| {
-                    inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
-                })
-        } else {
-            r_l.inverse() * (attitude.0 * attitude.2)
-        };
-        let k = self.id;
-        let a_kc = attach_acceleration(
-            &cmd.acceleration,
-            &r_l,
-            &payload.angular_velocity,
-            &alpha,
-            &self.robot.attach_point,
-        );
+        let step = self
+            .team
+            .step(&self.options, payload, cable, reference, attitude);
         // What the cable EKF integrates is the attach point's true acceleration: the command
         // and what the payload did beyond the last ones.
-        self.unrealized
-            .set_command(&(cmd.acceleration - Vector3::z() * self.gravity));
+        self.unrealized.set_command(&step.payload_acceleration.0);
         let payload_expected = if self.estimation.payload.model == PayloadModel::Commanded {
-            let w = &payload.angular_velocity;
-            let angular = self
-                .payload_inertia
-                .try_inverse()
-                .map_or(Vector3::zeros(), |inv| {
-                    inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
-                });
-            (cmd.acceleration - Vector3::z() * self.gravity, angular)
+            step.payload_acceleration
         } else {
             self.expected.payload
         };
         let expected = Expectation {
-            attach: a_kc + self.unrealized.value(),
+            attach: step.attach_acceleration + self.unrealized.value(),
             payload: payload_expected,
         };
-        // The robot's thrust is its cable's pull plus what moves the robot itself,
-        // u ≈ μ_k + m_k (ẍ + g e3); the robot moves with the payload, so the trajectory gives
-        // the feed-forward of its rates: u̇ = μ̇_k + m_k x⃛_des, ü = μ̈_k + m_k x⃜_des.
-        let m = self.robot.mass;
-        let rates = Some((
-            self.mu_dot[k] + jerk / m_l * m,
-            self.mu_ddot[k] + snap / m_l * m,
-        ));
-        // The robot's own drag at the payload's desired velocity, which its thrust overcomes.
-        let own_drag = drag_force(&self.robot.drag, &reference.velocity);
-        let thrust = match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
-            Some(target) => {
-                cable_thrust(
-                    &self.gains.cable,
-                    self.robot.mass,
-                    self.robot.cable_length,
-                    cable,
-                    &target,
-                    &a_kc,
-                ) + own_drag
-            }
-            None => Vector3::z() * self.robot.mass * self.gravity,
-        };
-        (ThrustCommand { thrust, rates }, expected)
+        (step.thrust, expected)
     }
 
     /// Thrust vector → desired attitude → moment (13) → rotor speeds.

@@ -1,0 +1,326 @@
+//! One robot's share of the team's control in the payload phases: the payload controller
+//! (6)–(8) on the robot's own payload estimate, the allocation (9)–(10) of the payload's wrench
+//! among the cables, and the robot's cable controller (11)–(16) for its own cable. Every robot
+//! computes the whole team's allocation and keeps its own share.
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+use super::{drag_force, AgentOptions, ThrustCommand};
+use crate::config::{Drag, Gains, Robot};
+use crate::control::robot::{attach_acceleration, cable_thrust, CableState, CableTarget};
+use crate::control::{Allocation, FlatOutput, PayloadController, PayloadPose, PayloadTarget};
+use crate::error::Result;
+use crate::estimation::PayloadState;
+
+/// What one payload-phase control step asks and expects.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct TeamStep {
+    /// The robot's thrust vector and the feed-forward of its rates.
+    pub thrust: ThrustCommand,
+    /// a_k,c of (16): the robot's attach point's commanded acceleration plus g e3, m/s² in I.
+    pub attach_acceleration: Vector3<f64>,
+    /// The payload's commanded acceleration: linear (m/s², I) and angular (rad/s², L).
+    pub payload_acceleration: (Vector3<f64>, Vector3<f64>),
+}
+
+/// The part of the module documentation, for robot `id` of a team.
+#[derive(Debug, Clone)]
+pub(super) struct TeamControl {
+    id: usize,
+    robot: Robot,
+    /// Every robot's attach point ρ_j, in L, m.
+    rho: Vec<Vector3<f64>>,
+    gravity: f64,
+    control_dt: f64,
+    payload_mass: f64,
+    payload_inertia: Matrix3<f64>,
+    payload_drag: Drag,
+    gains: Gains,
+    controller: PayloadController,
+    allocation: Allocation,
+    /// μ_j,des and its first two derivatives for every robot (N, N/s, N/s², I), and the
+    /// allocation's workspace (kept to allocate nothing per step).
+    mu: Vec<Vector3<f64>>,
+    mu_dot: Vec<Vector3<f64>>,
+    mu_ddot: Vec<Vector3<f64>>,
+    work: Vec<Vector3<f64>>,
+}
+
+impl TeamControl {
+    /// For robot `id` (its airframe `robot`) of the team with attach points `rho`, carrying a
+    /// payload of `mass` (kg), `inertia` (kg m², L) and `drag`, with `gains`, under `gravity`
+    /// (m/s²), stepped at `control_rate` (Hz). Refused when the attach points cannot apply
+    /// every wrench (rank(P) < 6).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        id: usize,
+        robot: &Robot,
+        rho: &[Vector3<f64>],
+        mass: f64,
+        inertia: Matrix3<f64>,
+        drag: Drag,
+        gains: &Gains,
+        gravity: f64,
+        control_rate: f64,
+    ) -> Result<Self> {
+        let n = rho.len();
+        Ok(Self {
+            id,
+            robot: robot.clone(),
+            rho: rho.to_vec(),
+            gravity,
+            control_dt: 1.0 / control_rate,
+            payload_mass: mass,
+            payload_inertia: inertia,
+            payload_drag: drag,
+            gains: gains.clone(),
+            controller: PayloadController::new(&gains.payload, mass, inertia, gravity),
+            allocation: Allocation::new(rho)?,
+            mu: vec![Vector3::zeros(); n],
+            mu_dot: vec![Vector3::zeros(); n],
+            mu_ddot: vec![Vector3::zeros(); n],
+            work: vec![Vector3::zeros(); 3 * n],
+        })
+    }
+
+    /// Starts the payload controller's integral again (at the lift).
+    pub(super) fn reset(&mut self) {
+        self.controller.reset();
+    }
+
+    /// One control step on the payload estimate `payload` and the cable's state `cable`, for
+    /// the payload's `reference` and its attitude target `attitude` (attitude, angular velocity
+    /// and acceleration) under the controllers' `options`.
+    pub(super) fn step(
+        &mut self,
+        options: &AgentOptions,
+        payload: &PayloadState,
+        cable: &CableState,
+        reference: &FlatOutput,
+        attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
+    ) -> TeamStep {
+        let r_l = payload.attitude.to_rotation_matrix();
+        let pose = PayloadPose {
+            position: payload.position,
+            velocity: payload.velocity,
+            attitude: r_l,
+            angular_velocity: payload.angular_velocity,
+        };
+        let target = PayloadTarget {
+            position: reference.position,
+            velocity: reference.velocity,
+            acceleration: reference.acceleration,
+            attitude: attitude.0,
+            angular_velocity: attitude.1,
+            angular_acceleration: attitude.2,
+        };
+        let mut cmd = self.controller.update(&pose, &target, self.control_dt);
+        // The air drag the payload meets at its desired velocity (still air), which the cables'
+        // force must overcome: fed forward from the plan, as the payload's mass is. It is a
+        // force, not an acceleration: the payload's motion (a_L,c in (16), the robots' own
+        // share m_k a_k,c, the filters' inputs) stays the commanded one.
+        cmd.force += drag_force(&self.payload_drag, &reference.velocity);
+        let m_l = self.payload_mass;
+        match self.gains.allocation.max_cable_angle {
+            Some(angle) => {
+                self.allocation.distribute_within_angle(
+                    &self.rho,
+                    &r_l,
+                    &cmd.force,
+                    &cmd.moment,
+                    angle,
+                    &mut self.mu,
+                    &mut self.work,
+                );
+            }
+            None => {
+                self.allocation
+                    .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu)
+            }
+        }
+        // Rates of μ_des from the trajectory: the allocation is linear in the force.
+        let (jerk, snap) = if options.cable_feedforward {
+            (reference.jerk * m_l, reference.snap * m_l)
+        } else {
+            (Vector3::zeros(), Vector3::zeros())
+        };
+        let none = Vector3::zeros();
+        self.allocation
+            .distribute(&self.rho, &r_l, &jerk, &none, &mut self.mu_dot);
+        self.allocation
+            .distribute(&self.rho, &r_l, &snap, &none, &mut self.mu_ddot);
+        // Ω̇_L in (16): the desired one, or the one the payload controller's moment asks for,
+        // J_L⁻¹ (M_des − Ω × J_L Ω).
+        let alpha = if options.implied_payload_alpha {
+            let w = &payload.angular_velocity;
+            self.payload_inertia
+                .try_inverse()
+                .map_or(Vector3::zeros(), |inv| {
+                    inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
+                })
+        } else {
+            r_l.inverse() * (attitude.0 * attitude.2)
+        };
+        let k = self.id;
+        let a_kc = attach_acceleration(
+            &cmd.acceleration,
+            &r_l,
+            &payload.angular_velocity,
+            &alpha,
+            &self.robot.attach_point,
+        );
+        // The payload's commanded motion: F/m_L − g e3 and J_L⁻¹ (M − Ω × J_L Ω).
+        let w = &payload.angular_velocity;
+        let angular = self
+            .payload_inertia
+            .try_inverse()
+            .map_or(Vector3::zeros(), |inv| {
+                inv * (cmd.moment - w.cross(&(self.payload_inertia * w)))
+            });
+        let payload_acceleration = (cmd.acceleration - Vector3::z() * self.gravity, angular);
+        // The robot's thrust is its cable's pull plus what moves the robot itself,
+        // u ≈ μ_k + m_k (ẍ + g e3); the robot moves with the payload, so the trajectory gives
+        // the feed-forward of its rates: u̇ = μ̇_k + m_k x⃛_des, ü = μ̈_k + m_k x⃜_des.
+        let m = self.robot.mass;
+        let rates = Some((
+            self.mu_dot[k] + jerk / m_l * m,
+            self.mu_ddot[k] + snap / m_l * m,
+        ));
+        // The robot's own drag at the payload's desired velocity, which its thrust overcomes.
+        let own_drag = drag_force(&self.robot.drag, &reference.velocity);
+        let thrust = match CableTarget::new(self.mu[k], self.mu_dot[k], self.mu_ddot[k]) {
+            Some(target) => {
+                cable_thrust(
+                    &self.gains.cable,
+                    self.robot.mass,
+                    self.robot.cable_length,
+                    cable,
+                    &target,
+                    &a_kc,
+                ) + own_drag
+            }
+            None => Vector3::z() * self.robot.mass * self.gravity,
+        };
+        TeamStep {
+            thrust: ThrustCommand { thrust, rates },
+            attach_acceleration: a_kc,
+            payload_acceleration,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::{attach_points, gains, payload_mass_inertia, robot};
+    use approx::assert_relative_eq;
+    use nalgebra::UnitQuaternion;
+
+    const G: f64 = 9.81;
+
+    fn control(k: usize) -> TeamControl {
+        let (mass, inertia) = payload_mass_inertia();
+        let drag = Drag::default();
+        TeamControl::new(
+            k,
+            &robot(k),
+            &attach_points(),
+            mass,
+            inertia,
+            drag,
+            &gains(),
+            G,
+            250.0,
+        )
+        .unwrap()
+    }
+
+    /// The payload at rest on its reference at `x`, level.
+    fn at_rest(x: Vector3<f64>) -> (PayloadState, FlatOutput) {
+        let payload = PayloadState {
+            position: x,
+            attitude: UnitQuaternion::identity(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        };
+        (payload, FlatOutput::rest(x, 0.0))
+    }
+
+    #[test]
+    fn on_target_at_rest_each_robot_carries_its_share_on_a_cable_along_its_force() {
+        // With the estimate on the reference, the team's forces hold the payload's weight
+        // exactly (the allocation's wrench), and each robot's thrust is its own weight plus
+        // its cable's pull, the cable on the direction of that pull.
+        let (payload, reference) = at_rest(Vector3::new(0.1, -0.2, 1.0));
+        let still = (Rotation3::identity(), Vector3::zeros(), Vector3::zeros());
+        let (m_l, _) = payload_mass_inertia();
+        let mut pulls = Vector3::zeros();
+        for k in 0..3 {
+            let mut c = control(k);
+            let m = robot(k).mass;
+            // First the cable along the allocated force, then the step on it.
+            let first = c.step(
+                &AgentOptions::default(),
+                &payload,
+                &CableState {
+                    direction: -Vector3::z(),
+                    angular_velocity: Vector3::zeros(),
+                },
+                &reference,
+                still,
+            );
+            let mu = c.mu[k];
+            let cable = CableState {
+                direction: -mu.normalize(),
+                angular_velocity: Vector3::zeros(),
+            };
+            let mut c = control(k);
+            let s = c.step(
+                &AgentOptions::default(),
+                &payload,
+                &cable,
+                &reference,
+                still,
+            );
+            assert_relative_eq!(
+                s.thrust.thrust,
+                mu + Vector3::z() * (m * G),
+                epsilon = 1e-12
+            );
+            assert_relative_eq!(s.attach_acceleration, Vector3::z() * G, epsilon = 1e-12);
+            assert_relative_eq!(s.payload_acceleration.0, Vector3::zeros(), epsilon = 1e-12);
+            assert_relative_eq!(s.payload_acceleration.1, Vector3::zeros(), epsilon = 1e-12);
+            let (rate, rate_dot) = s.thrust.rates.unwrap();
+            assert!(rate.norm() < 1e-12 && rate_dot.norm() < 1e-12);
+            assert_eq!(first.payload_acceleration, s.payload_acceleration);
+            pulls += mu;
+        }
+        assert_relative_eq!(pulls, Vector3::z() * (m_l * G), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn a_payload_below_its_reference_is_asked_up_with_the_position_gain() {
+        let (payload, mut reference) = at_rest(Vector3::new(0.0, 0.0, 1.0));
+        reference.position.z += 0.1;
+        let still = (Rotation3::identity(), Vector3::zeros(), Vector3::zeros());
+        let cable = CableState {
+            direction: -Vector3::z(),
+            angular_velocity: Vector3::zeros(),
+        };
+        let s = control(0).step(
+            &AgentOptions::default(),
+            &payload,
+            &cable,
+            &reference,
+            still,
+        );
+        // (6): K_p,z e_z + K_i,z ∫e_z over the first step.
+        let kz = gains().payload.kp[2];
+        let iz = gains().payload.ki[2];
+        assert_relative_eq!(
+            s.payload_acceleration.0.z,
+            kz * 0.1 + iz * 0.1 * 0.004,
+            epsilon = 1e-12
+        );
+    }
+}
