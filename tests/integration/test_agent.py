@@ -87,3 +87,25 @@ def test_a_recording_needs_estimates_and_the_start() -> None:
     flight.advance(0.05)
     with pytest.raises(cablelift.InputError, match="start"):
         flight.record_inputs()
+
+
+def test_a_flight_saved_halfway_and_resumed_gives_the_identical_log() -> None:
+    config = cablelift.load_config("circle").with_overrides(
+        {"trajectory.periods": 0.5, "wind.gust_std": 0.5, "network.loss": 0.1, "seed": 2}
+    )
+    flight = cablelift._native.Flight(config)
+    flight.advance(12.0)
+    saved = flight.copy()
+    assert saved.time == flight.time
+    for f in (flight, saved):
+        while not f.done:
+            f.advance(f.time + 5.0)
+    a, b = flight.log(), saved.log()
+    assert a.keys() == b.keys() and len(a["t"]) > 3000
+    for key in a:
+        x, y = np.asarray(a[key]), np.asarray(b[key])
+        if x.dtype.kind == "f":
+            assert np.array_equal(x.view(np.uint64), y.view(np.uint64)), key
+        else:
+            assert np.array_equal(x, y), key
+    assert flight.summary()["rmse"] == saved.summary()["rmse"]

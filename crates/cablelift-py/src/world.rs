@@ -75,6 +75,7 @@ fn summary<'py>(
 }
 
 /// The world and its log, flown by one thread at a time.
+#[derive(Clone)]
 struct Flying {
     world: World,
     log: FlightLog,
@@ -264,6 +265,19 @@ impl Flight {
         guard(py, || {
             let flying = self.lock(py)?;
             log_arrays(py, &flying.log, flying.world.agents().len())
+        })
+    }
+
+    /// The flight saved where it is: a new `Flight` with the same world (plant, random
+    /// streams, wind, sensors, network, agents) and the log so far. Flown on, it gives the
+    /// same log to the bit as this one does; the two are independent afterwards.
+    fn copy(&self, py: Python<'_>) -> PyResult<Self> {
+        guard(py, || {
+            let flying = self.lock(py)?.clone();
+            Ok(Self {
+                flying: Mutex::new(flying),
+                start: std::time::Instant::now(),
+            })
         })
     }
 
