@@ -3,7 +3,7 @@
 
 use cablelift_core::model::{builtin_names, load_scenario, ScenarioDocument, Trajectory};
 use cablelift_core::Error;
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 use std::io::Write;
 
 /// A document from the circle with `key` set to `value` (TOML text), validated.
@@ -677,6 +677,51 @@ fn what_the_robots_believe_defaults_to_the_world_and_is_its_own_key() {
     let (_, key, message) = config_error(circle_with("belief.noise.pixle", "1.0"));
     assert_eq!(key, "belief.noise.pixle");
     assert!(message.contains("unknown field `pixle`"), "{message}");
+}
+
+#[test]
+fn the_payload_the_robots_are_told_of_is_the_worlds_unless_belief_says_otherwise() {
+    let world = circle_with("seed", "0").unwrap();
+    let told = world.agent_config(0).unwrap().payload;
+    assert_eq!(
+        (told.mass, told.inertia),
+        (world.team.payload.mass, world.team.payload.inertia)
+    );
+    let lighter = circle_with("belief.payload.mass", "0.2").unwrap();
+    let told = lighter.agent_config(2).unwrap().payload;
+    assert_eq!(told.mass, 0.2);
+    assert_eq!(
+        told.inertia, world.team.payload.inertia,
+        "a key left out is the world's"
+    );
+    assert_eq!(
+        lighter.team.payload, world.team.payload,
+        "the world is unchanged"
+    );
+    let turned = circle_with("belief.payload.inertia", "[0.007, 0.006, 0.013]").unwrap();
+    let told = turned.agent_config(1).unwrap().payload;
+    assert_eq!(
+        told.inertia,
+        Matrix3::from_diagonal(&Vector3::new(0.007, 0.006, 0.013))
+    );
+    assert_eq!(told.mass, world.team.payload.mass);
+    let (key, message) = model_error(circle_with("belief.payload.mass", "-0.1"));
+    assert_eq!(key, "belief.payload.mass");
+    assert!(message.contains("positive"), "{message}");
+    let (key, message) = model_error(circle_with("belief.payload.inertia", "[1.0, 1.0, 3.0]"));
+    assert_eq!(key, "belief.payload.inertia");
+    assert!(
+        message.contains("exceeds the sum of the other two"),
+        "{message}"
+    );
+    // The agents fly on it: a payload believed 20 % lighter is lifted differently.
+    let fly = |s: &cablelift_core::model::Scenario| {
+        let mut world = cablelift_core::world::World::new(s).unwrap();
+        let mut log = cablelift_core::world::FlightLog::default();
+        world.run_until(9.0, &mut log).unwrap();
+        log.payload_position.last().copied().unwrap()
+    };
+    assert_ne!(fly(&world), fly(&lighter));
 }
 
 #[test]

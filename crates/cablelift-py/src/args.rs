@@ -55,6 +55,31 @@ pub(crate) fn finite_entries(
     Ok(values)
 }
 
+/// Rows of 3 finite numbers, shape `(n, 3)` (any number of rows when `n` is `None`).
+pub(crate) fn rows_arg(
+    py: Python<'_>,
+    name: &str,
+    a: &ArrayArg<'_>,
+    n: Option<usize>,
+) -> PyResult<Vec<Vector3<f64>>> {
+    let view = a.as_array();
+    let fits = view.ndim() == 2 && view.shape()[1] == 3 && n.is_none_or(|n| view.shape()[0] == n);
+    if !fits {
+        let rows = n.map_or("m".to_owned(), |n| n.to_string());
+        return Err(input_error(
+            py,
+            format!("{name} has shape {:?}, expected ({rows}, 3)", view.shape()),
+        ));
+    }
+    let rows: Vec<Vector3<f64>> = (0..view.shape()[0])
+        .map(|k| Vector3::new(view[[k, 0]], view[[k, 1]], view[[k, 2]]))
+        .collect();
+    if rows.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
+        return Err(input_error(py, format!("{name} has non-finite entries")));
+    }
+    Ok(rows)
+}
+
 pub(crate) fn vector_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<Vector3<f64>> {
     let v = finite_entries(py, name, a, &[3])?;
     Ok(Vector3::new(v[0], v[1], v[2]))

@@ -1,26 +1,12 @@
 //! `cablelift.control`: the allocation (9)–(10).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use numpy::{AllowTypeChange, PyArray2, PyArrayLikeDyn};
+use numpy::PyArray2;
 use pyo3::prelude::*;
 
+use crate::args::vector_arg;
 use crate::convert::{rows3, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
-
-fn vector(
-    py: Python<'_>,
-    name: &str,
-    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-) -> PyResult<Vector3<f64>> {
-    let v: Vec<f64> = a.as_array().iter().copied().collect();
-    if a.as_array().ndim() != 1 || v.len() != 3 || !v.iter().all(|x| x.is_finite()) {
-        return Err(input_error(
-            py,
-            format!("{name} must be 3 finite numbers, shape (3,)"),
-        ));
-    }
-    Ok(Vector3::new(v[0], v[1], v[2]))
-}
 
 /// (9)–(10): minimum-norm cable forces on the payload, `mu_des (n, 3)` in I.
 #[pyfunction]
@@ -59,8 +45,8 @@ pub fn distribute_wrench<'py>(
         let mu = cablelift_core::control::distribute_wrench(
             &points,
             &Rotation3::from(r_l),
-            &vector(py, "F", &F)?,
-            &vector(py, "M", &M)?,
+            &vector_arg(py, "F", &F)?,
+            &vector_arg(py, "M", &M)?,
         )
         .py_err(py)?;
         rows3(py, mu.into_iter())

@@ -2,34 +2,13 @@
 
 use cablelift_core::dynamics::taut::taut_accelerations as core_taut_accelerations;
 use nalgebra::{Matrix3, Rotation3, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArrayLikeDyn};
+use numpy::PyArray1;
 use pyo3::prelude::*;
 
+use crate::args::rows_arg;
 use crate::config::Config;
 use crate::convert::{rows3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
-
-fn rows_of(
-    py: Python<'_>,
-    name: &str,
-    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-    n: usize,
-) -> PyResult<Vec<Vector3<f64>>> {
-    let view = a.as_array();
-    if view.shape() != [n, 3] {
-        return Err(input_error(
-            py,
-            format!("{name} has shape {:?}, expected ({n}, 3)", view.shape()),
-        ));
-    }
-    let rows: Vec<Vector3<f64>> = (0..n)
-        .map(|k| Vector3::new(view[[k, 0]], view[[k, 1]], view[[k, 2]]))
-        .collect();
-    if rows.iter().any(|v| !v.iter().all(|x| x.is_finite())) {
-        return Err(input_error(py, format!("{name} has non-finite entries")));
-    }
-    Ok(rows)
-}
 
 /// ẍ_L (3,), Ω̇_L (3,), ω̇ (n, 3).
 type TautResult<'py> = (
@@ -71,15 +50,15 @@ pub fn taut_accelerations<'py>(
             ));
         }
         let omega_l = Vector3::new(w[0], w[1], w[2]);
-        let xi = rows_of(py, "xi", &xi, n)?;
+        let xi = rows_arg(py, "xi", &xi, Some(n))?;
         if xi.iter().any(|v| (v.norm() - 1.0).abs() > 1e-6) {
             return Err(input_error(
                 py,
                 "every row of xi must be a unit vector".into(),
             ));
         }
-        let omega = rows_of(py, "omega", &omega, n)?;
-        let thrusts = rows_of(py, "thrusts", &thrusts, n)?;
+        let omega = rows_arg(py, "omega", &omega, Some(n))?;
+        let thrusts = rows_arg(py, "thrusts", &thrusts, Some(n))?;
         let mut omega_dot = vec![Vector3::zeros(); n];
         let acc = core_taut_accelerations(
             &scenario.team,

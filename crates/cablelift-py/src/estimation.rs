@@ -4,29 +4,13 @@
 use cablelift_core::estimation::{self, PoseMethod};
 use cablelift_core::model::{Camera as CoreCamera, Lens};
 use nalgebra::{Matrix3, Vector3};
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 
+use crate::args::rows_arg;
 use crate::config::Config;
 use crate::convert::{matrix3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
-
-fn rows(
-    py: Python<'_>,
-    name: &str,
-    a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>,
-) -> PyResult<Vec<Vector3<f64>>> {
-    let v = a.as_array();
-    if v.ndim() != 2 || v.shape()[1] != 3 {
-        return Err(input_error(
-            py,
-            format!("{name} has shape {:?}, expected (m, 3)", v.shape()),
-        ));
-    }
-    Ok((0..v.shape()[0])
-        .map(|k| Vector3::new(v[[k, 0]], v[[k, 1]], v[[k, 2]]))
-        .collect())
-}
 
 /// x_L (3,) and R_L (3, 3).
 type Pose<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
@@ -52,8 +36,8 @@ pub fn payload_pose<'py>(
             }
         };
         let (x, r) = estimation::payload_pose(
-            &rows(py, "points", &points)?,
-            &rows(py, "rho", &rho)?,
+            &rows_arg(py, "points", &points, None)?,
+            &rows_arg(py, "rho", &rho, None)?,
             method,
         )
         .py_err(py)?;

@@ -54,6 +54,8 @@ pub struct Scenario {
 pub struct Belief {
     /// The sensor noise every robot's filters assume.
     pub noise: AssumedNoise,
+    /// The payload every robot is told it carries.
+    pub payload: AssumedPayload,
 }
 
 /// The scenario's `[safety]`, resolved.
@@ -160,7 +162,7 @@ impl Scenario {
         check.attach_geometry(&team)?;
         check.hover(&team, spec)?;
         check.noise(&spec.noise)?;
-        let belief = check.belief(&spec.belief, &spec.noise)?;
+        let belief = check.belief(&spec.belief, &spec.noise, &team.payload)?;
         check.at_least("network.latency", spec.network.latency, 0.0)?;
         check.at_least("network.jitter", spec.network.jitter, 0.0)?;
         if !(0.0..1.0).contains(&spec.network.loss) {
@@ -221,11 +223,7 @@ impl Scenario {
             attach_points: team.robots.iter().map(|r| r.attach_point).collect(),
             cable_lengths: team.robots.iter().map(|r| r.cable_length).collect(),
             camera_rates: team.robots.iter().map(|r| r.camera.frame_rate).collect(),
-            payload: AssumedPayload {
-                mass: team.payload.mass,
-                inertia: team.payload.inertia,
-                drag: team.payload.drag,
-            },
+            payload: self.belief.payload,
             gravity: self.physics.gravity,
             imu_rate: self.rates.imu,
             control_rate: self.rates.control,
@@ -565,7 +563,7 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn belief(&self, belief: &BeliefSpec, world: &Noise) -> Result<Belief> {
+    fn belief(&self, belief: &BeliefSpec, world: &Noise, payload: &Payload) -> Result<Belief> {
         let b = &belief.noise;
         let noise = AssumedNoise {
             pixel: b.pixel.unwrap_or(world.pixel),
@@ -585,7 +583,23 @@ impl Checker<'_> {
                 self.at_least(&key, v, 0.0)?;
             }
         }
-        Ok(Belief { noise })
+        let told = &belief.payload;
+        let mass = match told.mass {
+            Some(m) => self.positive("belief.payload.mass", m)?,
+            None => payload.mass,
+        };
+        let inertia = match &told.inertia {
+            Some(i) => self.inertia("belief.payload.inertia", i)?,
+            None => payload.inertia,
+        };
+        Ok(Belief {
+            noise,
+            payload: AssumedPayload {
+                mass,
+                inertia,
+                drag: payload.drag,
+            },
+        })
     }
 
     fn estimation(

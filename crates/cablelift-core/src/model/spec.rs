@@ -57,6 +57,22 @@ pub struct BeliefSpec {
     /// The noise the robots' filters assume of their sensors.
     #[serde(default)]
     pub noise: AssumedNoiseSpec,
+    /// The payload the robots' controllers and filters assume they carry.
+    #[serde(default)]
+    pub payload: AssumedPayloadSpec,
+}
+
+/// `[belief.payload]`: each key, when given, replaces the payload's own in what the robots are
+/// told (a key left out is the world's: a believed mass alone keeps the world's inertia).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AssumedPayloadSpec {
+    /// Mass, kg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass: Option<f64>,
+    /// Inertia about the centre of mass, in L, kg m² (principal moments or a 3×3 matrix).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia: Option<Inertia>,
 }
 
 /// `[belief.noise]`: each key, when given, replaces the `[noise]` key of the same name in
