@@ -86,14 +86,6 @@ impl Camera {
                     ))
                 }
             };
-            if ![fx, fy].iter().all(|f| f.is_finite() && *f > 0.0)
-                || ![cx, cy].iter().all(|c| c.is_finite())
-            {
-                return Err(input_error(
-                    py,
-                    "fx, fy must be positive and cx, cy finite (px)".into(),
-                ));
-            }
             let rotation = match R_body_camera {
                 None => Matrix3::identity(),
                 Some(r) => {
@@ -122,34 +114,25 @@ impl Camera {
                 }
             };
             let (k1, k2, k3, k4) = distortion.unwrap_or((0.0, 0.0, 0.0, 0.0));
-            if ![k1, k2, k3, k4].iter().all(|k| k.is_finite()) {
-                return Err(input_error(
-                    py,
-                    format!(
-                        "distortion must be four finite numbers, got {:?}",
-                        (k1, k2, k3, k4)
-                    ),
-                ));
-            }
-            Ok(Self {
-                camera: CoreCamera {
-                    lens,
-                    width: 0,
-                    height: 0,
-                    fx,
-                    fy,
-                    cx,
-                    cy,
-                    distortion: [k1, k2, k3, k4],
-                    rotation_body_camera: rotation,
-                    position_body_camera: position,
-                    frame_rate: 0.0,
-                    latency: 0.0,
-                    max_view_angle: std::f64::consts::FRAC_PI_2,
-                    exposure: 0.0,
-                    defocus: 0.0,
-                },
-            })
+            let camera = CoreCamera {
+                lens,
+                width: 0,
+                height: 0,
+                fx,
+                fy,
+                cx,
+                cy,
+                distortion: [k1, k2, k3, k4],
+                rotation_body_camera: rotation,
+                position_body_camera: position,
+                frame_rate: 0.0,
+                latency: 0.0,
+                max_view_angle: std::f64::consts::FRAC_PI_2,
+                exposure: 0.0,
+                defocus: 0.0,
+            };
+            camera.check_geometry().py_err(py)?;
+            Ok(Self { camera })
         })
     }
 

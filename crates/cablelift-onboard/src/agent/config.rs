@@ -110,6 +110,7 @@ impl AgentConfig {
         if n == 0 {
             return invalid("the team has no robot (attach_points is empty)".into());
         }
+        self.robot.check().or_else(|e| invalid(e.to_string()))?;
         if self.id >= n {
             return invalid(format!("no robot {} in a team of {n}", self.id));
         }
