@@ -28,12 +28,14 @@ mod config;
 mod cooperative;
 mod inputs;
 mod mission;
+mod taut;
 mod team_control;
 
 pub use config::{AgentConfig, AssumedNoise, AssumedPayload};
 use cooperative::CooperativeEstimate;
 pub(crate) use mission::climb_profile;
 pub use mission::{planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task};
+use taut::{TautWatch, TAUT_SHARE};
 use team_control::TeamControl;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
@@ -177,12 +179,6 @@ pub struct DetectionCounts {
     pub too_old: usize,
 }
 
-/// Tension that ends a robot's take-off, as a share of its part of the payload's weight.
-const TAUT_SHARE: f64 = 0.3;
-/// Control steps in a row above that tension before the cable counts as taut.
-const TAUT_STEPS: usize = 5;
-/// Time constant of the low-pass filter on the tension the rotors reveal, s.
-const TENSION_TIME_CONSTANT: f64 = 0.02;
 /// Without an accepted detection for this long in flight, the robot lands (as the real
 /// robots do), s.
 const TAG_TIMEOUT: f64 = 1.0;
@@ -213,9 +209,8 @@ pub struct Agent {
     imu: Option<ImuReading>,
     /// The last accepted detection: stamp, p^B, covariance.
     last_detection: Option<(f64, Vector3<f64>, Matrix3<f64>)>,
-    taut_since: Option<f64>,
-    taut_streak: usize,
-    tension: f64,
+    /// When its cable became taut in the take-off.
+    taut: TautWatch,
     /// Hold position of the hover phases, in the agent's navigation frame.
     hold: Option<Vector3<f64>>,
     /// What the last control step expects of the interval it started: the filters' inputs.
@@ -279,12 +274,13 @@ impl Agent {
             .hypot(config.estimation.cable.position_floor / robot.cable_length);
         cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.frame_rate)?;
         let unrealized = UnrealizedAcceleration::for_mode(mode)?;
+        let share = payload.mass * gravity / n as f64;
         Ok(Self {
             id,
             cable,
             mixer: Mixer::new(&robot),
             camera_period: 1.0 / robot.camera.frame_rate,
-            share: payload.mass * gravity / n as f64,
+            share,
             gains: config.gains.clone(),
             estimation: config.estimation.clone(),
             noise: config.noise,
@@ -313,9 +309,7 @@ impl Agent {
             offset: VioOffset::new(),
             imu: None,
             last_detection: None,
-            taut_since: None,
-            taut_streak: 0,
-            tension: 0.0,
+            taut: TautWatch::new(robot.mass, gravity, share, 1.0 / config.control_rate),
             hold: None,
             expected: Expectation {
                 attach: Vector3::z() * gravity,
@@ -662,7 +656,7 @@ impl Agent {
             .enumerate()
             .map(|(j, m)| {
                 if j == self.id {
-                    self.taut_since
+                    self.taut.since()
                 } else {
                     m.and_then(|m| m.taut_since)
                 }
@@ -693,7 +687,7 @@ impl Agent {
         // calibration until the landing (where the payload touches down and the cable slackens).
         let phase = self.mission.phase();
         self.cable.set_adapting(
-            self.taut_since.is_some() && phase >= Phase::Calibration && phase < Phase::Land,
+            self.taut.since().is_some() && phase >= Phase::Calibration && phase < Phase::Land,
         );
         if self.payload.state().is_some() {
             let own_point = self.own_point(&sensed);
@@ -760,7 +754,7 @@ impl Agent {
         Message {
             robot: self.id,
             stamp: t,
-            taut_since: self.taut_since,
+            taut_since: self.taut.since(),
             attach,
         }
     }
@@ -792,19 +786,9 @@ impl Agent {
     fn watch_tension(&mut self, own: &Own) {
         let Some(imu) = &self.imu else { return };
         let thrust = self.measured_thrust(imu);
-        let tension = thrust.z - self.robot.mass * self.gravity;
-        let a = (self.control_dt / TENSION_TIME_CONSTANT).min(1.0);
-        self.tension += a * (tension - self.tension);
-        if self.taut_since.is_none() {
-            self.taut_streak = if self.tension > TAUT_SHARE * self.share {
-                self.taut_streak + 1
-            } else {
-                0
-            };
-            if self.taut_streak >= TAUT_STEPS && self.mission.phase() == Phase::Takeoff {
-                self.taut_since = Some(self.last_time);
-                self.hold = Some(own.position);
-            }
+        let taking_off = self.mission.phase() == Phase::Takeoff;
+        if self.taut.update(self.last_time, thrust.z, taking_off) {
+            self.hold = Some(own.position);
         }
     }
 
@@ -827,13 +811,13 @@ impl Agent {
         let gains = &self.gains.cable;
         let hold = *self.hold.get_or_insert(own.position);
         let mut target = FlatOutput::rest(hold, 0.0);
-        if self.mission.phase() == Phase::Takeoff && self.taut_since.is_none() {
+        if self.mission.phase() == Phase::Takeoff && self.taut.since().is_none() {
             let (dz, vz, az, jz) = climb_profile(climb, since);
             target.position.z += dz;
             target.velocity.z = vz;
             target.acceleration.z = az;
             target.jerk.z = jz;
-        } else if self.taut_since.is_some() && self.mission.phase() <= Phase::Calibration {
+        } else if self.taut.since().is_some() && self.mission.phase() <= Phase::Calibration {
             // Taut, payload still down: lean on the cable with the take-off tension, holding
             // x and y but not z (the cable holds the height), so that the robot settles
             // against its cable instead of lifting a corner of the payload.
