@@ -17,18 +17,28 @@ pub struct FlatOutput {
 }
 
 impl FlatOutput {
+    /// At `position` with the given velocity, acceleration, jerk and snap, with yaw 0 held.
+    #[must_use]
+    pub fn without_yaw(position: Vector3<f64>, derivatives: [Vector3<f64>; 4]) -> Self {
+        let [velocity, acceleration, jerk, snap] = derivatives;
+        Self {
+            position,
+            velocity,
+            acceleration,
+            jerk,
+            snap,
+            yaw: 0.0,
+            yaw_rate: 0.0,
+            yaw_acceleration: 0.0,
+        }
+    }
+
     /// At rest at `position` with yaw `yaw`.
     #[must_use]
     pub fn rest(position: Vector3<f64>, yaw: f64) -> Self {
         Self {
-            position,
-            velocity: Vector3::zeros(),
-            acceleration: Vector3::zeros(),
-            jerk: Vector3::zeros(),
-            snap: Vector3::zeros(),
             yaw,
-            yaw_rate: 0.0,
-            yaw_acceleration: 0.0,
+            ..Self::without_yaw(position, [Vector3::zeros(); 4])
         }
     }
 }
@@ -66,16 +76,7 @@ impl Reference for Circle {
                 _ => Vector3::new(k * s, -k * c, 0.0),
             }
         };
-        FlatOutput {
-            position: d(0) + Vector3::z() * self.height,
-            velocity: d(1),
-            acceleration: d(2),
-            jerk: d(3),
-            snap: d(4),
-            yaw: 0.0,
-            yaw_rate: 0.0,
-            yaw_acceleration: 0.0,
-        }
+        FlatOutput::without_yaw(d(0) + Vector3::z() * self.height, [d(1), d(2), d(3), d(4)])
     }
 
     fn duration(&self) -> f64 {
@@ -103,20 +104,14 @@ impl Reference for Lissajous {
         let sin_n =
             |a: f64, n: i32| a.powi(n) * (a * t + f64::from(n) * std::f64::consts::FRAC_PI_2).sin();
         let d = |n: i32| Vector3::new(-self.ax * cos_n(w, n), self.ay * sin_n(2.0 * w, n), 0.0);
-        FlatOutput {
-            position: Vector3::new(
+        FlatOutput::without_yaw(
+            Vector3::new(
                 self.ax * (1.0 - (w * t).cos()),
                 self.ay * (2.0 * w * t).sin(),
                 self.height,
             ),
-            velocity: d(1),
-            acceleration: d(2),
-            jerk: d(3),
-            snap: d(4),
-            yaw: 0.0,
-            yaw_rate: 0.0,
-            yaw_acceleration: 0.0,
-        }
+            [d(1), d(2), d(3), d(4)],
+        )
     }
 
     fn duration(&self) -> f64 {
