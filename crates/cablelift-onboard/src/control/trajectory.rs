@@ -277,32 +277,36 @@ impl Reference for MinSnapPath {
             .position(|&k| t <= k)
             .unwrap_or(self.coefficients.len() - 1);
         let tau = t - self.knots[s];
-        let c = &self.coefficients[s];
-        let y = &self.yaw[s];
-        let derivative = |d: usize| -> Vector3<f64> {
-            (d..8)
-                .map(|i| c[i] * (falling(i, d) * tau.powi((i - d) as i32)))
-                .sum()
-        };
-        let yaw = |d: usize| -> f64 {
-            (d..8)
-                .map(|i| y[i] * falling(i, d) * tau.powi((i - d) as i32))
-                .sum()
-        };
-        FlatOutput {
-            position: derivative(0),
-            velocity: derivative(1),
-            acceleration: derivative(2),
-            jerk: derivative(3),
-            snap: derivative(4),
-            yaw: yaw(0),
-            yaw_rate: yaw(1),
-            yaw_acceleration: yaw(2),
-        }
+        degree7_output(&self.coefficients[s], &self.yaw[s], tau)
     }
 
     fn duration(&self) -> f64 {
         self.knots.last().expect("two knots at least") - self.knots[0]
+    }
+}
+
+/// The flat output of the degree-7 polynomials with coefficients `c` (position) and `y`
+/// (yaw), lowest degree first, `tau` s from their start: each derivative to the fourth.
+fn degree7_output(c: &[Vector3<f64>; 8], y: &[f64; 8], tau: f64) -> FlatOutput {
+    let derivative = |d: usize| -> Vector3<f64> {
+        (d..8)
+            .map(|i| c[i] * (falling(i, d) * tau.powi((i - d) as i32)))
+            .sum()
+    };
+    let yaw = |d: usize| -> f64 {
+        (d..8)
+            .map(|i| y[i] * falling(i, d) * tau.powi((i - d) as i32))
+            .sum()
+    };
+    FlatOutput {
+        position: derivative(0),
+        velocity: derivative(1),
+        acceleration: derivative(2),
+        jerk: derivative(3),
+        snap: derivative(4),
+        yaw: yaw(0),
+        yaw_rate: yaw(1),
+        yaw_acceleration: yaw(2),
     }
 }
 
@@ -317,26 +321,7 @@ fn falling(i: usize, d: usize) -> f64 {
 impl Reference for MinSnapSegment {
     fn sample(&self, t: f64) -> FlatOutput {
         let t = t.clamp(0.0, self.duration);
-        let derivative = |d: usize| -> Vector3<f64> {
-            (d..8)
-                .map(|i| self.coefficients[i] * (falling(i, d) * t.powi(i as i32 - d as i32)))
-                .sum()
-        };
-        let yaw = |d: usize| -> f64 {
-            (d..8)
-                .map(|i| self.yaw[i] * falling(i, d) * t.powi(i as i32 - d as i32))
-                .sum()
-        };
-        FlatOutput {
-            position: derivative(0),
-            velocity: derivative(1),
-            acceleration: derivative(2),
-            jerk: derivative(3),
-            snap: derivative(4),
-            yaw: yaw(0),
-            yaw_rate: yaw(1),
-            yaw_acceleration: yaw(2),
-        }
+        degree7_output(&self.coefficients, &self.yaw, t)
     }
 
     fn duration(&self) -> f64 {
