@@ -5,6 +5,7 @@
 
 mod document;
 pub mod feasibility;
+pub mod imperfect;
 mod scenario;
 pub mod shape;
 pub mod spec;

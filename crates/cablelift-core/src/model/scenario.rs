@@ -56,6 +56,9 @@ pub struct Belief {
     pub noise: AssumedNoise,
     /// The payload every robot is told it carries.
     pub payload: AssumedPayload,
+    /// The robots as the scenario writes them (airframe, cable, attach point): what each is
+    /// told of itself and of the others, whatever `[imperfections]` made of the world's.
+    pub robots: Vec<Robot>,
 }
 
 /// The scenario's `[safety]`, resolved.
@@ -158,11 +161,16 @@ impl Scenario {
         for robot in &mut robots {
             robot.attach_point -= com;
         }
-        let team = Team { payload, robots };
-        check.attach_geometry(&team)?;
-        check.hover(&team, spec)?;
+        let nominal = Team { payload, robots };
+        check.attach_geometry(&nominal)?;
         check.noise(&spec.noise)?;
-        let belief = check.belief(&spec.belief, &spec.noise, &team.payload)?;
+        let belief = check.belief(&spec.belief, &spec.noise, &nominal)?;
+        check.imperfections(&spec.imperfections)?;
+        let team = super::imperfect::draw(&nominal, &spec.imperfections, spec.seed);
+        if team != nominal {
+            check.drawn(&team)?;
+        }
+        check.hover(&team, spec)?;
         check.at_least("network.latency", spec.network.latency, 0.0)?;
         check.at_least("network.jitter", spec.network.jitter, 0.0)?;
         if !(0.0..1.0).contains(&spec.network.loss) {
@@ -177,7 +185,8 @@ impl Scenario {
         check.at_least("wind.gust_std", spec.wind.gust_std, 0.0)?;
         check.positive("wind.gust_time_constant", spec.wind.gust_time_constant)?;
         check.gains(&spec.gains)?;
-        let rho: Vec<Vector3<f64>> = team.robots.iter().map(|r| r.attach_point).collect();
+        // The pose method works on the attach points the robots are told of.
+        let rho: Vec<Vector3<f64>> = belief.robots.iter().map(|r| r.attach_point).collect();
         check.estimation(&spec.estimation, &spec.team.airframe.camera, &rho)?;
         check.trajectory(&spec.trajectory)?;
         check.phases(&spec.phases, &team)?;
@@ -213,16 +222,16 @@ impl Scenario {
     /// [`crate::agent::Agent::new`],
     /// through [`AgentConfig::check`]). `InvalidInput` when the team has no such robot.
     pub fn agent_config(&self, id: usize) -> Result<AgentConfig> {
-        let team = &self.team;
-        let robot = team.robots.get(id).ok_or_else(|| {
-            Error::InvalidInput(format!("no robot {id} in a team of {}", team.len()))
+        let told = &self.belief.robots;
+        let robot = told.get(id).ok_or_else(|| {
+            Error::InvalidInput(format!("no robot {id} in a team of {}", told.len()))
         })?;
         Ok(AgentConfig {
             id,
             robot: robot.clone(),
-            attach_points: team.robots.iter().map(|r| r.attach_point).collect(),
-            cable_lengths: team.robots.iter().map(|r| r.cable_length).collect(),
-            camera_rates: team.robots.iter().map(|r| r.camera.frame_rate).collect(),
+            attach_points: told.iter().map(|r| r.attach_point).collect(),
+            cable_lengths: told.iter().map(|r| r.cable_length).collect(),
+            camera_rates: told.iter().map(|r| r.camera.frame_rate).collect(),
             payload: self.belief.payload,
             gravity: self.physics.gravity,
             imu_rate: self.rates.imu,
@@ -563,7 +572,45 @@ impl Checker<'_> {
         Ok(())
     }
 
-    fn belief(&self, belief: &BeliefSpec, world: &Noise, payload: &Payload) -> Result<Belief> {
+    /// Every 1σ of `[imperfections]` finite and not negative, the relative ones at most
+    /// [`super::imperfect::MAX_RELATIVE`].
+    fn imperfections(&self, imperfections: &super::Imperfections) -> Result<()> {
+        for (name, v) in imperfections.entries() {
+            let key = format!("imperfections.{name}");
+            self.at_least(&key, v, 0.0)?;
+            let relative = !matches!(
+                name,
+                "payload_center_of_mass" | "attach_point" | "cable_length"
+            );
+            if relative && v > super::imperfect::MAX_RELATIVE {
+                return Err(self.model(
+                    &key,
+                    format!(
+                        "a relative 1σ above {} would draw coefficients near zero or negative,                          got {v}",
+                        super::imperfect::MAX_RELATIVE
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The world's team as drawn still flies: every robot passes its own checks and the attach
+    /// points still give rank(P) = 6.
+    fn drawn(&self, team: &Team) -> Result<()> {
+        for (k, robot) in team.robots.iter().enumerate() {
+            robot.check().map_err(|e| {
+                self.model(
+                    "imperfections",
+                    format!("this seed draws robot {k} of the world beyond physics: {e}"),
+                )
+            })?;
+        }
+        self.attach_geometry(team)
+    }
+
+    fn belief(&self, belief: &BeliefSpec, world: &Noise, nominal: &Team) -> Result<Belief> {
+        let payload = &nominal.payload;
         let b = &belief.noise;
         let noise = AssumedNoise {
             pixel: b.pixel.unwrap_or(world.pixel),
@@ -599,6 +646,7 @@ impl Checker<'_> {
                 inertia,
                 drag: payload.drag,
             },
+            robots: nominal.robots.clone(),
         })
     }
 

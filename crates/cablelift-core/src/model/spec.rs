@@ -47,6 +47,51 @@ pub struct ScenarioSpec {
     /// What the robots believe of the world where it differs from the world itself.
     #[serde(default)]
     pub belief: BeliefSpec,
+    /// How far the world's team departs from the nominal one the scenario writes, drawn per
+    /// seed: manufacturing and calibration errors.
+    #[serde(default)]
+    pub imperfections: Imperfections,
+}
+
+/// `[imperfections]`: 1σ of the world's manufacturing and calibration errors, each drawn once
+/// per seed from a Gaussian (a stream of its own, so that one key's draws never move another's).
+/// The robots keep believing the nominal team (`[belief]` aside); every key is 0 by default,
+/// an ideal world.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Imperfections {
+    /// Relative 1σ of each robot's rotor thrust coefficient k_f (all four rotors of a robot
+    /// alike).
+    pub thrust_coefficient: f64,
+    /// Relative 1σ of each robot's rotor drag-moment coefficient k_m.
+    pub moment_coefficient: f64,
+    /// Relative 1σ of each robot's rotor speed time constant.
+    pub motor_time_constant: f64,
+    /// Relative 1σ of the payload's mass; its inertia scales with it.
+    pub payload_mass: f64,
+    /// 1σ of the payload's centre of mass on each axis of L, m: attach and contact points move
+    /// by the opposite (the inertia about the centre of mass is kept).
+    pub payload_center_of_mass: f64,
+    /// 1σ of each attach point on each axis of L, m.
+    pub attach_point: f64,
+    /// 1σ of each cable's length, m.
+    pub cable_length: f64,
+}
+
+impl Imperfections {
+    /// Each key with its value, for checks.
+    #[must_use]
+    pub fn entries(&self) -> [(&'static str, f64); 7] {
+        [
+            ("thrust_coefficient", self.thrust_coefficient),
+            ("moment_coefficient", self.moment_coefficient),
+            ("motor_time_constant", self.motor_time_constant),
+            ("payload_mass", self.payload_mass),
+            ("payload_center_of_mass", self.payload_center_of_mass),
+            ("attach_point", self.attach_point),
+            ("cable_length", self.cable_length),
+        ]
+    }
 }
 
 /// `[belief]`: what the robots are told of the world, key by key; every key left out is the

@@ -1,0 +1,176 @@
+//! `[imperfections]`: the world's team drawn per seed from the nominal one, each key doing
+//! what it says, the robots still told the nominal team, and the ideal world unchanged.
+
+use cablelift_core::model::{Scenario, ScenarioDocument};
+use cablelift_core::world::{Phase, World};
+
+fn circle(overrides: &[(&str, &str)]) -> Scenario {
+    let mut doc = ScenarioDocument::builtin("circle").unwrap();
+    for (k, v) in overrides {
+        doc = doc.with_override_str(k, v).unwrap();
+    }
+    doc.scenario().unwrap()
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
+}
+
+#[test]
+fn by_default_the_world_is_the_nominal_team() {
+    let s = circle(&[]);
+    assert_eq!(s.team.robots, s.belief.robots);
+    assert_eq!(s.team.payload.mass, s.belief.payload.mass);
+}
+
+#[test]
+fn each_error_is_drawn_with_its_sigma_and_the_robots_keep_the_nominal_team() {
+    // 200 seeds × 3 robots: the relative k_f errors have the 1σ asked for (a sample of 600 has
+    // its standard deviation within ±10 % of σ with probability ≫ 0.99), and nothing else moves.
+    let sigma = 0.05;
+    let mut errors = Vec::new();
+    for seed in 0..200 {
+        let s = circle(&[
+            ("imperfections.thrust_coefficient", "0.05"),
+            ("seed", &seed.to_string()),
+        ]);
+        for (world, told) in s.team.robots.iter().zip(&s.belief.robots) {
+            errors.push(world.rotor.thrust_coefficient / told.rotor.thrust_coefficient - 1.0);
+            assert_eq!(
+                world.rotor.moment_coefficient,
+                told.rotor.moment_coefficient
+            );
+            assert_eq!(world.cable_length, told.cable_length);
+            assert_eq!(world.attach_point, told.attach_point);
+        }
+        let config = s.agent_config(1).unwrap();
+        assert_eq!(
+            config.robot, s.belief.robots[1],
+            "the agent is told the nominal robot"
+        );
+        assert_eq!(
+            s.team.payload,
+            circle(&[("seed", &seed.to_string())]).team.payload
+        );
+    }
+    let (mean, std) = mean_std(&errors);
+    assert!(
+        mean.abs() < 4.0 * sigma / (errors.len() as f64).sqrt(),
+        "{mean}"
+    );
+    assert!((std - sigma).abs() < 0.1 * sigma, "{std}");
+}
+
+#[test]
+fn turning_one_error_on_moves_no_other_draw() {
+    let one = circle(&[("imperfections.cable_length", "0.004"), ("seed", "7")]);
+    let both = circle(&[
+        ("imperfections.cable_length", "0.004"),
+        ("imperfections.motor_time_constant", "0.1"),
+        ("imperfections.payload_mass", "0.05"),
+        ("seed", "7"),
+    ]);
+    for (a, b) in one.team.robots.iter().zip(&both.team.robots) {
+        assert_eq!(a.cable_length, b.cable_length);
+    }
+    let nominal = &one.belief.robots;
+    let moved: Vec<f64> = one
+        .team
+        .robots
+        .iter()
+        .zip(nominal)
+        .map(|(w, t)| w.cable_length - t.cable_length)
+        .collect();
+    assert!(
+        moved.iter().all(|d| d.abs() > 0.0 && d.abs() < 5.0 * 0.004),
+        "{moved:?}"
+    );
+    assert_ne!(both.team.payload.mass, one.team.payload.mass);
+}
+
+#[test]
+fn the_payloads_mass_scales_its_inertia_and_its_centre_of_mass_moves_every_point() {
+    let ideal = circle(&[("seed", "3")]);
+    let s = circle(&[
+        ("imperfections.payload_mass", "0.1"),
+        ("imperfections.payload_center_of_mass", "0.01"),
+        ("seed", "3"),
+    ]);
+    let factor = s.team.payload.mass / ideal.team.payload.mass;
+    assert!((factor - 1.0).abs() > 1e-6);
+    assert!((s.team.payload.inertia - ideal.team.payload.inertia * factor).norm() < 1e-15);
+    assert_eq!(
+        s.belief.payload.mass, ideal.team.payload.mass,
+        "believed nominal"
+    );
+    // One shift for every attach and contact point, opposite to the centre of mass's.
+    let shift = s.team.robots[0].attach_point - ideal.team.robots[0].attach_point;
+    assert!(shift.norm() > 1e-6 && shift.norm() < 0.05);
+    for (w, i) in s.team.robots.iter().zip(&ideal.team.robots) {
+        assert!((w.attach_point - i.attach_point - shift).norm() < 1e-15);
+    }
+    for (w, i) in s
+        .team
+        .payload
+        .contact_points
+        .iter()
+        .zip(&ideal.team.payload.contact_points)
+    {
+        assert!((w - i - shift).norm() < 1e-15);
+    }
+}
+
+#[test]
+fn impossible_sigmas_are_refused_naming_the_key() {
+    for (key, value, says) in [
+        ("imperfections.cable_length", "-0.01", "at least 0"),
+        (
+            "imperfections.thrust_coefficient",
+            "0.5",
+            "relative 1σ above 0.2",
+        ),
+    ] {
+        let e = ScenarioDocument::builtin("circle")
+            .unwrap()
+            .with_override_str(key, value)
+            .unwrap()
+            .scenario()
+            .unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains(key) && text.contains(says), "{text}");
+    }
+}
+
+#[test]
+fn a_team_with_small_errors_flies_the_circle_on_its_nominal_belief() {
+    // A few per cent on the rotors and the payload, millimetres on the geometry: the agents,
+    // told the nominal team, still complete the flight; its tracking is not the ideal one's.
+    let errors = [
+        ("imperfections.thrust_coefficient", "0.03"),
+        ("imperfections.moment_coefficient", "0.03"),
+        ("imperfections.motor_time_constant", "0.1"),
+        ("imperfections.payload_mass", "0.03"),
+        ("imperfections.payload_center_of_mass", "0.003"),
+        ("imperfections.attach_point", "0.002"),
+        ("imperfections.cable_length", "0.003"),
+        ("trajectory.periods", "0.5"),
+    ];
+    let s = circle(&errors);
+    let log = World::new(&s).unwrap().run().unwrap();
+    let summary = log.summary();
+    assert_eq!(summary.last_phase, Phase::Done, "{:?}", log.outcome);
+    let ideal = World::new(&circle(&[("trajectory.periods", "0.5")]))
+        .unwrap()
+        .run()
+        .unwrap()
+        .summary();
+    assert_ne!(summary.rmse, ideal.rmse);
+    assert!(
+        summary.rmse[..3].iter().all(|e| *e < 0.05),
+        "{:?}",
+        summary.rmse
+    );
+}
