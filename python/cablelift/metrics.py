@@ -39,13 +39,14 @@ VELOCITY_AXES = ("vx", "vy", "vz", "wx", "wy", "wz")
 def stats(errors: npt.ArrayLike) -> dict[str, float]:
     """``{mean, rmse, std, max}`` of the absolute values of ``errors``; every one NaN when there
     are none (a statistic over an empty window does not exist; ``metrics.json`` writes
-    ``null``)."""
+    ``null``). A NaN among the errors makes ``mean``, ``rmse`` and ``std`` NaN."""
     return _native.error_stats(errors)
 
 
 def euler_rpy(q_wxyz: npt.ArrayLike) -> F64:
     """Roll, pitch, yaw (rad; R = R_z(yaw) R_y(pitch) R_x(roll)) of unit quaternions (…, 4)
-    ``w x y z``; NaN rows where a quaternion is not finite."""
+    ``w x y z``; NaN rows where a quaternion is not finite, an ``InputError`` for one whose
+    norm is off 1 by more than 1e-6."""
     return _native.euler_rpy(q_wxyz)
 
 

@@ -1,5 +1,5 @@
-"""cablelift.vision: the NumPy camera model against OpenCV's and the Rust core's, and the
-ray-cast tag camera images."""
+"""cablelift.vision: the camera model (the on-board Rust projection, called on arrays) against
+OpenCV's, and the ray-cast tag camera images."""
 
 from __future__ import annotations
 

@@ -748,7 +748,28 @@ fn an_agent_config_describes_one_robot_of_its_team() {
     assert!(broken(&|c| c.imu_rate = 0.0).contains("imu_rate must be positive"));
     assert!(broken(&|c| c.noise.pixel = f64::NAN).contains("noise.pixel"));
     assert!(broken(&|c| c.attach_points[2].x += 0.01).contains("robot 2's own attach point"));
+    assert!(broken(&|c| c.robot.rotor.speed_min = 2e4).contains("robot.rotor.speed_min"));
+    assert!(broken(&|c| {
+        c.trajectory = Trajectory::Waypoints(cablelift_core::model::WaypointsTrajectory {
+            points: Vec::new(),
+            durations: None,
+            speed: Some(0.3),
+            attitude: [0.0; 3],
+        });
+    })
+    .contains("waypoints need two points"));
     let options = cablelift_core::agent::AgentOptions::default();
+    let mut empty = good.clone();
+    empty.trajectory = Trajectory::Waypoints(cablelift_core::model::WaypointsTrajectory {
+        points: Vec::new(),
+        durations: None,
+        speed: Some(0.3),
+        attitude: [0.0; 3],
+    });
+    assert!(
+        cablelift_core::agent::Agent::new(&empty, options).is_err(),
+        "refused, no panic"
+    );
     let mut c = good.clone();
     c.camera_rates[0] = -1.0;
     assert!(cablelift_core::agent::Agent::new(&c, options).is_err());

@@ -21,8 +21,8 @@ pub enum Error {
         key: String,
         message: String,
     },
-    /// The simulation produced a number that is not finite; the state was restored to that
-    /// before the call.
+    /// A number became non-finite (a simulated body's state, an agent's rotor command or
+    /// payload estimate); the state was left as it was before the call.
     #[error("the {quantity} of the {body} became non-finite at t = {time:.4} s")]
     NonFinite {
         body: String,

@@ -1,5 +1,5 @@
-//! The paper's team as plain values, for the unit tests of this crate (the same numbers as the
-//! `circle` scenario of `cablelift-core`).
+//! The paper's team as plain values, for the unit tests of this crate (the numbers of the
+//! `circle` scenario of `cablelift-core`, without air drag).
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 

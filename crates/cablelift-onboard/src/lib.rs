@@ -36,13 +36,15 @@
 //!
 //! The robot's inputs in the order they came ([`agent::Input`], fed with
 //! [`agent::Agent::apply`]) are all it ever sees: a log of them replays a flight to the bit.
-//! No call allocates in flight, none panics on bad numbers: a non-finite input or a filter
-//! that leaves its domain is an [`Error`] and the filter is left as it was.
+//! No call allocates in flight. A non-finite IMU reading, or a filter that leaves its domain, is
+//! an [`Error`] and the filter is left as it was; a detection that is not finite is rejected
+//! (`Update::Rejected`) and a message that is not is dropped, as a lost one. The trajectory and
+//! phases are taken as given: a simulator checks them with the scenario; on a robot, check
+//! them where they are written.
 //!
 //! # What runs where
 //!
-//! The equations are those of the paper, numbered as in it (and restated in the project's
-//! `EQUATIONS`):
+//! The equations are those of the paper, numbered as in it:
 //!
 //! | module | what | equations |
 //! |---|---|---|

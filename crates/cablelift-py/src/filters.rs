@@ -99,13 +99,14 @@ impl CableEkf {
         })
     }
 
-    /// Robot `k`'s filter as the scenario of `config` sets it up: its mass and cable length,
-    /// the tuning `estimation.cable` and the IMU rate.
+    /// Robot `k`'s filter as the scenario of `config` sets it up for its agent: the mass and
+    /// cable length the robot is told (the nominal ones, whatever `[imperfections]` draws for
+    /// the world), the tuning `estimation.cable` and the IMU rate.
     #[staticmethod]
     fn for_robot(py: Python<'_>, config: Arg<Bound<'_, Config>>, k: Arg<i64>) -> PyResult<Self> {
         guard(py, || {
             let config = config.0.get();
-            let robot = &config.scenario.team.robots[config.robot_index(py, k.0)?];
+            let robot = &config.scenario.belief.robots[config.robot_index(py, k.0)?];
             Self::build(
                 py,
                 robot.mass,

@@ -43,7 +43,8 @@ pub struct Scenario {
     pub estimation: Estimation,
     pub trajectory: Trajectory,
     pub phases: Phases,
-    /// What the robots believe of the world: `[belief]` where it says so, else the world's.
+    /// What the robots believe of the world: `[belief]` where it says so, else the nominal
+    /// team the scenario writes (the world's own, but for `[imperfections]`).
     pub belief: Belief,
     /// What the checks accepted but a user should know (a plan close to the thrust limit).
     pub warnings: Vec<String>,
@@ -586,7 +587,8 @@ impl Checker<'_> {
                 return Err(self.model(
                     &key,
                     format!(
-                        "a relative 1σ above {} would draw coefficients near zero or negative,                          got {v}",
+                        "a relative 1σ above {} would draw coefficients near zero or negative, \
+                         got {v}",
                         super::imperfect::MAX_RELATIVE
                     ),
                 ));
@@ -605,6 +607,15 @@ impl Checker<'_> {
                     format!("this seed draws robot {k} of the world beyond physics: {e}"),
                 )
             })?;
+        }
+        if !(team.payload.mass.is_finite() && team.payload.mass > 0.0) {
+            return Err(self.model(
+                "imperfections.payload_mass",
+                format!(
+                    "this seed draws the world's payload mass beyond physics: {} kg",
+                    team.payload.mass
+                ),
+            ));
         }
         self.attach_geometry(team)
     }

@@ -108,7 +108,8 @@ pub struct BeliefSpec {
 }
 
 /// `[belief.payload]`: each key, when given, replaces the payload's own in what the robots are
-/// told (a key left out is the world's: a believed mass alone keeps the world's inertia).
+/// told (a key left out is the scenario's nominal value: a believed mass alone keeps the
+/// nominal inertia; `[imperfections]` never reaches the belief).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AssumedPayloadSpec {

@@ -371,7 +371,8 @@ impl World {
     }
 
     /// Records, from now on, every input of every robot's agent and the commands it gives
-    /// ([`World::recording`]). Only from the start of a flight (a recording must hold all an
+    /// ([`World::recording`]); a new agent of the same configuration and the same
+    /// [`AgentOptions`] as this world's replays them to the bit. Only from the start of a flight (a recording must hold all an
     /// agent saw) and only on estimates: with `state = "truth"` the controllers read the
     /// simulator's state, which no recording of the robot's inputs holds.
     pub fn record_inputs(&mut self) -> Result<()> {

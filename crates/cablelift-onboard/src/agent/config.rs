@@ -102,8 +102,10 @@ impl AgentConfig {
     }
 
     /// `Ok` when the configuration describes one robot of a team: its index inside the team,
-    /// one attach point, cable length and camera rate per robot, positive rates, masses and
-    /// lengths, non-negative noise. Otherwise the first thing wrong, naming the field.
+    /// an airframe that passes [`crate::config::Robot::check`], a trajectory with a reference
+    /// (two waypoints at least, a positive period), one attach point, cable length and camera
+    /// rate per robot, positive rates and payload mass, non-negative noise. Otherwise the first
+    /// thing wrong, naming the field.
     pub fn check(&self) -> Result<()> {
         let n = self.attach_points.len();
         let invalid = |what: String| Err(Error::InvalidInput(format!("agent config: {what}")));
@@ -111,6 +113,28 @@ impl AgentConfig {
             return invalid("the team has no robot (attach_points is empty)".into());
         }
         self.robot.check().or_else(|e| invalid(e.to_string()))?;
+        // The mission's reference must exist; a simulated scenario checks the rest of the plan.
+        match &self.trajectory {
+            Trajectory::Waypoints(w) if w.points.len() < 2 || w.times().is_none() => {
+                return invalid(
+                    "trajectory: waypoints need two points at least, and durations or a speed"
+                        .into(),
+                );
+            }
+            Trajectory::Circle(c) if !(c.period.is_finite() && c.period > 0.0) => {
+                return invalid(format!(
+                    "trajectory.period must be positive, got {}",
+                    c.period
+                ));
+            }
+            Trajectory::Lissajous(l) if !(l.period.is_finite() && l.period > 0.0) => {
+                return invalid(format!(
+                    "trajectory.period must be positive, got {}",
+                    l.period
+                ));
+            }
+            _ => {}
+        }
         if self.id >= n {
             return invalid(format!("no robot {} in a team of {n}", self.id));
         }

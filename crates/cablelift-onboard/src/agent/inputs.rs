@@ -21,7 +21,7 @@ pub struct ImuReading {
     pub vio_velocity: Vector3<f64>,
     /// The VIO's attitude of the robot, body to I_k.
     pub vio_attitude: UnitQuaternion<f64>,
-    /// Body rate, rad/s in the body frame.
+    /// Angular velocity from the gyro, rad/s in the body frame.
     pub gyro: Vector3<f64>,
     /// Rotor speeds as measured by the speed controllers, rad/s.
     pub rotor_speeds: [f64; 4],

@@ -214,8 +214,8 @@ pub enum Task {
     /// Fly the robot on its own position loop, holding its position, climbing at this speed
     /// (m/s) for the `since` s spent in the phase.
     Hover { climb: f64, since: f64 },
-    /// Fly the payload: its reference and its attitude reference (attitude, rate, rate
-    /// derivative).
+    /// Fly the payload: its reference and its attitude reference (attitude, angular velocity
+    /// and acceleration).
     Payload {
         reference: FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),

@@ -596,6 +596,9 @@ impl Agent {
 
     /// A message from another robot, delivered by the network.
     pub fn on_message(&mut self, message: &Message) {
+        if !message_is_finite(message) {
+            return;
+        }
         if let Some(slot) = self.received.get_mut(message.robot) {
             match slot {
                 Some(old) if old.stamp >= message.stamp => {}
@@ -913,6 +916,24 @@ fn desired_angular_velocity_and_acceleration(
         Vector3::new(-b2.dot(&b3_dot), b1.dot(&b3_dot), 0.0),
         Vector3::new(-b2.dot(&b3_ddot), b1.dot(&b3_ddot), 0.0),
     )
+}
+
+/// Whether every number of `m` is finite: a message that is not is dropped, as a lost one.
+fn message_is_finite(m: &Message) -> bool {
+    let point = m.attach.as_ref().is_none_or(|p| {
+        [p.position, p.velocity]
+            .iter()
+            .all(|v| v.iter().all(|x| x.is_finite()))
+            && [
+                p.position_covariance,
+                p.velocity_covariance,
+                p.cable_position_covariance,
+                p.cable_velocity_covariance,
+            ]
+            .iter()
+            .all(|c| c.iter().all(|x| x.is_finite()))
+    });
+    m.stamp.is_finite() && m.taut_since.is_none_or(f64::is_finite) && point
 }
 
 /// The force (N, I) that overcomes air drag `drag` at velocity `v` in still air: the opposite

@@ -10,7 +10,7 @@ const TAUT_STEPS: usize = 5;
 /// Time constant of the low-pass filter on the tension the rotors reveal, s.
 const TENSION_TIME_CONSTANT: f64 = 0.02;
 
-/// The part of the module documentation.
+/// The watch on one robot's cable (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct TautWatch {
     /// The robot's own weight and its share of the payload's, N.

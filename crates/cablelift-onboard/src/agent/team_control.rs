@@ -23,7 +23,7 @@ pub(super) struct TeamStep {
     pub payload_acceleration: (Vector3<f64>, Vector3<f64>),
 }
 
-/// The part of the module documentation, for robot `id` of a team.
+/// One robot's share of the team's control (see the module documentation).
 #[derive(Debug, Clone)]
 pub(super) struct TeamControl {
     id: usize,

@@ -5,7 +5,8 @@
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(rename_all = "lowercase"))]
 pub enum StateSource {
-    /// The plant's true state (controller development, upper bound of performance).
+    /// A true state the caller hands each control step, as a simulator can (controller
+    /// development, upper bound of performance).
     Truth,
     /// Each robot's own on-board estimates (the paper's system).
     #[default]
@@ -160,8 +161,7 @@ fn is_level(attitude: &[f64; 3]) -> bool {
     *attitude == [0.0; 3]
 }
 
-/// The phases of a flight, in order (DESIGN: rest, take-off, calibrate, lift, transfer, fly,
-/// land). Durations in s, speeds in m/s.
+/// The phases of a flight, in order (rest, take-off, calibrate, lift, transfer, fly, land). Durations in s, speeds in m/s.
 #[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]

@@ -2,8 +2,8 @@
 //! ([`Robot`], [`Camera`]), the controller gains ([`Gains`]), the filters' tuning
 //! ([`Estimation`]), and the mission ([`Trajectory`], [`Phases`]).
 //!
-//! These types hold no validation of their own; [`crate::agent::AgentConfig::check`] checks a
-//! whole configuration. With the `serde` feature they (de)serialise with the key names of a
+//! [`Robot::check`] and [`Camera::check`] check an airframe;
+//! [`crate::agent::AgentConfig::check`] checks a whole configuration with them. With the `serde` feature they (de)serialise with the key names of a
 //! cablelift scenario file, unknown keys rejected.
 
 mod filters;

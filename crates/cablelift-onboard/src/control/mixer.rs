@@ -21,7 +21,7 @@ pub struct Mixer {
 }
 
 impl Mixer {
-    /// For `robot`'s arm and rotor coefficients (see `dynamics::quadrotor` for the layout).
+    /// For `robot`'s arm and rotor coefficients (the X layout of [`YAW_SIGN`]).
     #[must_use]
     pub fn new(robot: &Robot) -> Self {
         let a = robot.arm_length * std::f64::consts::FRAC_1_SQRT_2;

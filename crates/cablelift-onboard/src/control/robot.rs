@@ -9,10 +9,11 @@
 //! - `Ω̇_L` in (16) is the desired payload angular acceleration (zero for a level payload).
 //! - `R_k,des` has `b3 = u_k/‖u_k‖` and its heading from the desired yaw. `Ω_k,des` and
 //!   `Ω̇_k,des` follow from the trajectory's feed-forward of `u̇_k`, `ü_k` by the flatness of
-//!   the thrust direction (the agent's `desired_angular_velocity_and_acceleration`): without them the attitude loop
-//!   (ω_n ≈ 20 rad/s, ζ ≈ 1) lets the thrust direction lag a turning one by ≈ 2ζ/ω_n ≈ 0.1 s,
-//!   which on the 3 s circle is 6 cm of tracking. `World::without_attitude_rate_feedforward`
-//!   sets them to zero, as the paper leaves them, and a test measures the difference.
+//!   the thrust direction (the agent's `desired_angular_velocity_and_acceleration`): without
+//!   them the attitude loop (ω_n ≈ 20 rad/s, ζ ≈ 1) lets the thrust direction lag a turning one
+//!   by ≈ 2ζ/ω_n ≈ 0.1 s, which on the 3 s circle is 6 cm of tracking.
+//!   `AgentOptions::attitude_rate_feedforward = false` sets them to zero, as the paper leaves
+//!   them, and a test measures the difference.
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
@@ -58,7 +59,7 @@ impl CableTarget {
     }
 }
 
-/// The cable's state: direction ξ (robot to attach point) and rate ω = ξ × ξ̇.
+/// The cable's state: direction ξ (robot to attach point) and angular velocity ω = ξ × ξ̇.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CableState {
     pub direction: Vector3<f64>,

@@ -10,7 +10,8 @@
 //!   [`payload_mode_frequency`] and [`BANDWIDTH_FACTOR`]); the innovations it adapts to are
 //!   those of a twin filter whose gain is the adapted density's own.
 //! - **Measurement** (30): the attach point in the body frame `l Rᵀ ξ` and, optionally, its rate
-//!   `l (Rᵀ ξ̇ − Ω × Rᵀ ξ)`; both are linear in X given the robot's attitude R and rate Ω. The
+//!   `l (Rᵀ ξ̇ − Ω × Rᵀ ξ)`; both are linear in X given the robot's attitude R and angular
+//!   velocity Ω. The
 //!   position innovation is taken along the sphere ‖p‖ = l (the geodesic, not the chord).
 //! - **S²**: after every step the state is put back on the manifold `{‖ξ‖ = 1, ξ·ξ̇ = 0}`
 //!   (normalise ξ, project ξ̇) and the covariance is mapped by the Jacobian of that map, a

@@ -7,7 +7,8 @@ use crate::config::{Camera, Lens};
 /// The unit bearing, in the camera frame, of pixel `(u, v)`: `K⁻¹ [u v 1]ᵀ` normalised for a
 /// pinhole; for the equidistant fisheye, the angle θ from the optical axis solves
 /// `θ (1 + k1 θ² + k2 θ⁴ + k3 θ⁶ + k4 θ⁸) = r` (Newton's method, OpenCV's model) for the
-/// normalised radius `r`. `None` when the pixel is not finite or its angle reaches 90°.
+/// normalised radius `r`. `None` when the pixel is not finite, its angle reaches 90°, or
+/// Newton's method finds no θ (the distortion has no inverse there).
 #[must_use]
 pub fn bearing(camera: &Camera, pixel: [f64; 2]) -> Option<Vector3<f64>> {
     let x = (pixel[0] - camera.cx) / camera.fx;
