@@ -174,3 +174,42 @@ fn a_team_with_small_errors_flies_the_circle_on_its_nominal_belief() {
         summary.rmse
     );
 }
+
+#[test]
+fn a_cameras_mounting_error_is_the_worlds_and_the_robot_still_sees_with_the_nominal_one() {
+    let ideal = circle(&[("seed", "5")]);
+    let s = circle(&[
+        ("imperfections.camera_rotation", "0.01"),
+        ("imperfections.camera_position", "0.002"),
+        ("seed", "5"),
+    ]);
+    let mut angles = Vec::new();
+    for (k, (world, told)) in s.team.robots.iter().zip(&s.belief.robots).enumerate() {
+        assert_eq!(
+            told.camera, ideal.team.robots[k].camera,
+            "the belief is nominal"
+        );
+        let turn = told.camera.rotation_body_camera.inverse() * world.camera.rotation_body_camera;
+        angles.push(turn.angle());
+        let moved = world.camera.position_body_camera - told.camera.position_body_camera;
+        assert!(moved.norm() > 0.0 && moved.norm() < 5.0 * 0.002 * 3f64.sqrt());
+        assert_eq!(s.agent_config(k).unwrap().robot.camera, told.camera);
+    }
+    // |δθ| of a 3-axis Gaussian of 1σ 0.01 rad: within 5σ√3, and none exactly zero.
+    assert!(
+        angles
+            .iter()
+            .all(|a| *a > 0.0 && *a < 5.0 * 0.01 * 3f64.sqrt()),
+        "{angles:?}"
+    );
+    // The other draws are where they were without the camera keys.
+    let other = circle(&[("imperfections.cable_length", "0.004"), ("seed", "5")]);
+    let both = circle(&[
+        ("imperfections.cable_length", "0.004"),
+        ("imperfections.camera_rotation", "0.01"),
+        ("seed", "5"),
+    ]);
+    for (a, b) in other.team.robots.iter().zip(&both.team.robots) {
+        assert_eq!(a.cable_length, b.cable_length);
+    }
+}

@@ -4,11 +4,12 @@
 //! The draws come from a stream of their own (the scenario's seed mixed with a constant, so
 //! that they do not share the sensors' or the gusts' streams), in a fixed order — per robot
 //! k_f, k_m, the rotor time constant, the attach point's three axes and the cable length; then
-//! the payload's mass and the three axes of its centre of mass — every one drawn whatever its
-//! 1σ, so that turning one imperfection on or changing its size moves no other draw. With every
-//! 1σ zero the world is the nominal team to the bit.
+//! the payload's mass and the three axes of its centre of mass; then per robot the camera's
+//! mounting rotation and position, three axes each — every one drawn whatever its 1σ, so that
+//! turning one imperfection on or changing its size moves no other draw. With every 1σ zero
+//! the world is the nominal team to the bit.
 
-use nalgebra::Vector3;
+use nalgebra::{Rotation3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -48,6 +49,16 @@ pub fn draw(nominal: &Team, imperfections: &Imperfections, seed: u64) -> Team {
     }
     for robot in &mut team.robots {
         robot.attach_point -= shift;
+    }
+    for robot in &mut team.robots {
+        let draws: [f64; 6] = std::array::from_fn(|_| normal());
+        let camera = &mut robot.camera;
+        let turn = Vector3::new(draws[0], draws[1], draws[2]) * i.camera_rotation;
+        if turn != Vector3::zeros() {
+            camera.rotation_body_camera *= Rotation3::new(turn);
+        }
+        camera.position_body_camera +=
+            Vector3::new(draws[3], draws[4], draws[5]) * i.camera_position;
     }
     team
 }

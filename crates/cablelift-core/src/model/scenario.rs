@@ -581,7 +581,11 @@ impl Checker<'_> {
             self.at_least(&key, v, 0.0)?;
             let relative = !matches!(
                 name,
-                "payload_center_of_mass" | "attach_point" | "cable_length"
+                "payload_center_of_mass"
+                    | "attach_point"
+                    | "cable_length"
+                    | "camera_rotation"
+                    | "camera_position"
             );
             if relative && v > super::imperfect::MAX_RELATIVE {
                 return Err(self.model(

@@ -76,12 +76,17 @@ pub struct Imperfections {
     pub attach_point: f64,
     /// 1σ of each cable's length, m.
     pub cable_length: f64,
+    /// 1σ of each camera's mounting rotation about each axis, rad: the world's `R_C^B` is the
+    /// nominal one turned by it (a camera–body calibration error).
+    pub camera_rotation: f64,
+    /// 1σ of each camera's mounting position on each axis of the body frame, m.
+    pub camera_position: f64,
 }
 
 impl Imperfections {
     /// Each key with its value, for checks.
     #[must_use]
-    pub fn entries(&self) -> [(&'static str, f64); 7] {
+    pub fn entries(&self) -> [(&'static str, f64); 9] {
         [
             ("thrust_coefficient", self.thrust_coefficient),
             ("moment_coefficient", self.moment_coefficient),
@@ -90,6 +95,8 @@ impl Imperfections {
             ("payload_center_of_mass", self.payload_center_of_mass),
             ("attach_point", self.attach_point),
             ("cable_length", self.cable_length),
+            ("camera_rotation", self.camera_rotation),
+            ("camera_position", self.camera_position),
         ]
     }
 }
