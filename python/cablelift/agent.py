@@ -39,27 +39,11 @@ __all__ = ["Agent", "Input", "record", "replay"]
 
 
 def replay(agent: Agent, inputs: Iterable[Input]) -> npt.NDArray[np.float64]:
-    """Feeds ``inputs`` to ``agent`` in their order and returns the rotor speeds it commands
-    at each control step, ``(m, 4)`` rad/s. An input of an unknown kind is an ``InputError``
-    naming it, raised before the inputs after it are fed."""
-    from cablelift._native import InputError
-
-    commands: list[npt.NDArray[np.float64]] = []
-    for i, (kind, value) in enumerate(inputs):
-        if kind == "imu":
-            agent.on_imu(**value)
-        elif kind == "detection":
-            agent.on_detection(**value)
-        elif kind == "message":
-            agent.on_message(value)
-        elif kind == "control":
-            commands.append(agent.control(value)["rotor_speeds"])
-        else:
-            raise InputError(
-                f"input {i} is of kind {kind!r}: expected 'imu', 'detection', 'message' or "
-                "'control'"
-            )
-    return np.array(commands, dtype=np.float64).reshape(len(commands), 4)
+    """Feeds ``inputs`` to ``agent`` in their order (in Rust, with no Python call per input)
+    and returns the rotor speeds it commands at each control step, ``(m, 4)`` rad/s. An input
+    that cannot be read, or of an unknown kind, is an ``InputError`` naming its index, raised
+    before it is fed."""
+    return agent.replay(inputs)
 
 
 def record(

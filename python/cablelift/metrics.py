@@ -52,7 +52,8 @@ def euler_rpy(q_wxyz: npt.ArrayLike) -> F64:
 
 def cable_angles(xi: npt.ArrayLike) -> tuple[F64, F64]:
     """(33)'s angles φ_x, φ_y of cable directions (…, 3)."""
-    return _native.cable_angles(xi)
+    angles = _native.cable_angles(xi)
+    return angles[..., 0], angles[..., 1]
 
 
 def compute(log: Mapping[str, Any]) -> dict[str, Any]:

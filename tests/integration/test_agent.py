@@ -37,6 +37,26 @@ def test_every_robot_replays_its_flight_bit_for_bit(recorded) -> None:
         assert np.array_equal(commands.view(np.uint64), flown.view(np.uint64)), k
 
 
+def test_the_agents_own_calls_give_what_a_replay_gives(recorded) -> None:
+    # The first 4000 inputs of robot 3 fed one call at a time, as a robot's driver would.
+    config, recordings, _ = recorded
+    inputs, flown = recordings[2]
+    agent = cablelift.Agent(config, 2)
+    commands = []
+    for kind, value in inputs[:4000]:
+        if kind == "imu":
+            agent.on_imu(**value)
+        elif kind == "detection":
+            agent.on_detection(**value)
+        elif kind == "message":
+            agent.on_message(value)
+        else:
+            commands.append(agent.control(value)["rotor_speeds"])
+    got = np.array(commands)
+    assert len(got) > 500
+    assert np.array_equal(got.view(np.uint64), flown[: len(got)].view(np.uint64))
+
+
 def test_a_message_round_trips_through_python(recorded) -> None:
     config, recordings, _ = recorded
     inputs, _ = recordings[0]
@@ -74,6 +94,14 @@ def test_bad_inputs_are_refused_and_lose_nothing(recorded) -> None:
         agent.on_message(broken)
     with pytest.raises(cablelift.InputError, match="kind 'lidar'"):
         replay(agent, [("lidar", {})])
+    with pytest.raises(cablelift.InputError, match="input 0: .*finite number"):
+        replay(agent, [("control", float("nan"))])
+    with pytest.raises(cablelift.InputError, match=r"input 0: expected a \(kind, value\) pair"):
+        replay(agent, [42])
+    # A replay stops at the input it cannot read, after feeding those before it.
+    other = cablelift.Agent(config, 1)
+    with pytest.raises(cablelift.InputError, match="input 1: the imu input has no `gyro`"):
+        replay(other, [("control", 0.0), ("imu", {k: v for k, v in imu.items() if k != "gyro"})])
     # None of the refused inputs reached the agent: it still replays the flight to the bit.
     assert np.array_equal(replay(agent, inputs).view(np.uint64), flown.view(np.uint64))
 

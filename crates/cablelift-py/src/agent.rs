@@ -15,7 +15,7 @@ use cablelift_core::agent::{
 };
 use cablelift_core::math::wxyz_from_quaternion;
 use nalgebra::{Matrix3, Vector3};
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -208,16 +208,14 @@ impl Agent {
         rotor_speeds: ArrayArg<'_>,
     ) -> PyResult<()> {
         guard(py, || {
-            let q = finite_entries(py, "vio_attitude", &vio_attitude, &[4])?;
-            let w = finite_entries(py, "rotor_speeds", &rotor_speeds, &[4])?;
-            let reading = ImuReading {
-                stamp: stamp.0,
-                vio_position: vector_arg(py, "vio_position", &vio_position)?,
-                vio_velocity: vector_arg(py, "vio_velocity", &vio_velocity)?,
-                vio_attitude: quaternion(py, "vio_attitude", &q)?,
-                gyro: vector_arg(py, "gyro", &gyro)?,
-                rotor_speeds: [w[0], w[1], w[2], w[3]],
-            };
+            let arrays = [
+                &vio_position,
+                &vio_velocity,
+                &vio_attitude,
+                &gyro,
+                &rotor_speeds,
+            ];
+            let reading = imu_reading(py, stamp.0, arrays)?;
             self.lock(py)?.on_imu(&reading).py_err(py)
         })
     }
@@ -234,12 +232,7 @@ impl Agent {
         range: Arg<f64>,
     ) -> PyResult<(&'static str, Option<f64>)> {
         guard(py, || {
-            let p = finite_entries(py, "pixel", &pixel, &[2])?;
-            let detection = Detection {
-                stamp: stamp.0,
-                pixel: [p[0], p[1]],
-                range: range.0,
-            };
+            let detection = detection(py, stamp.0, &pixel, range.0)?;
             Ok(outcome(self.lock(py)?.on_detection(&detection).py_err(py)?))
         })
     }
@@ -266,5 +259,120 @@ impl Agent {
             d.set_item("message", message_dict(py, &command.message)?)?;
             Ok(d)
         })
+    }
+
+    /// Feeds `inputs`, an iterable of `(kind, value)` pairs as `Flight.recording` gives them,
+    /// in their order and without a Python call per input, and returns the rotor speeds of
+    /// every control step, ``(m, 4)`` rad/s. An input that cannot be read is an `InputError`
+    /// naming its index, raised before it is fed (the ones before it were).
+    fn replay<'py>(
+        &self,
+        py: Python<'py>,
+        inputs: Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        guard(py, || {
+            let mut agent = self.lock(py)?;
+            let mut commands: Vec<f64> = Vec::new();
+            for (i, item) in inputs.try_iter()?.enumerate() {
+                let input = input_from_pair(py, &item?, i)?;
+                if let Some(command) = agent.apply(&input).py_err(py)? {
+                    commands.extend_from_slice(&command.rotor_speeds);
+                }
+            }
+            let rows = commands.len() / 4;
+            Ok(PyArray1::from_vec(py, commands)
+                .reshape([rows, 4])?
+                .into_any())
+        })
+    }
+}
+
+/// An IMU reading from its stamp and its arrays `[vio_position, vio_velocity, vio_attitude
+/// (wxyz), gyro, rotor_speeds]`, each checked for shape and finiteness.
+fn imu_reading(py: Python<'_>, stamp: f64, arrays: [&ArrayArg<'_>; 5]) -> PyResult<ImuReading> {
+    let [position, velocity, attitude, gyro, rotors] = arrays;
+    let q = finite_entries(py, "vio_attitude", attitude, &[4])?;
+    let w = finite_entries(py, "rotor_speeds", rotors, &[4])?;
+    Ok(ImuReading {
+        stamp,
+        vio_position: vector_arg(py, "vio_position", position)?,
+        vio_velocity: vector_arg(py, "vio_velocity", velocity)?,
+        vio_attitude: quaternion(py, "vio_attitude", &q)?,
+        gyro: vector_arg(py, "gyro", gyro)?,
+        rotor_speeds: [w[0], w[1], w[2], w[3]],
+    })
+}
+
+fn detection(py: Python<'_>, stamp: f64, pixel: &ArrayArg<'_>, range: f64) -> PyResult<Detection> {
+    let p = finite_entries(py, "pixel", pixel, &[2])?;
+    Ok(Detection {
+        stamp,
+        pixel: [p[0], p[1]],
+        range,
+    })
+}
+
+/// Input `i` of a replay from its `(kind, value)` pair (see the module's documentation).
+fn input_from_pair<'py>(py: Python<'py>, item: &Bound<'py, PyAny>, i: usize) -> PyResult<Input> {
+    let refused = |why: String| input_error(py, format!("input {i}: {why}"));
+    let (kind, value): (String, Bound<'py, PyAny>) = item
+        .extract()
+        .map_err(|_| refused("expected a (kind, value) pair".into()))?;
+    let dict = || {
+        value
+            .cast::<PyDict>()
+            .map_err(|_| refused(format!("the value of a {kind:?} input must be a dict")))
+    };
+    fn array_item<'py>(d: &Bound<'py, PyDict>, key: &str) -> Result<ArrayArg<'py>, String> {
+        d.get_item(key)
+            .ok()
+            .flatten()
+            .ok_or_else(|| format!("has no `{key}`"))?
+            .extract()
+            .map_err(|_| format!("`{key}` must be an array of numbers"))
+    }
+    let array = |d: &Bound<'py, PyDict>, key: &str| {
+        array_item(d, key).map_err(|why| refused(format!("the {kind} input {why}")))
+    };
+    let with_index = |e: PyErr| refused(e.value(py).to_string());
+    match kind.as_str() {
+        "imu" => {
+            let d = dict()?;
+            let stamp = get_float(py, d, "imu input", "stamp").map_err(with_index)?;
+            let keys = [
+                "vio_position",
+                "vio_velocity",
+                "vio_attitude",
+                "gyro",
+                "rotor_speeds",
+            ];
+            let a = keys
+                .iter()
+                .map(|k| array(d, k))
+                .collect::<PyResult<Vec<_>>>()?;
+            imu_reading(py, stamp, [&a[0], &a[1], &a[2], &a[3], &a[4]])
+                .map(Input::Imu)
+                .map_err(with_index)
+        }
+        "detection" => {
+            let d = dict()?;
+            let stamp = get_float(py, d, "detection input", "stamp").map_err(with_index)?;
+            let range = get_float(py, d, "detection input", "range").map_err(with_index)?;
+            detection(py, stamp, &array(d, "pixel")?, range)
+                .map(Input::Detection)
+                .map_err(with_index)
+        }
+        "message" => message_from_dict(py, dict()?)
+            .map(|m| Input::Message(Box::new(m)))
+            .map_err(with_index),
+        "control" => value
+            .extract::<f64>()
+            .ok()
+            .filter(|t| t.is_finite())
+            .map(Input::Control)
+            .ok_or_else(|| refused("a control input's value is its time, a finite number".into())),
+        other => Err(refused(format!(
+            "of kind '{other}': expected 'imu', 'detection', 'message' or 'control'"
+        ))),
     }
 }

@@ -6,7 +6,9 @@ use cablelift_core::math::{
     eigenvalue_range3, eigenvalue_range6, quaternion_from_wxyz, rotation_from_matrix,
 };
 use nalgebra::{Matrix3, Matrix6, Quaternion, SMatrix, UnitQuaternion, Vector3};
-use numpy::{AllowTypeChange, PyArrayLikeDyn, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    AllowTypeChange, PyArray1, PyArrayLikeDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -78,6 +80,33 @@ pub(crate) fn rows_arg(
         return Err(input_error(py, format!("{name} has non-finite entries")));
     }
     Ok(rows)
+}
+
+/// `f` applied to each row along the last axis of `a` (`(…, IN)`, any leading shape), as a
+/// numpy array `(…, OUT)`; `what` names the rows in the error for another last axis. Every
+/// vectorised call of the bindings goes through it.
+pub(crate) fn map_rows<'py, const IN: usize, const OUT: usize>(
+    py: Python<'py>,
+    what: &str,
+    a: &ArrayArg<'py>,
+    mut f: impl FnMut(&[f64; IN]) -> PyResult<[f64; OUT]>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let view = a.as_array();
+    let mut shape = view.shape().to_vec();
+    if shape.last() != Some(&IN) {
+        return Err(input_error(
+            py,
+            format!("{what} have shape {shape:?}, expected (…, {IN})"),
+        ));
+    }
+    let flat: Vec<f64> = view.iter().copied().collect();
+    let mut out = Vec::with_capacity(flat.len() / IN * OUT);
+    for row in flat.chunks_exact(IN) {
+        let row: &[f64; IN] = row.try_into().expect("chunks of IN");
+        out.extend_from_slice(&f(row)?);
+    }
+    *shape.last_mut().expect("checked") = OUT;
+    Ok(PyArray1::from_vec(py, out).reshape(shape)?.into_any())
 }
 
 pub(crate) fn vector_arg(py: Python<'_>, name: &str, a: &ArrayArg<'_>) -> PyResult<Vector3<f64>> {

@@ -4,10 +4,10 @@
 use cablelift_core::estimation::{self, PoseMethod};
 use cablelift_core::model::{Camera as CoreCamera, Lens};
 use nalgebra::{Matrix3, Vector3};
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 
-use crate::args::rows_arg;
+use crate::args::{map_rows, rows_arg};
 use crate::config::Config;
 use crate::convert::{matrix3, Arg, Floats};
 use crate::errors::{guard, input_error, IntoPyResult};
@@ -155,60 +155,30 @@ impl Camera {
         })
     }
 
-    /// The pixels (N, 2) of points (N, 3) in the camera frame (m), through the lens wherever
+    /// The pixels (…, 2) of points (…, 3) in the camera frame (m), through the lens wherever
     /// they fall (inside the image or not): a row is NaN for a point behind the camera
     /// (pinhole), at 90° or more from the optical axis (fisheye), or not finite. The on-board
     /// stack's own projection (`estimation::tag`), one point at a time.
-    fn project<'py>(
-        &self,
-        py: Python<'py>,
-        points: Floats<'py>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn project<'py>(&self, py: Python<'py>, points: Floats<'py>) -> PyResult<Bound<'py, PyAny>> {
         guard(py, || {
-            let view = points.as_array();
-            if view.ndim() != 2 || view.shape()[1] != 3 {
-                return Err(input_error(
-                    py,
-                    format!("points has shape {:?}, expected (N, 3)", view.shape()),
-                ));
-            }
-            let n = view.shape()[0];
-            let mut out = Vec::with_capacity(2 * n);
-            for i in 0..n {
-                let p = Vector3::new(view[[i, 0]], view[[i, 1]], view[[i, 2]]);
-                let pixel = estimation::tag::project_through_lens(&self.camera, &p)
-                    .filter(|q| q.iter().all(|v| v.is_finite()))
-                    .unwrap_or([f64::NAN; 2]);
-                out.extend_from_slice(&pixel);
-            }
-            PyArray1::from_vec(py, out).reshape([n, 2])
+            map_rows(py, "points", &points, |p: &[f64; 3]| {
+                Ok(
+                    estimation::tag::project_through_lens(&self.camera, &Vector3::from(*p))
+                        .filter(|q| q.iter().all(|v| v.is_finite()))
+                        .unwrap_or([f64::NAN; 2]),
+                )
+            })
         })
     }
 
-    /// The unit bearings (N, 3) in the camera frame of pixels (N, 2): the inverse of
+    /// The unit bearings (…, 3) in the camera frame of pixels (…, 2): the inverse of
     /// `project`. A row is NaN for a pixel that is not finite, whose angle would reach 90°, or
     /// where the lens's distortion has no inverse.
-    fn bearings<'py>(
-        &self,
-        py: Python<'py>,
-        pixels: Floats<'py>,
-    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn bearings<'py>(&self, py: Python<'py>, pixels: Floats<'py>) -> PyResult<Bound<'py, PyAny>> {
         guard(py, || {
-            let view = pixels.as_array();
-            if view.ndim() != 2 || view.shape()[1] != 2 {
-                return Err(input_error(
-                    py,
-                    format!("pixels has shape {:?}, expected (N, 2)", view.shape()),
-                ));
-            }
-            let n = view.shape()[0];
-            let mut out = Vec::with_capacity(3 * n);
-            for i in 0..n {
-                let b = estimation::tag::bearing(&self.camera, [view[[i, 0]], view[[i, 1]]])
-                    .map_or([f64::NAN; 3], |b| [b.x, b.y, b.z]);
-                out.extend_from_slice(&b);
-            }
-            PyArray1::from_vec(py, out).reshape([n, 3])
+            map_rows(py, "pixels", &pixels, |p: &[f64; 2]| {
+                Ok(estimation::tag::bearing(&self.camera, *p).map_or([f64::NAN; 3], |b| b.into()))
+            })
         })
     }
 

@@ -7,11 +7,10 @@ use cablelift_core::world::{
     cable_angles as cable_angles_of, rpy, FlightLog, Metrics, Phase, Stats,
 };
 use nalgebra::{UnitQuaternion, Vector3};
-use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::args::quaternion;
+use crate::args::{map_rows, quaternion};
 use crate::convert::{Arg, Floats};
 use crate::errors::{guard, input_error};
 
@@ -238,54 +237,24 @@ pub fn error_stats<'py>(py: Python<'py>, errors: Floats<'py>) -> PyResult<Bound<
 #[pyfunction]
 pub fn euler_rpy<'py>(py: Python<'py>, q: Floats<'py>) -> PyResult<Bound<'py, PyAny>> {
     guard(py, || {
-        let view = q.as_array();
-        let shape = view.shape().to_vec();
-        if shape.last() != Some(&4) {
-            return Err(input_error(
-                py,
-                format!("quaternions have shape {shape:?}, expected (…, 4)"),
-            ));
-        }
-        let flat: Vec<f64> = view.iter().copied().collect();
-        let mut out = Vec::with_capacity(flat.len() / 4 * 3);
-        for w in flat.chunks_exact(4) {
+        map_rows(py, "quaternions", &q, |w: &[f64; 4]| {
             if w.iter().all(|x| x.is_finite()) {
-                out.extend_from_slice(rpy(&quaternion(py, "q", w)?).as_slice());
+                Ok(rpy(&quaternion(py, "q", w)?).into())
             } else {
-                out.extend_from_slice(&[f64::NAN; 3]);
+                Ok([f64::NAN; 3])
             }
-        }
-        let mut out_shape = shape;
-        *out_shape.last_mut().expect("checked") = 3;
-        Ok(PyArray1::from_vec(py, out).reshape(out_shape)?.into_any())
+        })
     })
 }
 
-/// (33)'s angles φ_x = atan(−ξ₂/ξ₃), φ_y = −atan(−ξ₁/ξ₃) of cable directions `(…, 3)`: two
-/// arrays of shape `(…)`.
+/// (33)'s angles φ_x = atan(−ξ₂/ξ₃), φ_y = −atan(−ξ₁/ξ₃) of cable directions `(…, 3)`, as
+/// `(…, 2)`.
 #[pyfunction]
-pub fn cable_angles<'py>(
-    py: Python<'py>,
-    xi: Floats<'py>,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+pub fn cable_angles<'py>(py: Python<'py>, xi: Floats<'py>) -> PyResult<Bound<'py, PyAny>> {
     guard(py, || {
-        let view = xi.as_array();
-        let shape = view.shape().to_vec();
-        if shape.last() != Some(&3) {
-            return Err(input_error(
-                py,
-                format!("cable directions have shape {shape:?}, expected (…, 3)"),
-            ));
-        }
-        let flat: Vec<f64> = view.iter().copied().collect();
-        let (x, y): (Vec<f64>, Vec<f64>) = flat
-            .chunks_exact(3)
-            .map(|v| cable_angles_of(&Vector3::from_column_slice(v)))
-            .unzip();
-        let out_shape = &shape[..shape.len() - 1];
-        Ok((
-            PyArray1::from_vec(py, x).reshape(out_shape)?.into_any(),
-            PyArray1::from_vec(py, y).reshape(out_shape)?.into_any(),
-        ))
+        map_rows(py, "cable directions", &xi, |v: &[f64; 3]| {
+            let (x, y) = cable_angles_of(&Vector3::from(*v));
+            Ok([x, y])
+        })
     })
 }

@@ -151,8 +151,6 @@ impl AgentConfig {
             ("imu_rate", self.imu_rate),
             ("control_rate", self.control_rate),
             ("payload.mass", self.payload.mass),
-            ("robot.mass", self.robot.mass),
-            ("robot.cable_length", self.robot.cable_length),
         ];
         let lengths = self.cable_lengths.iter().map(|l| ("cable_lengths[*]", *l));
         let rates = self.camera_rates.iter().map(|r| ("camera_rates[*]", *r));
