@@ -549,13 +549,47 @@ impl CableEkf {
     /// pseudo-inverse. For analysis; the filter never sees the truth.
     #[must_use]
     pub fn nees(&self, xi: &Vector3<f64>, xi_dot: &Vector3<f64>) -> f64 {
-        // eᵀ P⁺ e over P's eigen-decomposition (P is symmetric, so its pseudo-inverse is that of
-        // its eigenvalues above the tolerance: Σ (vᵢᵀe)²/λᵢ), which costs less than the SVD and
-        // forms no inverse. A non-finite covariance gives NaN: `symmetric_eigen6` refuses it.
         let mut truth = Vector6::zeros();
         truth.fixed_rows_mut::<3>(0).copy_from(xi);
         truth.fixed_rows_mut::<3>(3).copy_from(xi_dot);
         let e = tangent_projector(&self.x) * (truth - self.x);
+        // Every covariance the filter keeps is `J M Jᵀ` with J the projector at its own state
+        // (reset, process and measurement steps all end so), and e = J(·) too: both live in
+        // range(J) = {[u; w] : u ⊥ ξ, ξ·w = −ξ̇·u}. With t₁, t₂ an orthonormal basis of ξ⊥ and
+        // T = diag([t₁ t₂], [t₁ t₂]) (6 × 4, orthonormal), Tᵀ is a left inverse of a basis B of
+        // that range (Tᵀ B = I), so P = B S Bᵀ with S = Tᵀ P T, and with e = B c, c = Tᵀ e,
+        // eᵀ P⁺ e = cᵀ S⁻¹ c exactly: a 4 × 4 Cholesky in place of the 6 × 6
+        // eigen-decomposition (the form the fallback keeps for an S that is not numerically
+        // positive definite).
+        let mut basis = [Vector3::zeros(); 2];
+        let mut k = 0;
+        Vector3::orthonormal_subspace_basis(&[self.x.fixed_rows::<3>(0).into_owned()], |t| {
+            basis[k] = *t;
+            k += 1;
+            k < 2
+        });
+        if k == 2 {
+            let mut t = SMatrix::<f64, 6, 4>::zeros();
+            for (i, b) in basis.iter().enumerate() {
+                t.fixed_view_mut::<3, 1>(0, i).copy_from(b);
+                t.fixed_view_mut::<3, 1>(3, i + 2).copy_from(b);
+            }
+            let s = t.transpose() * self.p * t;
+            if let Some(chol) = s.cholesky() {
+                let c = t.transpose() * e;
+                let value = c.dot(&chol.solve(&c));
+                if value.is_finite() {
+                    return value;
+                }
+            }
+        }
+        self.nees_by_eigen(&e)
+    }
+
+    /// eᵀ P⁺ e over P's eigen-decomposition (P is symmetric, so its pseudo-inverse is that of
+    /// its eigenvalues above the tolerance: Σ (vᵢᵀe)²/λᵢ). A non-finite covariance gives NaN:
+    /// `symmetric_eigen6` refuses it.
+    fn nees_by_eigen(&self, e: &Vector6<f64>) -> f64 {
         let scale = self.p.norm().max(f64::MIN_POSITIVE);
         let tolerance = 1e-9 * scale;
         symmetric_eigen6(&self.p).map_or(f64::NAN, |eigen| {
@@ -564,7 +598,7 @@ impl CableEkf {
                 .iter()
                 .zip(eigen.eigenvectors.column_iter())
                 .filter(|(lambda, _)| **lambda > tolerance)
-                .map(|(lambda, v)| v.dot(&e).powi(2) / lambda)
+                .map(|(lambda, v)| v.dot(e).powi(2) / lambda)
                 .sum()
         })
     }
@@ -1072,5 +1106,55 @@ mod tests {
         // The filter itself went on as if its twin had not failed.
         assert_eq!((ekf.x, ekf.p), (sound.x, sound.p));
         assert!(ekf.update(&detection(39.5 * dt, 0.003)).unwrap().applied());
+    }
+
+    proptest::proptest! {
+        /// The tangent-space Cholesky form of the NEES equals the 6 × 6 pseudo-inverse form on
+        /// the covariances a filter reaches: from a random reset, through process steps under a
+        /// random swinging input and detections off the cable, against a random true state.
+        #[test]
+        fn the_nees_in_the_tangent_basis_equals_the_pseudo_inverse_form(
+            tilt in proptest::array::uniform3(-0.6f64..0.6),
+            rate in proptest::array::uniform3(-2.0f64..2.0),
+            truth_xi in proptest::array::uniform3(-0.3f64..0.3),
+            truth_rate in proptest::array::uniform3(-1.0f64..1.0),
+            push in proptest::array::uniform3(-3.0f64..3.0),
+            sigmas in (1e-4f64..0.5, 1e-3f64..3.0),
+            steps in 0usize..60,
+        ) {
+            let (mass, length, dt) = (0.25, 0.5, 0.004);
+            let mut ekf = CableEkf::new(mass, length, &CableFilter::default(), dt).unwrap();
+            let xi = (Vector3::new(tilt[0], tilt[1], -1.0 + tilt[2] * 0.1)).normalize();
+            let xi_dot = Vector3::from(rate);
+            ekf.reset(0.0, &xi, &xi_dot, sigmas.0, sigmas.1).unwrap();
+            let mut input = hanging_input(mass);
+            input.thrust += Vector3::from(push);
+            for i in 1..=steps {
+                let t = i as f64 * dt;
+                ekf.predict(t, &input).unwrap();
+                if i % 8 == 0 {
+                    let seen = ekf.state().fixed_rows::<3>(0) * length + Vector3::from(truth_xi) * 0.05;
+                    let _ = ekf.update(&AttachMeasurement {
+                        stamp: t,
+                        position: seen,
+                        position_covariance: Matrix3::identity() * 1e-5,
+                        rate: None,
+                    });
+                }
+            }
+            let true_xi = (ekf.state().fixed_rows::<3>(0) + Vector3::from(truth_xi)).normalize();
+            let true_rate = Vector3::from(truth_rate);
+            let mut truth = Vector6::zeros();
+            truth.fixed_rows_mut::<3>(0).copy_from(&true_xi);
+            truth.fixed_rows_mut::<3>(3).copy_from(&true_rate);
+            let e = tangent_projector(&ekf.x) * (truth - ekf.x);
+            let fast = ekf.nees(&true_xi, &true_rate);
+            let reference = ekf.nees_by_eigen(&e);
+            proptest::prop_assert!(fast.is_finite() && reference.is_finite());
+            proptest::prop_assert!(
+                (fast - reference).abs() <= 1e-6 * reference.abs().max(1.0),
+                "Cholesky form {fast}, pseudo-inverse form {reference}"
+            );
+        }
     }
 }
