@@ -88,6 +88,79 @@ pub fn kalman_update_structured<const N: usize, const M: usize>(
     (Update::Applied { nis }, k * nu)
 }
 
+/// [`kalman_update_structured`] for a covariance whose rows and columns outside `states`
+/// are zero (error states that nothing has made uncertain yet, such as drift states a profile
+/// leaves off): their gain rows are zero, so they stay zero and keep their value, and the
+/// Joseph form is formed on the `states × states` block alone. Every entry is summed in the
+/// order the dense products sum it, so the result is the dense update's, bit for bit; with
+/// every state listed this is [`kalman_update_structured`] itself.
+pub fn kalman_update_on_states<const N: usize, const M: usize>(
+    p: &mut SMatrix<f64, N, N>,
+    nu: &SVector<f64, M>,
+    h: &SMatrix<f64, M, N>,
+    r: &SMatrix<f64, M, M>,
+    gate: f64,
+    times_ht: impl Fn(&SMatrix<f64, N, N>) -> SMatrix<f64, N, M>,
+    states: &[usize],
+) -> (Update, SVector<f64, N>) {
+    if states.len() == N {
+        return kalman_update_structured(p, nu, h, r, gate, times_ht);
+    }
+    let ph = times_ht(p);
+    let (chol, nis) = match innovation_test(h * ph + r, nu, gate) {
+        Ok(passed) => passed,
+        Err(refused) => return (refused, SVector::zeros()),
+    };
+    let k = chol.solve(&ph.transpose()).transpose();
+    // Rows of K, P Hᵀ, … as contiguous columns of their transposes; `dot` sums from m = 0 up,
+    // as nalgebra's product A Bᵀ adds its columns.
+    let (kt, pht) = (k.transpose(), ph.transpose());
+    let row = |t: &SMatrix<f64, M, N>, i: usize| -> [f64; M] {
+        std::array::from_fn(|m| t.as_slice()[i * M + m])
+    };
+    let dot = |a: &[f64; M], b: &[f64; M]| {
+        let mut sum = a[0] * b[0];
+        for m in 1..M {
+            sum += a[m] * b[m];
+        }
+        sum
+    };
+    let k_rows: [[f64; M]; N] = std::array::from_fn(|i| row(&kt, i));
+    // A P = P − K (P Hᵀ)ᵀ, in place on the block (P Hᵀ and K are formed): the rest of P is
+    // zero and stays so.
+    for &j in states {
+        let ph_j = row(&pht, j);
+        for &i in states {
+            p[(i, j)] -= dot(&k_rows[i], &ph_j);
+        }
+    }
+    let aph_t = times_ht(p).transpose();
+    let mut kr_rows = [[0.0; M]; N];
+    for &i in states {
+        for n in 0..M {
+            let mut sum = k_rows[i][0] * r[(0, n)];
+            for m in 1..M {
+                sum += k_rows[i][m] * r[(m, n)];
+            }
+            kr_rows[i][n] = sum;
+        }
+    }
+    // J = A P − (A P Hᵀ) Kᵀ + (K R) Kᵀ (= A P Aᵀ + K R Kᵀ), and P its symmetric part, pair by
+    // pair of the block.
+    let joseph = |ap: f64, i: usize, j: usize| {
+        (ap - dot(&row(&aph_t, i), &k_rows[j])) + dot(&kr_rows[i], &k_rows[j])
+    };
+    for (a, &j) in states.iter().enumerate() {
+        for &i in &states[..=a] {
+            let (upper, lower) = (joseph(p[(i, j)], i, j), joseph(p[(j, i)], j, i));
+            let value = (upper + lower) * 0.5;
+            p[(i, j)] = value;
+            p[(j, i)] = value;
+        }
+    }
+    (Update::Applied { nis }, k * nu)
+}
+
 /// `X Hᵀ` from the non-zero entries of `h` alone, each column summed in the order of its
 /// indices as the dense product sums it (the same number, bit for bit, for a finite `x`): for
 /// a Jacobian that selects and adds a few columns of the state, as the payload filter's do.
@@ -182,6 +255,67 @@ mod tests {
             let a = SMatrix::<f64, 25, 25>::from_fn(|_, _| next() * 10.0);
             let x = a + a.transpose();
             assert_eq!(times_sparse_transpose(&x, &h), x * h.transpose());
+        }
+    }
+
+    #[test]
+    fn the_update_on_the_uncertain_states_is_the_full_one_bit_for_bit() {
+        // Random covariances with a random set of states certain (zero rows and columns),
+        // a selection-and-sum Jacobian that also touches them, random noise: the update on the
+        // uncertain states alone gives the full update's bits, and leaves the others zero.
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for trial in 0..60 {
+            let mut h = SMatrix::<f64, 6, 25>::zeros();
+            for i in 0..3 {
+                h[(i, i)] = 1.0;
+                h[(i, 12 + i)] = 1.0;
+                h[(i, 18)] = next();
+                h[(3 + i, 3 + i)] = 1.0;
+                h[(3 + i, 15 + i)] = 1.0;
+            }
+            let states: Vec<usize> = (0..25).filter(|i| *i < 6 || next() > 0.0).collect();
+            let a = SMatrix::<f64, 25, 25>::from_fn(|i, j| {
+                if states.contains(&i) && states.contains(&j) {
+                    next()
+                } else {
+                    0.0
+                }
+            });
+            let p0 = a * a.transpose()
+                + SMatrix::<f64, 25, 25>::from_fn(|i, j| {
+                    if i == j && states.contains(&i) {
+                        0.1
+                    } else {
+                        0.0
+                    }
+                });
+            let b = SMatrix::<f64, 6, 6>::from_fn(|_, _| next());
+            let r = b * b.transpose() * 0.01 + SMatrix::<f64, 6, 6>::identity() * 1e-3;
+            let nu = SVector::<f64, 6>::from_fn(|_, _| next() * 0.1);
+            let times_ht = |x: &SMatrix<f64, 25, 25>| times_sparse_transpose(x, &h);
+            let (mut full, mut block) = (p0, p0);
+            let (u1, d1) =
+                kalman_update_structured(&mut full, &nu, &h, &r, f64::INFINITY, times_ht);
+            let (u2, d2) =
+                kalman_update_on_states(&mut block, &nu, &h, &r, f64::INFINITY, times_ht, &states);
+            assert_eq!(u1, u2, "trial {trial}");
+            assert!(u1.applied());
+            assert_eq!(d1, d2, "trial {trial}: the corrections differ");
+            for i in 0..25 {
+                for j in 0..25 {
+                    // Equal numbers (a zero's sign aside, which no later sum can see).
+                    assert_eq!(full[(i, j)], block[(i, j)], "trial {trial}: P[{i}, {j}]");
+                    if !(states.contains(&i) && states.contains(&j)) {
+                        assert_eq!(block[(i, j)], 0.0);
+                    }
+                }
+            }
         }
     }
 

@@ -41,9 +41,7 @@
 use nalgebra::{Cholesky, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector3, Vector6};
 
 use super::checks;
-use super::kalman::{
-    chi_square_quantile, kalman_update_structured, times_sparse_transpose, Update,
-};
+use super::kalman::{chi_square_quantile, kalman_update_on_states, times_sparse_transpose, Update};
 use crate::config::PayloadFilter;
 use crate::error::{Error, Result};
 use crate::math::hat;
@@ -129,16 +127,36 @@ fn check_state(state: &PayloadState) -> Result<()> {
 }
 
 /// Applies the error transition `Φ` (identity but for `δx += dt δv`,
-/// `δΘ ← E δΘ + dt δΩ` and `γ ← φ γ`) to the rows of `m`.
-fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64, phi: f64) {
-    let g_rows = m.fixed_rows::<6>(GV) * phi;
-    m.fixed_rows_mut::<6>(GV).copy_from(&g_rows);
-    let v_rows = m.fixed_rows::<3>(V).into_owned();
-    let w_rows = m.fixed_rows::<3>(W).into_owned();
-    let x_rows = m.fixed_rows::<3>(X) + v_rows * dt;
-    let th_rows = e * m.fixed_rows::<3>(TH) + w_rows * dt;
-    m.fixed_rows_mut::<3>(X).copy_from(&x_rows);
-    m.fixed_rows_mut::<3>(TH).copy_from(&th_rows);
+/// `δΘ ← E δΘ + dt δΩ` and `γ ← φ γ`) to the rows of `m`, in the columns `columns` (the
+/// others are zero, and stay so). Each entry is the one the dense block products give, bit for
+/// bit: `E δΘ` summed over E's columns in order, as nalgebra's product sums them.
+fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64, phi: f64, columns: &[usize]) {
+    for &j in columns {
+        for i in 0..6 {
+            m[(GV + i, j)] *= phi;
+        }
+        let th = [m[(TH, j)], m[(TH + 1, j)], m[(TH + 2, j)]];
+        for i in 0..3 {
+            m[(X + i, j)] += m[(V + i, j)] * dt;
+            let turned = e[(i, 2)] * th[2] + (e[(i, 1)] * th[1] + e[(i, 0)] * th[0]);
+            m[(TH + i, j)] = turned + m[(W + i, j)] * dt;
+        }
+    }
+}
+
+/// The error states whose row or column of `p` is not all zero, in order, and how many there
+/// are: the others nothing has made uncertain yet (the drift states a profile leaves off), and
+/// the transition and the updates leave them zero.
+fn uncertain_states(p: &Cov) -> ([usize; ERROR_DIM], usize) {
+    let mut states = [0usize; ERROR_DIM];
+    let mut count = 0;
+    for i in 0..ERROR_DIM {
+        if p.row(i).iter().chain(p.column(i).iter()).any(|v| *v != 0.0) {
+            states[count] = i;
+            count += 1;
+        }
+    }
+    (states, count)
 }
 
 impl PayloadEskf {
@@ -430,9 +448,16 @@ impl PayloadEskf {
             0.0
         };
         self.velocity_error *= phi;
-        transition_rows(&mut self.p, &e, dt, phi);
-        self.p.transpose_mut();
-        transition_rows(&mut self.p, &e, dt, phi);
+        // Rows outside these stay zero through Φ P Φᵀ (Φ maps none of them into another).
+        let (states, count) = uncertain_states(&self.p);
+        let states = &states[..count];
+        transition_rows(&mut self.p, &e, dt, phi, states);
+        for (a, &j) in states.iter().enumerate() {
+            for &i in &states[..a] {
+                self.p.swap((i, j), (j, i));
+            }
+        }
+        transition_rows(&mut self.p, &e, dt, phi, states);
         let mut gamma = self.p.fixed_view_mut::<6, 6>(GV, GV);
         gamma += self.velocity_error_cov * (1.0 - phi * phi);
         // White acceleration (and angular acceleration) integrated over the step.
@@ -590,10 +615,20 @@ impl PayloadEskf {
                 h[(i, PSI)] = heading[i];
             }
         }
-        // H selects and adds a few columns: X Hᵀ from those alone.
+        // H selects and adds a few columns: X Hᵀ from those alone. The error states nothing has
+        // made uncertain (drift states a profile leaves off) have zero rows in P: the update is
+        // formed on the others alone (the same numbers).
         let times_ht = |x: &Cov| times_sparse_transpose(x, &h);
-        let (outcome, delta) =
-            kalman_update_structured(&mut self.p, nu, &h, covariance, self.gate, times_ht);
+        let (states, count) = uncertain_states(&self.p);
+        let (outcome, delta) = kalman_update_on_states(
+            &mut self.p,
+            nu,
+            &h,
+            covariance,
+            self.gate,
+            times_ht,
+            &states[..count],
+        );
         if !outcome.applied() {
             return outcome;
         }
