@@ -4,6 +4,7 @@
 //! tuning, trajectory and phases) are `cablelift_onboard::config`'s types, re-exported here.
 
 mod document;
+pub mod faults;
 pub mod feasibility;
 pub mod imperfect;
 mod scenario;

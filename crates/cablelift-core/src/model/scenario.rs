@@ -51,6 +51,8 @@ pub struct Scenario {
     /// What the robots believe of the world: `[belief]` where it says so, else the nominal
     /// team the scenario writes (the world's own, but for `[imperfections]`).
     pub belief: Belief,
+    /// What goes wrong in the flight, checked, each start drawn for the seed.
+    pub faults: Vec<super::faults::Fault>,
     /// What the checks accepted but a user should know (a plan close to the thrust limit).
     pub warnings: Vec<String>,
 }
@@ -207,6 +209,8 @@ impl Scenario {
         check.phases(&spec.phases, &team)?;
         check.duration(&spec.phases, &spec.trajectory, spec.rates.control)?;
         let safety = check.safety(&spec.safety, &team)?;
+        let faults = super::faults::resolve(&spec.faults, team.len(), spec.seed)
+            .map_err(|(key, why)| check.model(&key, why))?;
         let mut scenario = Self {
             name: spec.name.clone(),
             description: spec.description.clone(),
@@ -227,6 +231,7 @@ impl Scenario {
             phases: spec.phases.clone(),
             safety,
             belief,
+            faults,
             warnings: Vec::new(),
         };
         scenario.warnings = check.feasibility(&scenario)?;

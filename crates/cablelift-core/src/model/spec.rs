@@ -55,6 +55,9 @@ pub struct ScenarioSpec {
     /// seed: manufacturing and calibration errors.
     #[serde(default)]
     pub imperfections: Imperfections,
+    /// What goes wrong in the flight (`[[faults]]`, see [`super::faults`]); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<super::faults::FaultSpec>,
 }
 
 /// `[imperfections]`: 1σ of the world's manufacturing and calibration errors, each drawn once

@@ -21,6 +21,8 @@ pub struct Links<M> {
     rng: Xoshiro256PlusPlus,
     sent: usize,
     lost: usize,
+    /// Each link's loss probability from a fault (from → to, row-major), on top of `loss`.
+    fault_loss: Option<Vec<f64>>,
 }
 
 impl<M: Copy> Links<M> {
@@ -43,6 +45,7 @@ impl<M: Copy> Links<M> {
             rng,
             sent: 0,
             lost: 0,
+            fault_loss: None,
         }
     }
 
@@ -50,7 +53,11 @@ impl<M: Copy> Links<M> {
     pub fn send(&mut self, t: f64, from: usize, message: M) {
         for to in (0..self.robots).filter(|&to| to != from) {
             self.sent += 1;
-            if self.rng.random::<f64>() < self.loss {
+            let loss = match &self.fault_loss {
+                Some(links) => self.loss.max(links[from * self.robots + to]),
+                None => self.loss,
+            };
+            if self.rng.random::<f64>() < loss {
                 self.lost += 1;
                 continue;
             }
@@ -74,6 +81,20 @@ impl<M: Copy> Links<M> {
     }
 
     /// Copies sent and copies lost so far.
+    /// Each link's loss probability from a fault, from → to (row-major, robots × robots), on
+    /// top of the network's own; `None` for none. The draws per message stay the same.
+    pub fn set_fault_loss(&mut self, links: Option<&[f64]>) {
+        match links {
+            Some(l) if l.iter().any(|p| *p > 0.0) => {
+                self.fault_loss.get_or_insert_with(Vec::new).clear();
+                if let Some(v) = self.fault_loss.as_mut() {
+                    v.extend_from_slice(l);
+                }
+            }
+            _ => self.fault_loss = None,
+        }
+    }
+
     #[must_use]
     pub fn counts(&self) -> (usize, usize) {
         (self.sent, self.lost)

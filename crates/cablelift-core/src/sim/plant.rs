@@ -153,6 +153,18 @@ pub struct PlantData {
     /// The jets' pushes as last evaluated, and the steps since (see [`PlantModel`]'s
     /// `downwash_every`).
     downwash: HeldDownwash,
+    /// What faults have done to the plant (see [`AnalyticPlant::set_rotor_factor`] and its
+    /// neighbours); `None` while nothing has.
+    faults: Option<PlantFaults>,
+}
+
+/// The plant's share of a flight's faults: each rotor's share of its thrust, the cables that
+/// have come free, and a gust added to the wind.
+#[derive(Debug, Clone, PartialEq)]
+struct PlantFaults {
+    rotor_factor: Vec<[f64; 4]>,
+    released: Vec<bool>,
+    gust: Vector3<f64>,
 }
 
 /// The jets' total push on the payload (force in I, moment about its centre of mass in L) and
@@ -177,7 +189,7 @@ impl PlantData {
 /// What a plant simulates and never changes (MuJoCo's `mjModel`): the scenario, the step, the
 /// constants derived from the team, and the solver's parameters. Shared by every copy of a
 /// plant.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct PlantModel {
     scenario: Scenario,
     dt: f64,
@@ -373,6 +385,7 @@ impl AnalyticPlant {
                     robot_force: vec![Vector3::zeros(); n],
                     age: None,
                 },
+                faults: None,
             },
             rows: Vec::with_capacity(capacity),
             k: vec![0.0; capacity * capacity],
@@ -384,6 +397,83 @@ impl AnalyticPlant {
             pulls: vec![Vector3::zeros(); n],
             report: StepReport::default(),
         })
+    }
+
+    fn faults_mut(&mut self) -> &mut PlantFaults {
+        let n = self.model.scenario.team.len();
+        self.data.faults.get_or_insert_with(|| PlantFaults {
+            rotor_factor: vec![[1.0; 4]; n],
+            released: vec![false; n],
+            gust: Vector3::zeros(),
+        })
+    }
+
+    /// Rotor `rotor` of robot `k` gives `factor` of its thrust and drag moment from now on (a
+    /// fault: 0 is a lost rotor, 1 a sound one). `InvalidInput` for no such rotor or a factor
+    /// outside [0, 1].
+    pub fn set_rotor_factor(&mut self, k: usize, rotor: usize, factor: f64) -> Result<()> {
+        if k >= self.model.scenario.team.len() || rotor > 3 {
+            return Err(Error::InvalidInput(format!("no rotor {rotor} of robot {k}")));
+        }
+        if !(0.0..=1.0).contains(&factor) {
+            return Err(Error::InvalidInput(format!(
+                "a rotor gives a share in [0, 1] of its thrust, not {factor}"
+            )));
+        }
+        self.faults_mut().rotor_factor[k][rotor] = factor;
+        Ok(())
+    }
+
+    /// Robot `k`'s cable comes free of the payload for the rest of the flight (a release or a
+    /// cut): it pulls on neither body again.
+    pub fn release_cable(&mut self, k: usize) -> Result<()> {
+        if k >= self.model.scenario.team.len() {
+            return Err(Error::InvalidInput(format!("no robot {k}")));
+        }
+        self.faults_mut().released[k] = true;
+        self.data.tensions[k] = 0.0;
+        self.data.taut[k] = false;
+        Ok(())
+    }
+
+    /// Whether any fault has changed the plant.
+    #[must_use]
+    pub fn has_faults(&self) -> bool {
+        self.data.faults.is_some()
+    }
+
+    /// Whether robot `k`'s cable has come free.
+    #[must_use]
+    pub fn cable_released(&self, k: usize) -> bool {
+        self.data.faults.as_ref().is_some_and(|f| f.released.get(k) == Some(&true))
+    }
+
+    /// A gust velocity (m/s, I) added to the wind from now on, until set again.
+    pub fn set_gust(&mut self, gust: Vector3<f64>) -> Result<()> {
+        if !gust.iter().all(|v| v.is_finite()) {
+            return Err(Error::InvalidInput(format!("a gust must be finite, not {gust:?}")));
+        }
+        self.faults_mut().gust = gust;
+        Ok(())
+    }
+
+    /// The payload's mass and inertia multiplied by `factor` from now on (a pick-up or a
+    /// spill); its velocity is kept. `InvalidInput` for a factor that is not positive and
+    /// finite. The plant's constants are its own from then on (the model is copied once).
+    pub fn scale_payload_mass(&mut self, factor: f64) -> Result<()> {
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(Error::InvalidInput(format!(
+                "the payload's mass changes by a positive factor, not {factor}"
+            )));
+        }
+        let model = Arc::make_mut(&mut self.model);
+        let payload = &mut model.scenario.team.payload;
+        payload.mass *= factor;
+        payload.inertia *= factor;
+        model.inv = InverseMass::new(&model.scenario.team)?;
+        model.payload_inertia =
+            BodyInertia::new(&model.scenario.team.payload.inertia, &model.inv.payload_inertia);
+        Ok(())
     }
 
     /// What the plant simulates and never changes.
@@ -597,7 +687,10 @@ impl AnalyticPlant {
         let dt = self.model.dt;
         let team = &self.model.scenario.team;
         let gravity = Vector3::z() * self.model.scenario.physics.gravity;
-        let wind = self.data.wind.velocity();
+        let mut wind = self.data.wind.velocity();
+        if let Some(f) = &self.data.faults {
+            wind += f.gust;
+        }
         let drag = |d: &Drag, v: &Vector3<f64>| {
             let rel = v - wind;
             -rel * (d.linear + d.quadratic * rel.norm())
@@ -616,7 +709,8 @@ impl AnalyticPlant {
                 .enumerate()
             {
                 let pull = cables.pull(team, k, &state.payload, &state.robots[k].body);
-                *tension = pull.tension;
+                let released = self.data.faults.as_ref().is_some_and(|f| f.released[k]);
+                *tension = if released { 0.0 } else { pull.tension };
                 *direction = pull.direction;
             }
             for (k, (tension, direction)) in self.data.tensions.iter().zip(&self.pulls).enumerate()
@@ -662,6 +756,11 @@ impl AnalyticPlant {
                         let height = robot.body.position.z + row.dot(offset) - ground;
                         *w *= aero.ground_factor(height).sqrt();
                     }
+                }
+            }
+            if let Some(f) = &self.data.faults {
+                for (w, share) in effective.iter_mut().zip(&f.rotor_factor[k]) {
+                    *w *= share.sqrt();
                 }
             }
             let (thrust, moment) = rotor_wrench(spec, &effective);
@@ -714,6 +813,9 @@ impl AnalyticPlant {
             team.len()
         };
         for k in 0..cable_rows {
+            if self.data.faults.as_ref().is_some_and(|f| f.released[k]) {
+                continue;
+            }
             let row = cable_row(
                 team,
                 k,

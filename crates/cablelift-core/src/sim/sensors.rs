@@ -82,6 +82,8 @@ pub struct Sensors {
     /// runs of a seed, or runs with other pixel noise, share every other sensor's noise.
     camera_rng: Xoshiro256PlusPlus,
     miscalibration: Vec<Miscalibration>,
+    /// Each VIO's extra drift velocity (m/s, in its frame), from a fault; zero otherwise.
+    vio_fault_drift: Vec<Vector3<f64>>,
     /// 1σ of the VIO attitude's white noise and of the gyro's vibration at hover, rad, rad/s.
     vio_attitude: f64,
     vibration: f64,
@@ -157,6 +159,7 @@ impl Sensors {
             rng,
             camera_rng,
             miscalibration,
+            vio_fault_drift: vec![Vector3::zeros(); team.len()],
             vio_attitude: i.vio_attitude,
             vibration: i.vibration,
             vio_latency: i.vio_latency,
@@ -207,6 +210,10 @@ impl Sensors {
             frame * miscalibration.tilt
         };
         vio.estimate += frame * moved + drift;
+        let burst = self.vio_fault_drift[k];
+        if burst != Vector3::zeros() {
+            vio.estimate += burst * self.imu_dt;
+        }
         vio.last = body.position;
         let mut estimate = vio.estimate;
         let mut true_velocity = body.velocity;
@@ -254,6 +261,47 @@ impl Sensors {
             gyro,
             rotor_speeds,
         }
+    }
+
+    /// A fault: robot `k`'s VIO position jumps by `offset` (m, in its frame).
+    pub fn vio_jump(&mut self, k: usize, offset: &Vector3<f64>) {
+        self.vio[k].estimate += offset;
+    }
+
+    /// A fault: robot `k`'s VIO restarts where the robot is: its position reads zero there,
+    /// its heading error is gone.
+    pub fn vio_reset(&mut self, k: usize) {
+        let vio = &mut self.vio[k];
+        vio.estimate = Vector3::zeros();
+        vio.yaw = 0.0;
+    }
+
+    /// A fault: robot `k`'s VIO drifts at `velocity` (m/s, its frame) from now on, until set
+    /// again (zero: no such drift).
+    pub fn set_vio_drift(&mut self, k: usize, velocity: &Vector3<f64>) {
+        self.vio_fault_drift[k] = *velocity;
+    }
+
+    /// Where robot `k`'s camera sees the world point `point` in `state`: its pixel (exact) and
+    /// range, or `None` behind the camera or outside the image.
+    #[must_use]
+    pub fn sight(&self, state: &TeamState, k: usize, point: &Vector3<f64>) -> Option<([f64; 2], f64)> {
+        let camera = &self.cameras[k];
+        let body = &state.robots[k].body;
+        let camera_position = body.position + body.orientation * camera.position_body_camera;
+        let in_camera = camera.rotation_body_camera.inverse()
+            * (body.orientation.inverse() * (point - camera_position));
+        let pixel = project(camera, &in_camera)?;
+        let inside = (0.0..f64::from(camera.width)).contains(&pixel[0])
+            && (0.0..f64::from(camera.height)).contains(&pixel[1]);
+        inside.then_some((pixel, in_camera.norm()))
+    }
+
+    /// Robot `k`'s camera: its image size (px).
+    #[must_use]
+    pub fn image_size(&self, k: usize) -> (f64, f64) {
+        let camera = &self.cameras[k];
+        (f64::from(camera.width), f64::from(camera.height))
     }
 
     /// Robot `k`'s camera image taken in `state`, reduced to its tag detection: `None` when

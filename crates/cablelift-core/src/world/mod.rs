@@ -22,6 +22,7 @@
 //! the plant could not go on (numerical failure), or the flight outlasted its
 //! [`time_limit`]. A flight that ends early keeps its log up to that moment.
 
+mod faults;
 mod metrics;
 mod outcome;
 
@@ -276,6 +277,19 @@ pub struct World {
     time_limit: f64,
     /// Every robot's inputs and commands, when asked for ([`World::record_inputs`]).
     recordings: Option<Vec<AgentRecording>>,
+    /// The scenario's faults as they stand, when it has any; the time robot 1 (the first robot
+    /// not lost) began the trajectory; the rotor shares last given to the plant; scratch for
+    /// the events of one tick.
+    faults: Option<Box<FaultRun>>,
+}
+
+/// The faults' state in a flight (see [`faults`]).
+#[derive(Debug, Clone)]
+struct FaultRun {
+    state: faults::FaultState,
+    fly_started: Option<f64>,
+    rotor_factor: Vec<[f64; 4]>,
+    events: Vec<faults::Event>,
 }
 
 /// What one robot's on-board stack was given and what it answered, in a flight's order: fed
@@ -360,6 +374,14 @@ impl World {
             trajectory_duration: crate::agent::trajectory_duration(&scenario.trajectory),
             time_limit: time_limit(scenario),
             recordings: None,
+            faults: (!scenario.faults.is_empty()).then(|| {
+                Box::new(FaultRun {
+                    state: faults::FaultState::new(&scenario.faults, n, scenario.seed),
+                    fly_started: None,
+                    rotor_factor: vec![[1.0; 4]; n],
+                    events: Vec::with_capacity(8),
+                })
+            }),
             scenario: scenario.clone(),
             plant,
         })
@@ -448,10 +470,101 @@ impl World {
         }
     }
 
-    /// Robot 1's phase.
+    /// Robot 1's phase (the first robot's not lost to a fault).
     #[must_use]
     pub fn phase(&self) -> Phase {
-        self.agents[0].phase()
+        self.agents[self.lead()].phase()
+    }
+
+    /// Whether robot `k` has been lost to a fault.
+    #[must_use]
+    pub fn lost(&self, k: usize) -> bool {
+        self.faults.as_ref().is_some_and(|f| f.state.lost[k])
+    }
+
+    /// The first robot not lost: the one whose phase and references the log keeps.
+    fn lead(&self) -> usize {
+        (0..self.agents.len()).find(|&k| !self.lost(k)).unwrap_or(0)
+    }
+
+    /// The faults' state at time `t`, and their one-off effects on the sensors and the plant.
+    fn apply_faults(&mut self, t: f64) -> Result<()> {
+        let lead = self.lead();
+        let Some(run) = self.faults.as_deref_mut() else {
+            return Ok(());
+        };
+        if run.fly_started.is_none() && self.agents[lead].phase() == Phase::Fly {
+            run.fly_started = Some(t);
+        }
+        let tau = run.fly_started.map(|start| t - start);
+        run.state.update(tau, &mut run.events);
+        for event in run.events.drain(..) {
+            match event {
+                faults::Event::VioJump { robot, offset } => self.sensors.vio_jump(robot, &offset),
+                faults::Event::VioReset { robot } => self.sensors.vio_reset(robot),
+                faults::Event::RobotLost { robot } => {
+                    run.state.lost[robot] = true;
+                    run.state.rotor_factor[robot] = [0.0; 4];
+                    self.plant.release_cable(robot)?;
+                }
+                faults::Event::PayloadMass { factor } => self.plant.scale_payload_mass(factor)?,
+            }
+        }
+        for (k, shares) in run.state.rotor_factor.iter().enumerate() {
+            for (rotor, share) in shares.iter().enumerate() {
+                if run.rotor_factor[k][rotor] != *share {
+                    run.rotor_factor[k][rotor] = *share;
+                    self.plant.set_rotor_factor(k, rotor, *share)?;
+                }
+            }
+            self.sensors.set_vio_drift(k, &run.state.vio_drift[k]);
+        }
+        if run.state.gust != Vector3::zeros() || self.plant.has_faults() {
+            self.plant.set_gust(run.state.gust)?;
+        }
+        self.links.set_fault_loss(Some(&run.state.link_loss));
+        Ok(())
+    }
+
+    /// What robot `k`'s camera reports of the exposure at `t` in the plant's state, after the
+    /// faults on it: nothing while blind, now and then a false detection; and how much later
+    /// than the camera's latency it arrives.
+    fn faulty_detection(&mut self, k: usize, t: f64, seen: Option<Detection>) -> (Option<Detection>, f64) {
+        let Some(run) = self.faults.as_deref_mut() else {
+            return (seen, 0.0);
+        };
+        let s = &run.state;
+        if s.lost[k] || s.blind[k] {
+            return (None, 0.0);
+        }
+        let extra = s.latency[k];
+        let Some((rate, pattern)) = s.false_detections[k] else {
+            return (seen, extra);
+        };
+        if run.state.uniform() >= rate {
+            return (seen, extra);
+        }
+        let state = self.plant.state();
+        let stamp = self.sensors.detection_stamp(k, t);
+        let length = self.scenario.team.robots[k].cable_length;
+        let false_one = match pattern {
+            crate::model::faults::FalsePattern::Random => {
+                let (w, h) = self.sensors.image_size(k);
+                let pixel = [w * run.state.uniform(), h * run.state.uniform()];
+                // A range the robots' range gate could let through: the cable's length, ±20 %.
+                let range = length * (0.8 + 0.4 * run.state.uniform());
+                Some((pixel, range))
+            }
+            crate::model::faults::FalsePattern::SecondTag => {
+                let point = state.payload.position + Vector3::new(0.6, 0.0, 0.0);
+                self.sensors.sight(state, k, &point)
+            }
+            crate::model::faults::FalsePattern::Reflection => seen.map(|d| {
+                ([d.pixel[0] + 25.0, d.pixel[1]], d.range)
+            }),
+        };
+        let detection = false_one.map(|(pixel, range)| Detection { stamp, pixel, range });
+        (detection.or(seen), extra)
     }
 
     /// Whether the flight has ended: every robot has landed, or it was aborted.
@@ -516,7 +629,14 @@ impl World {
             pixel,
             range,
         };
-        self.detections.push((time + latency, robot, detection));
+        let (seen, extra) = if self.faults.is_some() {
+            self.faulty_detection(robot, time, Some(detection))
+        } else {
+            (Some(detection), 0.0)
+        };
+        if let Some(d) = seen {
+            self.detections.push((time + latency + extra, robot, d));
+        }
         Ok(())
     }
 
@@ -576,7 +696,9 @@ impl World {
                 Ok(())
             }
             Ok(None) => {
-                if self.agents.iter().all(|a| a.phase() == Phase::Done) {
+                if (0..self.agents.len())
+                    .all(|k| self.lost(k) || self.agents[k].phase() == Phase::Done)
+                {
                     let outcome = match self.judge_landing() {
                         None => Outcome::Completed,
                         Some(reason) => Outcome::Aborted {
@@ -617,6 +739,9 @@ impl World {
         let team = &self.scenario.team;
         let ground = team.ground_height();
         for (k, agent) in self.agents.iter().enumerate() {
+            if self.faults.as_ref().is_some_and(|f| f.state.lost[k]) {
+                continue;
+            }
             if agent.lost_tag_at().is_some() {
                 return Some(AbortReason::LostTag { robot: k });
             }
@@ -635,8 +760,9 @@ impl World {
             }
         }
         let limit = self.scenario.safety.min_robot_distance;
-        for i in 0..st.robots.len() {
-            for j in i + 1..st.robots.len() {
+        let lost = |k: usize| self.faults.as_ref().is_some_and(|f| f.state.lost[k]);
+        for i in (0..st.robots.len()).filter(|&i| !lost(i)) {
+            for j in (i + 1..st.robots.len()).filter(|&j| !lost(j)) {
                 let distance = (st.robots[i].body.position - st.robots[j].body.position).norm();
                 if distance < limit {
                     return Some(AbortReason::RobotsTooClose {
@@ -651,7 +777,7 @@ impl World {
             return None;
         }
         for (k, (s, r)) in st.robots.iter().zip(&team.robots).enumerate() {
-            if s.body.position.z - r.gear_height - ground <= GROUND_TOUCH {
+            if !lost(k) && s.body.position.z - r.gear_height - ground <= GROUND_TOUCH {
                 return Some(AbortReason::RobotHitGround { robot: k });
             }
         }
@@ -718,29 +844,44 @@ impl World {
     ) -> Result<Option<AbortReason>, (Error, Option<usize>)> {
         let t = self.plant.state().time;
         let n = self.agents.len();
+        if self.faults.is_some() {
+            self.apply_faults(t).map_err(|e| (e, None))?;
+        }
         if self.step.is_multiple_of(self.imu_steps) {
             for k in 0..n {
+                if self.lost(k) {
+                    continue;
+                }
                 let reading = self.sensors.imu(self.plant.state(), k);
                 self.note(k, Input::Imu(reading));
                 self.agents[k].on_imu(&reading).map_err(|e| (e, Some(k)))?;
             }
         }
         if self.step.is_multiple_of(self.camera_steps) {
-            let state = self.plant.state();
             for k in 0..n {
                 match self.scenario.measurement {
                     Measurement::Pixels => {
-                        if let Some(d) = self.sensors.camera(state, k) {
-                            let latency = self.scenario.team.robots[k].camera.latency;
+                        let seen = self.sensors.camera(self.plant.state(), k);
+                        let (seen, extra) = if self.faults.is_some() {
+                            self.faulty_detection(k, t, seen)
+                        } else {
+                            (seen, 0.0)
+                        };
+                        if let Some(d) = seen {
+                            let latency = self.scenario.team.robots[k].camera.latency + extra;
                             self.detections.push((t + latency, k, d));
                         }
                     }
-                    Measurement::Images => self.exposures.push(Exposure {
-                        robot: k,
-                        time: t,
-                        robot_state: state.robots[k].body,
-                        payload_state: state.payload,
-                    }),
+                    Measurement::Images if self.lost(k) => {}
+                    Measurement::Images => {
+                        let state = self.plant.state();
+                        self.exposures.push(Exposure {
+                            robot: k,
+                            time: t,
+                            robot_state: state.robots[k].body,
+                            payload_state: state.payload,
+                        });
+                    }
                 }
             }
         }
@@ -748,6 +889,9 @@ impl World {
         while i < self.detections.len() {
             if self.detections[i].0 <= t + 1e-9 {
                 let (_, k, d) = self.detections.swap_remove(i);
+                if self.lost(k) {
+                    continue;
+                }
                 self.note(k, Input::Detection(d));
                 self.agents[k].on_detection(&d).map_err(|e| (e, Some(k)))?;
             } else {
@@ -756,7 +900,11 @@ impl World {
         }
         let agents = &mut self.agents;
         let recordings = &mut self.recordings;
+        let lost = self.faults.as_ref().map(|f| &f.state.lost);
         self.links.deliver(t + 1e-9, |to, m| {
+            if lost.is_some_and(|l| l[to]) {
+                return;
+            }
             if let Some(r) = recordings {
                 r[to].inputs.push(Input::Message(Box::new(*m)));
             }
@@ -764,6 +912,9 @@ impl World {
         });
         if self.step.is_multiple_of(self.control_steps) {
             for k in 0..n {
+                if self.lost(k) {
+                    continue;
+                }
                 let oracle = (self.scenario.state == StateSource::Truth).then(|| self.oracle(k));
                 let local = self.sensors.local_time(k, t);
                 self.note(k, Input::Control(local));
@@ -838,7 +989,7 @@ impl World {
     fn record(&self, log: &mut FlightLog) {
         let st = self.plant.state();
         let team = &self.scenario.team;
-        let lead = &self.agents[0];
+        let lead = &self.agents[self.lead()];
         log.time.push(st.time);
         log.phase.push(Some(lead.phase()));
         log.payload_position.push(st.payload.position);
@@ -904,8 +1055,8 @@ impl World {
                     .any(|&w| w >= r.rotor.speed_max * 0.999)
             }));
         let mut closest = f64::INFINITY;
-        for i in 0..st.robots.len() {
-            for j in i + 1..st.robots.len() {
+        for i in (0..st.robots.len()).filter(|&i| !self.lost(i)) {
+            for j in (i + 1..st.robots.len()).filter(|&j| !self.lost(j)) {
                 closest =
                     closest.min((st.robots[i].body.position - st.robots[j].body.position).norm());
             }
@@ -922,7 +1073,9 @@ impl World {
             st.robots
                 .iter()
                 .zip(&team.robots)
-                .map(|(s, r)| s.body.position.z - r.gear_height - ground)
+                .enumerate()
+                .filter(|(k, _)| !self.lost(*k))
+                .map(|(_, (s, r))| s.body.position.z - r.gear_height - ground)
                 .fold(f64::INFINITY, f64::min),
         );
     }
