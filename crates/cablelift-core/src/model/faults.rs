@@ -182,17 +182,36 @@ pub struct FaultSpec {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FaultEffect {
     CameraBlind,
-    FalseDetections { rate: f64, pattern: FalsePattern },
-    DetectionLatency { latency: f64 },
-    Link { loss: f64 },
-    VioJump { offset: [f64; 3] },
-    VioDrift { drift: f64 },
+    FalseDetections {
+        rate: f64,
+        pattern: FalsePattern,
+    },
+    DetectionLatency {
+        latency: f64,
+    },
+    Link {
+        loss: f64,
+    },
+    VioJump {
+        offset: [f64; 3],
+    },
+    VioDrift {
+        drift: f64,
+    },
     VioReset,
-    Rotor { rotor: usize, factor: f64 },
+    Rotor {
+        rotor: usize,
+        factor: f64,
+    },
     RobotLost,
     /// `direction` is a unit vector.
-    Gust { speed: f64, direction: [f64; 3] },
-    PayloadMass { factor: f64 },
+    Gust {
+        speed: f64,
+        direction: [f64; 3],
+    },
+    PayloadMass {
+        factor: f64,
+    },
 }
 
 /// A fault of the flight, checked, its start drawn for the scenario's seed.
@@ -276,8 +295,13 @@ pub fn resolve(
             ("factor", spec.factor.is_some()),
             ("speed", spec.speed.is_some()),
         ];
-        let allowed = |name: &str| kind.keys().contains(&name) || (name == "peers" && kind == FaultKind::Link);
-        for (name, set) in given.iter().chain(std::iter::once(&("direction", spec.direction.is_some()))) {
+        let allowed = |name: &str| {
+            kind.keys().contains(&name) || (name == "peers" && kind == FaultKind::Link)
+        };
+        for (name, set) in given
+            .iter()
+            .chain(std::iter::once(&("direction", spec.direction.is_some())))
+        {
             if *set && !allowed(name) {
                 return fail(name, format!("a {} fault takes no {name}", kind.name()));
             }
@@ -296,7 +320,10 @@ pub fn resolve(
             }
             (None, true) => return fail("robots", format!("a {} fault needs robots", kind.name())),
             (Some(_), false) => {
-                return fail("robots", format!("a {} fault hits the whole team: no robots", kind.name()))
+                return fail(
+                    "robots",
+                    format!("a {} fault hits the whole team: no robots", kind.name()),
+                )
             }
             (None, false) => Vec::new(),
         };
@@ -327,23 +354,44 @@ pub fn resolve(
         };
         let duration = match (spec.duration, kind.lasts()) {
             (Some(_), Some(false)) => {
-                return fail("duration", format!("a {} fault happens at an instant: no duration", kind.name()))
+                return fail(
+                    "duration",
+                    format!("a {} fault happens at an instant: no duration", kind.name()),
+                )
             }
-            (None, Some(true)) => return fail("duration", format!("a {} fault needs a duration", kind.name())),
+            (None, Some(true)) => {
+                return fail(
+                    "duration",
+                    format!("a {} fault needs a duration", kind.name()),
+                )
+            }
             (Some(d), _) => {
                 if !(d.is_finite() && d > 0.0) {
-                    return fail("duration", format!("must be positive and finite, s, got {d}"));
+                    return fail(
+                        "duration",
+                        format!("must be positive and finite, s, got {d}"),
+                    );
                 }
                 Some(d)
             }
             (None, _) => None,
         };
-        let unit = |name: &str, v: f64, lo_open: bool, hi: f64| -> std::result::Result<f64, (String, String)> {
+        let unit = |name: &str,
+                    v: f64,
+                    lo_open: bool,
+                    hi: f64|
+         -> std::result::Result<f64, (String, String)> {
             let ok = v.is_finite() && if lo_open { v > 0.0 } else { v >= 0.0 } && v <= hi;
             if ok {
                 Ok(v)
             } else {
-                Err((key(name), format!("must be in {}0, {hi}], got {v}", if lo_open { "(" } else { "[" })))
+                Err((
+                    key(name),
+                    format!(
+                        "must be in {}0, {hi}], got {v}",
+                        if lo_open { "(" } else { "[" }
+                    ),
+                ))
             }
         };
         let effect = match kind {
@@ -353,7 +401,12 @@ pub fn resolve(
                 pattern: spec.pattern.unwrap_or(FalsePattern::Random),
             },
             FaultKind::DetectionLatency => FaultEffect::DetectionLatency {
-                latency: unit("latency", spec.latency.unwrap_or_default(), true, MAX_FAULT_LATENCY)?,
+                latency: unit(
+                    "latency",
+                    spec.latency.unwrap_or_default(),
+                    true,
+                    MAX_FAULT_LATENCY,
+                )?,
             },
             FaultKind::Link => FaultEffect::Link {
                 loss: unit("loss", spec.loss.unwrap_or_default(), true, 1.0)?,
@@ -362,7 +415,12 @@ pub fn resolve(
                 let offset = spec.offset.unwrap_or_default();
                 let size = offset.iter().map(|v| v * v).sum::<f64>().sqrt();
                 if !(size.is_finite() && size <= MAX_VIO_JUMP) {
-                    return fail("offset", format!("a jump must be finite and at most {MAX_VIO_JUMP} m, got {offset:?}"));
+                    return fail(
+                        "offset",
+                        format!(
+                            "a jump must be finite and at most {MAX_VIO_JUMP} m, got {offset:?}"
+                        ),
+                    );
                 }
                 FaultEffect::VioJump { offset }
             }
@@ -373,7 +431,10 @@ pub fn resolve(
             FaultKind::Rotor => {
                 let rotor = spec.rotor.unwrap_or_default();
                 if rotor > 3 {
-                    return fail("rotor", format!("a quadrotor's rotors are 0–3, got {rotor}"));
+                    return fail(
+                        "rotor",
+                        format!("a quadrotor's rotors are 0–3, got {rotor}"),
+                    );
                 }
                 let factor = spec.factor.unwrap_or_default();
                 if !(factor.is_finite() && (0.0..1.0).contains(&factor)) {
@@ -387,7 +448,10 @@ pub fn resolve(
                 let d = spec.direction.unwrap_or_default();
                 let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
                 if !(norm.is_finite() && norm > 1e-9) {
-                    return fail("direction", format!("must be a finite, non-zero vector, got {d:?}"));
+                    return fail(
+                        "direction",
+                        format!("must be a finite, non-zero vector, got {d:?}"),
+                    );
                 }
                 FaultEffect::Gust {
                     speed,
@@ -396,7 +460,9 @@ pub fn resolve(
             }
             FaultKind::PayloadMass => {
                 let factor = spec.factor.unwrap_or_default();
-                if !(factor.is_finite() && factor >= 1.0 / MAX_MASS_FACTOR && factor <= MAX_MASS_FACTOR) {
+                if !(factor.is_finite()
+                    && (1.0 / MAX_MASS_FACTOR..=MAX_MASS_FACTOR).contains(&factor))
+                {
                     return fail("factor", format!("the payload's mass changes by a factor in [{}, {MAX_MASS_FACTOR}], got {factor}", 1.0 / MAX_MASS_FACTOR));
                 }
                 FaultEffect::PayloadMass { factor }
@@ -430,7 +496,9 @@ pub fn resolve(
 fn check_robots(list: &[usize], robots: usize) -> std::result::Result<(), String> {
     for (j, k) in list.iter().enumerate() {
         if *k >= robots {
-            return Err(format!("no robot {k} in a team of {robots} (indices from 0)"));
+            return Err(format!(
+                "no robot {k} in a team of {robots} (indices from 0)"
+            ));
         }
         if list[..j].contains(k) {
             return Err(format!("robot {k} is listed twice"));

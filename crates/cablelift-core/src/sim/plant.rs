@@ -413,7 +413,9 @@ impl AnalyticPlant {
     /// outside [0, 1].
     pub fn set_rotor_factor(&mut self, k: usize, rotor: usize, factor: f64) -> Result<()> {
         if k >= self.model.scenario.team.len() || rotor > 3 {
-            return Err(Error::InvalidInput(format!("no rotor {rotor} of robot {k}")));
+            return Err(Error::InvalidInput(format!(
+                "no rotor {rotor} of robot {k}"
+            )));
         }
         if !(0.0..=1.0).contains(&factor) {
             return Err(Error::InvalidInput(format!(
@@ -445,13 +447,18 @@ impl AnalyticPlant {
     /// Whether robot `k`'s cable has come free.
     #[must_use]
     pub fn cable_released(&self, k: usize) -> bool {
-        self.data.faults.as_ref().is_some_and(|f| f.released.get(k) == Some(&true))
+        self.data
+            .faults
+            .as_ref()
+            .is_some_and(|f| f.released.get(k) == Some(&true))
     }
 
     /// A gust velocity (m/s, I) added to the wind from now on, until set again.
     pub fn set_gust(&mut self, gust: Vector3<f64>) -> Result<()> {
         if !gust.iter().all(|v| v.is_finite()) {
-            return Err(Error::InvalidInput(format!("a gust must be finite, not {gust:?}")));
+            return Err(Error::InvalidInput(format!(
+                "a gust must be finite, not {gust:?}"
+            )));
         }
         self.faults_mut().gust = gust;
         Ok(())
@@ -471,8 +478,10 @@ impl AnalyticPlant {
         payload.mass *= factor;
         payload.inertia *= factor;
         model.inv = InverseMass::new(&model.scenario.team)?;
-        model.payload_inertia =
-            BodyInertia::new(&model.scenario.team.payload.inertia, &model.inv.payload_inertia);
+        model.payload_inertia = BodyInertia::new(
+            &model.scenario.team.payload.inertia,
+            &model.inv.payload_inertia,
+        );
         Ok(())
     }
 
@@ -585,7 +594,12 @@ impl AnalyticPlant {
     /// Wind velocity now, m/s in I.
     #[must_use]
     pub fn wind_velocity(&self) -> Vector3<f64> {
-        self.data.wind.velocity()
+        let gust = self
+            .data
+            .faults
+            .as_ref()
+            .map_or(Vector3::zeros(), |f| f.gust);
+        self.data.wind.velocity() + gust
     }
 
     fn check_commands(&self, commands: &[[f64; 4]]) -> Result<()> {

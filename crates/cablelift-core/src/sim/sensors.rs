@@ -285,7 +285,12 @@ impl Sensors {
     /// Where robot `k`'s camera sees the world point `point` in `state`: its pixel (exact) and
     /// range, or `None` behind the camera or outside the image.
     #[must_use]
-    pub fn sight(&self, state: &TeamState, k: usize, point: &Vector3<f64>) -> Option<([f64; 2], f64)> {
+    pub fn sight(
+        &self,
+        state: &TeamState,
+        k: usize,
+        point: &Vector3<f64>,
+    ) -> Option<([f64; 2], f64)> {
         let camera = &self.cameras[k];
         let body = &state.robots[k].body;
         let camera_position = body.position + body.orientation * camera.position_body_camera;

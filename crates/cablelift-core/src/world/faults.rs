@@ -6,7 +6,7 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::model::faults::{Fault, FaultEffect, FalsePattern};
+use crate::model::faults::{FalsePattern, Fault, FaultEffect};
 
 /// Mixed into the seed for the faults' draws at run time ("faultrun" in ASCII): false
 /// detections and the drift bursts' directions.

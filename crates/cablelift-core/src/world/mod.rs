@@ -489,13 +489,9 @@ impl World {
 
     /// The faults' state at time `t`, and their one-off effects on the sensors and the plant.
     fn apply_faults(&mut self, t: f64) -> Result<()> {
-        let lead = self.lead();
         let Some(run) = self.faults.as_deref_mut() else {
             return Ok(());
         };
-        if run.fly_started.is_none() && self.agents[lead].phase() == Phase::Fly {
-            run.fly_started = Some(t);
-        }
         let tau = run.fly_started.map(|start| t - start);
         run.state.update(tau, &mut run.events);
         for event in run.events.drain(..) {
@@ -529,7 +525,12 @@ impl World {
     /// What robot `k`'s camera reports of the exposure at `t` in the plant's state, after the
     /// faults on it: nothing while blind, now and then a false detection; and how much later
     /// than the camera's latency it arrives.
-    fn faulty_detection(&mut self, k: usize, t: f64, seen: Option<Detection>) -> (Option<Detection>, f64) {
+    fn faulty_detection(
+        &mut self,
+        k: usize,
+        t: f64,
+        seen: Option<Detection>,
+    ) -> (Option<Detection>, f64) {
         let Some(run) = self.faults.as_deref_mut() else {
             return (seen, 0.0);
         };
@@ -559,11 +560,15 @@ impl World {
                 let point = state.payload.position + Vector3::new(0.6, 0.0, 0.0);
                 self.sensors.sight(state, k, &point)
             }
-            crate::model::faults::FalsePattern::Reflection => seen.map(|d| {
-                ([d.pixel[0] + 25.0, d.pixel[1]], d.range)
-            }),
+            crate::model::faults::FalsePattern::Reflection => {
+                seen.map(|d| ([d.pixel[0] + 25.0, d.pixel[1]], d.range))
+            }
         };
-        let detection = false_one.map(|(pixel, range)| Detection { stamp, pixel, range });
+        let detection = false_one.map(|(pixel, range)| Detection {
+            stamp,
+            pixel,
+            range,
+        });
         (detection.or(seen), extra)
     }
 
@@ -930,6 +935,10 @@ impl World {
             self.record(log);
             if self.phase() == Phase::Fly {
                 self.fly_steps += 1;
+                if let Some(run) = self.faults.as_deref_mut() {
+                    // The first row of the trajectory in the log: faults count from it.
+                    run.fly_started.get_or_insert(t);
+                }
             }
             if let Some(reason) = self.judge(t) {
                 return Ok(Some(reason));
