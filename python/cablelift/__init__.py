@@ -19,7 +19,7 @@ from cablelift._native import (
     builtin_scenarios,
     load_config,
 )
-from cablelift import agent, compare, control, dynamics, estimation, metrics, sweep
+from cablelift import agent, compare, control, dynamics, estimation, metrics, stress, sweep
 from cablelift.agent import Agent
 from cablelift.experiment import Experiment, Result
 from cablelift.sim import SimState, Simulator
@@ -51,5 +51,6 @@ __all__ = [
     "fly",
     "load_config",
     "metrics",
+    "stress",
     "sweep",
 ]

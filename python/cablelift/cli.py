@@ -46,6 +46,9 @@ examples:
   cablelift sweep circle --seeds 20         20 seeds on every core: mean ± std of each entry
   cablelift compare circle-real             the paper's algorithm and cablelift's in the unkind
                                             world, entry by entry beside the real flights
+  cablelift stress circle --seeds 20        each fault kind alone (gusts, wind, false detections,
+                                            message loss, a blind camera, VIO faults, a weak
+                                            rotor, a payload mass change, a lost robot)
   cablelift scenarios                       list the built-in scenarios
   cablelift show my.toml --set payload.mass=0.3 --set team.robots[*].cable_length=1.0
 
@@ -165,6 +168,37 @@ def _parser() -> argparse.ArgumentParser:
     _add_run_options(compare, seed=False)
     _add_set(compare)
     compare.set_defaults(handler=_compare)
+
+    stress = sub.add_parser(
+        "stress",
+        help="fly each fault kind alone over N seeds and tabulate what the team made of it",
+        description=(
+            "Fly a scenario once per seed (0 … N−1) with each case of cablelift.stress added\n"
+            "alone — a gust, a steady wind, false detections, message loss, a link down, a blind\n"
+            "camera, late detections, a VIO jump, drift or reset, a weak rotor, a payload mass\n"
+            "change, a lost robot (teams of four or more) — and print per case the flights that\n"
+            "completed, the payload's peak and RMS error over the trajectory (completed flights),\n"
+            "the closest two robots came, and how the failed flights ended."
+        ),
+        epilog=(
+            "examples:\n"
+            "  cablelift stress circle --seeds 20\n"
+            "  cablelift stress hexagon6 --seeds 20 --case \"robot lost\" --out runs/stress-hexagon\n\n"
+            "With --out DIR: DIR/stress.md (the printed table), DIR/stress.json and DIR/stress.png."
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    stress.add_argument("scenario", metavar="SCENARIO", help="built-in name or path to a .toml file")
+    stress.add_argument("--seeds", type=int, default=20, metavar="N", help="number of seeds, 0 … N−1 (20)")
+    stress.add_argument("--workers", type=int, metavar="W",
+                        help="local worker processes (default: one per core)")
+    stress.add_argument("--case", action="append", metavar="NAME",
+                        help="fly only this case (repeatable; default: every case)")
+    stress.add_argument("--out", metavar="DIR", help="write stress.md, stress.json and stress.png here")
+    stress.add_argument("--force", action="store_true", help="overwrite an existing, non-empty --out")
+    _add_run_options(stress, seed=False)
+    _add_set(stress)
+    stress.set_defaults(handler=_stress)
 
     scenarios = sub.add_parser(
         "scenarios",
@@ -368,6 +402,38 @@ def _compare(args: argparse.Namespace) -> int:
         result.write(args.out)
         print(f"comparison folder: {args.out} (compare.md, compare.json)")
     return 0 if not (result.failures("paper") or result.failures("cablelift")) else 1
+
+
+def _stress(args: argparse.Namespace) -> int:
+    from cablelift import stress, sweep
+
+    config = _configured(args)
+    _warn(config)
+    if not 1 <= args.seeds <= sweep.MAX_SEEDS:
+        raise InputError(f"--seeds must lie in 1 … {sweep.MAX_SEEDS}, got {args.seeds}")
+    chosen = stress.cases(config)
+    if args.case:
+        known = {c.name for c in chosen}
+        for name in args.case:
+            if name not in known:
+                raise InputError(f"no stress case {name!r}: the cases are {', '.join(sorted(known))}")
+        chosen = [c for c in chosen if c.name in args.case]
+    if args.out is not None:
+        check_run_folder(args.out, args.force,
+                         needs_bytes=len(chosen) * sweep.estimated_sweep_bytes(args.seeds))
+    print(f"{config.name}: {len(chosen)} cases, {args.seeds} seeds each")
+
+    def line(done: stress.Line) -> None:
+        print(f"  {done.case.name}: {done.completed}/{done.flights} completed", flush=True)
+
+    result = stress.run(config, args.seeds, workers=args.workers, progress=False,
+                        only=[c.name for c in chosen], on_case=line)
+    print()
+    print(result.table())
+    if args.out is not None:
+        result.write(args.out)
+        print(f"stress folder: {args.out} (stress.md, stress.json, stress.png)")
+    return 0 if all(line.completed == line.flights for line in result.lines) else 1
 
 
 def _scenarios(args: argparse.Namespace) -> int:

@@ -48,6 +48,10 @@ MAX_SEEDS = 1_000_000
 RUN_JSON_BYTES = 40_000
 
 
+#: The safety margins of a flight kept with each run (see :class:`cablelift.FlightSummary`).
+MARGINS = ("peak_error", "min_robot_distance", "min_gear_clearance", "max_cable_angle")
+
+
 def estimated_sweep_bytes(seeds: int) -> int:
     """An upper estimate of a sweep folder's size, bytes."""
     return 2 * RUN_JSON_BYTES * max(seeds, 1) + 1_000_000
@@ -134,7 +138,8 @@ def _fly_one(toml: str, origin: str, seed: int) -> dict[str, Any]:
         return {"seed": seed, "ok": False, "error": f"{type(error).__name__}: {error}"}
     outcome = result.outcome
     run = {"seed": seed, "ok": outcome.completed, "outcome": result.metrics["outcome"],
-           "metrics": result.metrics}
+           "metrics": result.metrics,
+           "margins": {key: _number(result.summary[key]) for key in MARGINS if key in result.summary}}
     if not outcome.completed:
         run["error"] = f"did not complete: {outcome.message}"
     return run

@@ -58,7 +58,8 @@ class FlightSummary:
     the window with a rotor at its speed limit; ``min_robot_distance`` (m) is the closest two
     robots came and ``min_gear_clearance`` (m) the lowest a landing gear came to the ground,
     over the whole flight; ``max_cable_angle`` (rad) the largest cable angle from vertical in
-    the window.
+    the window and ``peak_error`` (m) the payload's largest distance from its reference there
+    (both NaN without a window).
 
     ``metrics`` holds the paper's statistics over the window, in the layout of ``metrics.json``:
     ``tracking`` and ``pose_estimation`` (keys ``x y z roll pitch yaw``), ``velocity_estimation``
@@ -75,6 +76,7 @@ class FlightSummary:
     min_robot_distance: float
     min_gear_clearance: float
     max_cable_angle: float
+    peak_error: float
     window: tuple[float, float]
     last_phase: str
     simulated_s: float
@@ -266,6 +268,7 @@ def fly(config: Config) -> FlightSummary:
         min_robot_distance=data["min_robot_distance"],
         min_gear_clearance=data["min_gear_clearance"],
         max_cable_angle=data["max_cable_angle"],
+        peak_error=data["peak_error"],
         window=tuple(data["window"]),
         last_phase=data["last_phase"],
         simulated_s=data["simulated_s"],

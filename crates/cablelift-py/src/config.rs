@@ -197,6 +197,12 @@ impl Config {
         cablelift_core::agent::planned_duration(&self.scenario.phases, &self.scenario.trajectory)
     }
 
+    /// The trajectory's length, s (the `fly` phase: faults' `start` counts from its start).
+    #[getter]
+    fn trajectory_duration(&self) -> f64 {
+        cablelift_core::agent::trajectory_duration(&self.scenario.trajectory)
+    }
+
     /// Simulated seconds after which a flight that has not ended is stopped (`time_limit`).
     #[getter]
     fn time_limit(&self) -> f64 {

@@ -66,6 +66,7 @@ fn summary<'py>(
     d.set_item("min_robot_distance", s.min_robot_distance)?;
     d.set_item("min_gear_clearance", s.min_gear_clearance)?;
     d.set_item("max_cable_angle", s.max_cable_angle)?;
+    d.set_item("peak_error", s.peak_error)?;
     d.set_item("window", (s.window.0, s.window.1))?;
     d.set_item("last_phase", format!("{:?}", s.last_phase).to_lowercase())?;
     d.set_item("simulated_s", log.time.last().copied().unwrap_or(0.0))?;

@@ -122,6 +122,9 @@ pub struct FlightSummary {
     pub min_gear_clearance: f64,
     /// Largest cable angle from vertical in the window, rad (NaN without a window).
     pub max_cable_angle: f64,
+    /// Largest distance of the payload from its reference in the window, m (NaN without a
+    /// window).
+    pub peak_error: f64,
     /// (start, end) of the window, s (NaN without a window).
     pub window: (f64, f64),
     /// The last phase robot 1 reached.
@@ -216,6 +219,13 @@ impl FlightLog {
             } else {
                 fly.iter()
                     .map(|&i| self.max_cable_angle[i])
+                    .fold(0.0, f64::max)
+            },
+            peak_error: if fly.is_empty() {
+                f64::NAN
+            } else {
+                fly.iter()
+                    .map(|&i| (self.payload_position[i] - self.payload_position_des[i]).norm())
                     .fold(0.0, f64::max)
             },
             window: metrics.window,
