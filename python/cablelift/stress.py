@@ -140,10 +140,11 @@ class StressResult:
         for line in self.lines:
             out.append(f"| {line.case.name} | {line.completed}/{line.flights} | {cell(line.peak_error)} "
                        f"| {cell(line.rms_error)} | {cell(line.closest)} |")
+        failed = [line for line in self.lines if line.failures]
         out += ["", "Peak and RMS errors: the payload's distance from its reference over the "
                 "trajectory, mean over the flights that completed; closest robots: over every "
-                "flight. Failed flights ended so:"]
-        for line in self.lines:
+                "flight." + (" Failed flights ended so:" if failed else " No flight failed.")]
+        for line in failed:
             if line.failures:
                 ends = "; ".join(f"{count}× {why}" for why, count in line.failures.items())
                 out.append(f"- {line.case.name}: {ends}")

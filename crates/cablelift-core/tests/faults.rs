@@ -393,3 +393,44 @@ fn faults_that_cannot_be_are_refused_naming_the_key() {
     );
     assert!(e.contains("faults"), "{e}");
 }
+
+#[test]
+fn a_robot_blind_for_two_seconds_flies_on_the_payload_estimate_and_the_flight_completes() {
+    use cablelift_core::agent::Noticed;
+    use cablelift_core::world::Outcome;
+    let t0 = trajectory_start("circle");
+    let s = scenario(
+        "circle",
+        "[{ kind = \"camera_blind\", robots = [2], start = 2.0, duration = 2.0 }]",
+    );
+    let mut world = World::new(&s).unwrap();
+    let log = world.run().unwrap();
+    assert_eq!(log.outcome, Some(Outcome::Completed));
+    let noticed = world.agents()[2].noticed();
+    let lost = noticed
+        .iter()
+        .find(|(_, what)| *what == Noticed::TagLost)
+        .expect("the robot notices its tag is gone");
+    let back = noticed
+        .iter()
+        .find(|(_, what)| *what == Noticed::TagBack)
+        .expect("and that it is back");
+    // Three frames and a control step after the fault (the clocks are a few ms apart).
+    let frame = 1.0 / s.team.robots[2].camera.frame_rate;
+    let late = lost.0 - (t0 + 2.0);
+    assert!(
+        late > 0.0 && late < 3.0 * frame + 0.02,
+        "noticed {late} s after"
+    );
+    assert!(
+        (back.0 - (t0 + 4.0)).abs() < 2.0 * frame + 0.05,
+        "back at {}",
+        back.0
+    );
+    let peak = log
+        .window()
+        .iter()
+        .map(|&i| (log.payload_position[i] - log.payload_position_des[i]).norm())
+        .fold(0.0, f64::max);
+    assert!(peak < 0.05, "peak error {peak} m");
+}

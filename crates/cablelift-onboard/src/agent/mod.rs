@@ -38,7 +38,7 @@ pub use mission::{planned_duration, trajectory_duration, Mission, Phase, Planned
 use taut::{TautWatch, TAUT_SHARE};
 use team_control::TeamControl;
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 
 use crate::config::{Camera, Drag, Estimation, Gains, PayloadModel, Robot, StateSource};
 use crate::control::mixer::Mixer;
@@ -181,9 +181,15 @@ pub struct DetectionCounts {
     pub too_old: usize,
 }
 
-/// Without an accepted detection for this long in flight, the robot lands (as the real
-/// robots do), s.
+/// Without an accepted detection for this long in flight, the robot takes its cable from the
+/// payload estimate the team shares (or, before there is one, lands as the real robots do), s.
 const TAG_TIMEOUT: f64 = 1.0;
+
+/// Camera frames without an accepted detection after which a robot whose payload filter runs
+/// treats its tag as lost and takes its cable from the payload estimate: three frames is a
+/// tenth of a second at 30 Hz, about the cable's swing over a tenth of its period, and no
+/// gated outlier or single missed frame counts as a loss.
+const BLIND_FRAMES: f64 = 3.0;
 
 /// The acceleration a landed robot's position integral may hold, as a share of g: a tenth
 /// covers a thrust coefficient off by 10 %, five of circle-real's 1σ.
@@ -236,9 +242,33 @@ pub struct Agent {
     control_dt: f64,
     /// When the robot started to land early for want of detections (its clock, s).
     lost_tag_at: Option<f64>,
+    /// Since when the robot has flown without its tag on the payload estimate (its clock, s),
+    /// and when it last fused the cable that estimate implies.
+    blind_since: Option<f64>,
+    last_implied: f64,
+    /// What the robot has noticed of faults, in order: when (its clock, s) and what.
+    noticed: Vec<(f64, Noticed)>,
     /// The thrust ‖u‖ the controllers asked for at the last control step, N.
     thrust_demand: f64,
 }
+
+/// What a robot notices of a fault from its own sensors and messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Noticed {
+    /// No accepted detection of its tag for [`BLIND_FRAMES`] frames: it flies its cable on the
+    /// payload estimate.
+    TagLost,
+    /// Its tag seen again after a loss.
+    TagBack,
+    /// No message from robot `j` (index from 0) for the payload filter's message timeout.
+    PeerSilent(usize),
+    /// Robot `j`'s messages again.
+    PeerBack(usize),
+}
+
+/// How many notices a robot keeps (the first of a flight; later ones are dropped, so that no
+/// step allocates).
+const MAX_NOTICES: usize = 64;
 
 /// The navigation state of the robot itself.
 #[derive(Debug, Clone, Copy)]
@@ -338,6 +368,9 @@ impl Agent {
             last_time: 0.0,
             control_dt: 1.0 / config.control_rate,
             lost_tag_at: None,
+            blind_since: None,
+            last_implied: f64::NEG_INFINITY,
+            noticed: Vec::with_capacity(MAX_NOTICES),
             thrust_demand: 0.0,
             gravity,
             robot,
@@ -421,6 +454,67 @@ impl Agent {
     #[must_use]
     pub fn lost_tag_at(&self) -> Option<f64> {
         self.lost_tag_at
+    }
+
+    /// What the robot has noticed of faults so far, in order, with when (its clock, s).
+    #[must_use]
+    pub fn noticed(&self) -> &[(f64, Noticed)] {
+        &self.noticed
+    }
+
+    /// Since when the robot has flown without its tag, its cable taken from the payload
+    /// estimate (its clock, s), if it does now.
+    #[must_use]
+    pub fn blind_since(&self) -> Option<f64> {
+        self.blind_since
+    }
+
+    fn notice(&mut self, t: f64, what: Noticed) {
+        if self.noticed.len() < MAX_NOTICES {
+            self.noticed.push((t, what));
+        }
+    }
+
+    /// The cable the payload estimate implies, as a measurement of the attach point in the
+    /// body frame: `p^B = R_kᵀ (x_m + R_m ρ_k − x_k)` from the pose the filter expects the
+    /// attach points to give (its estimate with the measurement's bias) and the robot's own
+    /// position, with the covariance of the pose's error carried to the point (`J P Jᵀ`,
+    /// `J = [I, −R_m ρ̂]` on `[δx + δβ_x, δΘ + δβ_Θ]`) and the VIO's noise. `None` while the
+    /// payload filter does not run.
+    fn implied_attach(&self, own: &Own, stamp: f64) -> Option<AttachMeasurement> {
+        let filter = self.payload.filter()?;
+        let s = filter.state();
+        let bias = filter.measurement_bias();
+        let attitude =
+            s.attitude * UnitQuaternion::from_scaled_axis(bias.fixed_rows::<3>(3).into_owned());
+        let r_m = attitude.to_rotation_matrix().into_inner();
+        let rho = self.robot.attach_point;
+        let point = s.position + bias.fixed_rows::<3>(0) + r_m * rho;
+        let p = filter.covariance();
+        // Pose and its bias enter the measured point alike: sum their blocks (and the cross
+        // terms) into the 6 × 6 covariance of [δx + δβ_x, δΘ + δβ_Θ].
+        let mut pose = Matrix6::zeros();
+        for (a, b) in [(0, 0), (0, 12), (12, 0), (12, 12)] {
+            pose += p.fixed_view::<6, 6>(a, b);
+        }
+        let mut j = nalgebra::Matrix3x6::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        j.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-r_m * hat(&rho)));
+        let world = j * pose * j.transpose()
+            + Matrix3::identity() * self.noise.vio_position.powi(2)
+            + self.position_floor();
+        let r_k = own.attitude.matrix();
+        let position = r_k.transpose() * (point - own.position);
+        let covariance = r_k.transpose() * world * r_k;
+        let covariance = (covariance + covariance.transpose()) * 0.5;
+        Some(AttachMeasurement {
+            stamp,
+            position,
+            position_covariance: covariance,
+            rate: None,
+        })
     }
 
     /// The thrust ‖u‖ its controllers asked for at the last control step, N (the rotors may
@@ -687,8 +781,34 @@ impl Agent {
         let lost = self
             .last_detection
             .is_none_or(|(stamp, _, _)| t - stamp > TAG_TIMEOUT);
+        // Without its tag for a few frames while the payload filter runs, the robot flies its
+        // cable on the payload estimate instead of landing alone (which would drop its corner
+        // of the payload): at each camera period it fuses the cable that estimate implies.
+        let unseen = self
+            .last_detection
+            .is_none_or(|(stamp, _, _)| t - stamp > BLIND_FRAMES * self.camera_period);
+        let carried = oracle.is_none()
+            && self.payload.filter().is_some()
+            && matches!(
+                self.mission.phase(),
+                Phase::Lift | Phase::Transfer | Phase::Fly
+            );
+        if unseen && carried {
+            if self.blind_since.is_none() {
+                self.blind_since = Some(t);
+                self.notice(t, Noticed::TagLost);
+            }
+            if t - self.last_implied >= self.camera_period - 1e-9 {
+                self.last_implied = t;
+                if let Some(m) = self.implied_attach(&own, self.cable.time()) {
+                    self.cable.update(&m)?;
+                }
+            }
+        } else if !unseen && self.blind_since.take().is_some() {
+            self.notice(t, Noticed::TagBack);
+        }
         let before = self.mission.phase();
-        let abort = lost && oracle.is_none();
+        let abort = lost && oracle.is_none() && self.blind_since.is_none();
         if self.mission.advance(t, calibration_start, abort) {
             if abort && before <= Phase::Fly && self.mission.phase() == Phase::Land {
                 self.lost_tag_at.get_or_insert(t);
