@@ -287,6 +287,9 @@ pub struct World {
     time_limit: f64,
     /// Every robot's inputs and commands, when asked for ([`World::record_inputs`]).
     recordings: Option<Vec<AgentRecording>>,
+    /// How fast the payload's lowest contact point came down on the ground in the landing,
+    /// m/s, once it has.
+    touchdown: Option<f64>,
     /// The scenario's faults as they stand, when it has any; the time robot 1 (the first robot
     /// not lost) began the trajectory; the rotor shares last given to the plant; scratch for
     /// the events of one tick.
@@ -384,6 +387,7 @@ impl World {
             trajectory_duration: crate::agent::trajectory_duration(&scenario.trajectory),
             time_limit: time_limit(scenario),
             recordings: None,
+            touchdown: None,
             faults: (!scenario.faults.is_empty()).then(|| {
                 Box::new(FaultRun {
                     state: faults::FaultState::new(&scenario.faults, n, scenario.seed),
@@ -803,6 +807,20 @@ impl World {
                 return Some(AbortReason::PayloadHitGround { phase });
             }
         }
+        if self.touchdown.is_none() && matches!(phase, Phase::Land | Phase::Done) {
+            let p = &self.plant.state().payload;
+            // The contact point that touches, and its vertical speed (v + ω × r in I).
+            let touching = team
+                .payload
+                .contact_points
+                .iter()
+                .find(|c| (p.position + p.orientation * *c).z - ground <= GROUND_TOUCH);
+            if let Some(c) = touching {
+                let r = p.orientation * c;
+                let w = p.orientation * p.angular_velocity;
+                self.touchdown = Some((p.velocity + w.cross(&r)).z.abs());
+            }
+        }
         None
     }
 
@@ -831,24 +849,38 @@ impl World {
         let flown = self.trajectory_flown();
         // One control step short is the sampling of the phase change, not a shorter flight.
         let step = 1.0 / (self.scenario.rates.control * self.trajectory_duration.max(1e-9));
-        if flown < 1.0 - 1.5 * step {
+        // A team that lost robots may land the payload early on purpose: that is judged as a
+        // landing (on the ground, level), and named as early.
+        let early = (0..self.agents.len())
+            .filter(|&k| !self.lost(k))
+            .filter_map(|k| self.agents[k].landing_early())
+            .map(|(_, share)| share)
+            .reduce(f64::max);
+        let short = flown < 1.0 - 1.5 * step;
+        if short && early.is_none() {
             return Some(AbortReason::TrajectoryNotFlown { flown });
         }
-        if !(self.scenario.phases.land && self.scenario.physics.ground) {
-            return None;
+        if self.scenario.phases.land && self.scenario.physics.ground {
+            let (lowest, moved) = self.payload_contact_heights();
+            if lowest > LANDED_TOLERANCE {
+                return Some(AbortReason::PayloadNotLanded { height: lowest });
+            }
+            if moved > LANDED_TOLERANCE {
+                let up = self.plant.state().payload.orientation * Vector3::z();
+                return Some(AbortReason::PayloadTilted {
+                    tilt: up.z.clamp(-1.0, 1.0).acos(),
+                    height: moved,
+                });
+            }
         }
-        let (lowest, moved) = self.payload_contact_heights();
-        if lowest > LANDED_TOLERANCE {
-            return Some(AbortReason::PayloadNotLanded { height: lowest });
+        match early {
+            Some(share) if short => Some(AbortReason::LandedEarly {
+                flown,
+                share,
+                touchdown: self.touchdown.unwrap_or(f64::NAN),
+            }),
+            _ => None,
         }
-        if moved > LANDED_TOLERANCE {
-            let up = self.plant.state().payload.orientation * Vector3::z();
-            return Some(AbortReason::PayloadTilted {
-                tilt: up.z.clamp(-1.0, 1.0).acos(),
-                height: moved,
-            });
-        }
-        None
     }
 
     /// The loops of one tick; an error comes with the robot whose agent raised it, and a

@@ -57,6 +57,16 @@ pub enum AbortReason {
     PayloadTilted { tilt: f64, height: f64 },
     /// Every robot finished, but the trajectory was flown for `flown` of its planned length.
     TrajectoryNotFlown { flown: f64 },
+    /// The team set the payload down before the trajectory's end (after `flown` of it) because
+    /// it had lost robots and the rest could not carry the payload with margin (the most any
+    /// robot would need at hover, `share` of its maximum thrust); the payload's lowest point
+    /// came down on the ground at `touchdown` m/s (no robot left touched it: that ends a
+    /// flight as [`AbortReason::RobotHitGround`]).
+    LandedEarly {
+        flown: f64,
+        share: f64,
+        touchdown: f64,
+    },
 }
 
 impl Outcome {
@@ -92,6 +102,7 @@ impl AbortReason {
             AbortReason::PayloadNotLanded { .. } => "payload_not_landed",
             AbortReason::PayloadTilted { .. } => "payload_tilted",
             AbortReason::TrajectoryNotFlown { .. } => "trajectory_not_flown",
+            AbortReason::LandedEarly { .. } => "landed_early",
         }
     }
 
@@ -187,6 +198,18 @@ impl fmt::Display for AbortReason {
                 f,
                 "every robot finished, but only {:.0} % of the trajectory was flown",
                 100.0 * flown
+            ),
+            AbortReason::LandedEarly {
+                flown,
+                share,
+                touchdown,
+            } => write!(
+                f,
+                "the team landed the payload early, after {:.0} % of the trajectory: robots were \
+                 lost and the rest would need {:.0} % of their maximum thrust to hover; the \
+                 payload touched down at {touchdown:.2} m/s",
+                100.0 * flown,
+                100.0 * share
             ),
         }
     }

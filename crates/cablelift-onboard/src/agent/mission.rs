@@ -248,9 +248,38 @@ pub struct Mission {
     start: Vector3<f64>,
     /// The payload's attitude reference at the last call.
     attitude: Rotation3<f64>,
+    /// Whether the next landing is an emergency one (see [`Mission::land_in_emergency`]), and
+    /// the landing segment's length, s.
+    emergency: bool,
+    landing: f64,
 }
 
+/// How fast an emergency landing sets the payload down, m/s: the speed of a fall from 4.6 mm
+/// (v²/2g), which the payload's contact points take without a bounce, and well below the
+/// 0.5 m/s taken as the most a safe landing may touch down with.
+pub const EMERGENCY_TOUCHDOWN: f64 = 0.3;
+
+/// The shortest emergency landing segment, s: a payload already near the ground is still set
+/// down over a few of the payload loop's time constants (1/√K_p ≈ 0.4 s in the paper's gains).
+const EMERGENCY_MIN_TIME: f64 = 1.0;
+
 impl Mission {
+    /// Makes the next landing (the one an abort starts) an emergency one: the payload goes down
+    /// to the ground without slowing to rest above it, reaching it at [`EMERGENCY_TOUCHDOWN`]
+    /// after `2 h / v` s for a height h (its mean speed half the touch-down speed), so that
+    /// robots short of thrust are never asked to brake the payload's descent: every part of
+    /// it asks less thrust than hovering does, but for the smooth start from the reference's
+    /// own motion.
+    pub fn land_in_emergency(&mut self) {
+        self.emergency = true;
+    }
+
+    /// The landing segment's length, s (the plan's, or an emergency landing's).
+    #[must_use]
+    pub fn landing_time(&self) -> f64 {
+        self.landing
+    }
+
     /// The plan of `phases` and `trajectory`, starting at rest at time 0.
     #[must_use]
     pub fn new(phases: &Phases, trajectory: &Trajectory) -> Self {
@@ -265,6 +294,8 @@ impl Mission {
             reference: FlatOutput::rest(Vector3::zeros(), 0.0),
             start: Vector3::zeros(),
             attitude: Rotation3::identity(),
+            emergency: false,
+            landing: phases.landing,
         }
     }
 
@@ -366,11 +397,19 @@ impl Mission {
                 let from = self.reference;
                 let mut down = from.position;
                 down.z = self.start.z;
-                Some(MinSnapSegment::new(
-                    &from,
-                    &FlatOutput::rest(down, 0.0),
-                    phases.landing,
-                ))
+                if self.emergency {
+                    let height = (from.position.z - self.start.z).max(0.0);
+                    self.landing = (2.0 * height / EMERGENCY_TOUCHDOWN).max(EMERGENCY_MIN_TIME);
+                    let mut end = FlatOutput::rest(down, 0.0);
+                    end.velocity.z = -EMERGENCY_TOUCHDOWN;
+                    Some(MinSnapSegment::new(&from, &end, self.landing))
+                } else {
+                    Some(MinSnapSegment::new(
+                        &from,
+                        &FlatOutput::rest(down, 0.0),
+                        phases.landing,
+                    ))
+                }
             }
             _ => None,
         };
@@ -400,7 +439,7 @@ impl Mission {
             Phase::Fly if since >= self.flight.duration() => {
                 Some(if p.land { Phase::Land } else { Phase::Done })
             }
-            Phase::Land if since >= p.landing + SETTLE => Some(Phase::Done),
+            Phase::Land if since >= self.landing + SETTLE => Some(Phase::Done),
             _ => None,
         };
         if let (Some(phase), false) = (next, entered) {
@@ -431,7 +470,7 @@ impl Mission {
                     .segment
                     .expect("set on entering the phase")
                     .sample(since);
-                if self.phase == Phase::Land && since > self.phases.landing {
+                if self.phase == Phase::Land && since > self.landing {
                     // Settling on the ground, the reference sinks by the start's slack in the
                     // first half of the settling time and stays there: a payload held a little
                     // tilted by its attitude estimate's error (0.1 rad lifts a corner 3 cm at
@@ -439,15 +478,22 @@ impl Mission {
                     // as they began. The payload rests on the ground meanwhile, so only the
                     // setpoint moves (no velocity or acceleration is fed forward for a motion
                     // the ground stops).
-                    let (s, _, _) = smoothstep(2.0 * (since - self.phases.landing) / SETTLE);
+                    let (s, _, _) = smoothstep(2.0 * (since - self.landing) / SETTLE);
                     reference.position.z -= self.phases.start_slack * s;
+                    if self.emergency {
+                        // The emergency segment ends moving: on the ground, the payload stops.
+                        reference.velocity = Vector3::zeros();
+                        reference.acceleration = Vector3::zeros();
+                        reference.jerk = Vector3::zeros();
+                        reference.snap = Vector3::zeros();
+                    }
                 }
                 let attitude = match self.phase {
                     Phase::Transfer => {
                         attitude_blend(&level, &self.flight_attitude, since, self.phases.transfer)
                     }
                     Phase::Land => {
-                        attitude_blend(&self.flight_attitude, &level, since, self.phases.landing)
+                        attitude_blend(&self.flight_attitude, &level, since, self.landing)
                     }
                     _ => (level, Vector3::zeros(), Vector3::zeros()),
                 };

@@ -246,6 +246,11 @@ pub struct Agent {
     /// and when it last fused the cable that estimate implies.
     blind_since: Option<f64>,
     last_implied: f64,
+    /// Which peers have been silent for longer than [`PEER_LOST_TIMEOUTS`] timeouts.
+    silent: Vec<bool>,
+    /// When the robot decided to land the payload early for robots lost (its clock, s) and
+    /// the share of its maximum thrust the team left would need to hover.
+    landing_early: Option<(f64, f64)>,
     /// What the robot has noticed of faults, in order: when (its clock, s) and what.
     noticed: Vec<(f64, Noticed)>,
     /// The thrust ‖u‖ the controllers asked for at the last control step, N.
@@ -265,6 +270,25 @@ pub enum Noticed {
     /// Robot `j`'s messages again.
     PeerBack(usize),
 }
+
+/// A peer silent for this many of the payload filter's message timeouts in the payload phases
+/// is taken as lost, and the team's wrench shared among the others (if they can apply every
+/// wrench without it): at the 250 Hz control rate even 90 % message loss leaves a silence of
+/// 0.2 s a chance of 0.9⁵⁰ ≈ 5·10⁻³ (60 % loss one of 10⁻¹¹), while a robot that has fallen
+/// off its cable must be left out before the payload sags far on the cables that are left.
+const PEER_LOST_TIMEOUTS: f64 = 2.0;
+
+/// After losing robots, the team lands the payload early when any robot left would need more
+/// than this share of its maximum thrust to hover with its part of the payload: the share
+/// above which the plan check refuses a trajectory (`safety.max_thrust_fraction`'s default).
+/// A team that needs more than that to hover has no thrust left for any trajectory; below it,
+/// it flies on (the feasibility of the rest of the plan is not re-checked on board).
+pub const LOST_HOVER_LIMIT: f64 = 0.97;
+
+/// The share of its cable's length a robot keeping station above its attach point holds it at
+/// (see [`Agent::payload_thrust`]): slack by a few centimetres, so that the VIO's and the pose's
+/// errors do not pull the cable taut against the others' allocation.
+const STATION_LENGTH: f64 = 0.95;
 
 /// How many notices a robot keeps (the first of a flight; later ones are dropped, so that no
 /// step allocates).
@@ -370,6 +394,8 @@ impl Agent {
             lost_tag_at: None,
             blind_since: None,
             last_implied: f64::NEG_INFINITY,
+            silent: vec![false; config.attach_points.len()],
+            landing_early: None,
             noticed: Vec::with_capacity(MAX_NOTICES),
             thrust_demand: 0.0,
             gravity,
@@ -456,6 +482,13 @@ impl Agent {
         self.lost_tag_at
     }
 
+    /// When the robot decided to land the payload early because robots were lost (its clock,
+    /// s), and the share of its maximum thrust the robots left would need at hover.
+    #[must_use]
+    pub fn landing_early(&self) -> Option<(f64, f64)> {
+        self.landing_early
+    }
+
     /// What the robot has noticed of faults so far, in order, with when (its clock, s).
     #[must_use]
     pub fn noticed(&self) -> &[(f64, Noticed)] {
@@ -467,6 +500,41 @@ impl Agent {
     #[must_use]
     pub fn blind_since(&self) -> Option<f64> {
         self.blind_since
+    }
+
+    /// Peers silent for [`PEER_LOST_TIMEOUTS`] message timeouts are left out of the team's
+    /// allocation (and taken back when they are heard again); each change is noticed.
+    fn watch_peers(&mut self, t: f64) {
+        let silence = PEER_LOST_TIMEOUTS * self.estimation.payload.message_timeout;
+        for j in 0..self.received.len() {
+            if j == self.id {
+                continue;
+            }
+            let Some(m) = self.received[j] else {
+                continue;
+            };
+            let silent = t - m.stamp > silence;
+            if silent != self.silent[j] {
+                self.silent[j] = silent;
+                // Left out only where the others can hold every wrench without it.
+                self.team.exclude(j, silent);
+                self.notice(
+                    t,
+                    if silent {
+                        Noticed::PeerSilent(j)
+                    } else {
+                        Noticed::PeerBack(j)
+                    },
+                );
+                if silent && self.landing_early.is_none() {
+                    let share = self.team.hover_share(&self.robot, self.gravity);
+                    if share > LOST_HOVER_LIMIT {
+                        self.landing_early = Some((t, share));
+                        self.mission.land_in_emergency();
+                    }
+                }
+            }
+        }
     }
 
     fn notice(&mut self, t: f64, what: Noticed) {
@@ -793,6 +861,9 @@ impl Agent {
                 self.mission.phase(),
                 Phase::Lift | Phase::Transfer | Phase::Fly
             );
+        if carried {
+            self.watch_peers(t);
+        }
         if unseen && carried {
             if self.blind_since.is_none() {
                 self.blind_since = Some(t);
@@ -808,9 +879,14 @@ impl Agent {
             self.notice(t, Noticed::TagBack);
         }
         let before = self.mission.phase();
-        let abort = lost && oracle.is_none() && self.blind_since.is_none();
+        let abort = (lost && oracle.is_none() && self.blind_since.is_none())
+            || self.landing_early.is_some();
         if self.mission.advance(t, calibration_start, abort) {
-            if abort && before <= Phase::Fly && self.mission.phase() == Phase::Land {
+            if abort
+                && self.landing_early.is_none()
+                && before <= Phase::Fly
+                && self.mission.phase() == Phase::Land
+            {
                 self.lost_tag_at.get_or_insert(t);
             }
             self.on_phase(&own)?;
@@ -873,7 +949,7 @@ impl Agent {
                         angular_velocity: self.cable.angular_velocity(),
                     },
                 };
-                self.payload_thrust(&payload, &cable, &reference, attitude)
+                self.payload_thrust(&own, &payload, &cable, &reference, attitude)
             }
         };
         self.expected = expected;
@@ -1002,14 +1078,41 @@ impl Agent {
     /// and what the command expects of the next interval (the filters' inputs).
     fn payload_thrust(
         &mut self,
+        own: &Own,
         payload: &PayloadState,
         cable: &CableState,
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
     ) -> (ThrustCommand, Expectation) {
-        let step = self
+        let mut step = self
             .team
             .step(&self.options, payload, cable, reference, attitude);
+        // With robots left out of the allocation, the rest may ask next to nothing of a cable
+        // (three corners of a square carry the payload on the diagonal): a cable controller
+        // with no force to aim has no direction to hold. Below the pull that ends a take-off,
+        // the robot keeps station on its own above its attach point (from the payload estimate,
+        // its cable a little short of taut) and leaves the load to the others.
+        if self.team.reduced() && step.force.norm() < TAUT_SHARE * self.share {
+            let r_l = payload.attitude.to_rotation_matrix();
+            let attach = payload.position + r_l * self.robot.attach_point;
+            let w = r_l * payload.angular_velocity;
+            let mut target = FlatOutput::rest(
+                attach + Vector3::z() * (self.robot.cable_length * STATION_LENGTH),
+                0.0,
+            );
+            target.velocity = payload.velocity + w.cross(&(r_l * self.robot.attach_point));
+            step.thrust = ThrustCommand {
+                thrust: position_thrust(
+                    &self.gains.cable,
+                    self.robot.mass,
+                    self.gravity,
+                    &own.position,
+                    &own.velocity,
+                    &target,
+                ),
+                rates: None,
+            };
+        }
         // What the cable EKF integrates is the attach point's true acceleration: the command
         // and what the payload did beyond the last ones.
         self.unrealized.set_command(&step.payload_acceleration.0);

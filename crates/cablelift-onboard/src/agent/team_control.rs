@@ -21,6 +21,8 @@ pub(super) struct TeamStep {
     pub attach_acceleration: Vector3<f64>,
     /// The payload's commanded acceleration: linear (m/s², I) and angular (rad/s², L).
     pub payload_acceleration: (Vector3<f64>, Vector3<f64>),
+    /// μ_k,des: the force the allocation asks of the robot's cable, N in I.
+    pub force: Vector3<f64>,
 }
 
 /// One robot's share of the team's control (see the module documentation).
@@ -44,6 +46,13 @@ pub(super) struct TeamControl {
     mu_dot: Vec<Vector3<f64>>,
     mu_ddot: Vec<Vector3<f64>>,
     work: Vec<Vector3<f64>>,
+    /// The robots the team's wrench is shared among without (lost ones), and, while some are
+    /// left out, the allocation over the others with their attach points, indices and forces.
+    excluded: Vec<bool>,
+    reduced: Option<Allocation>,
+    kept_rho: Vec<Vector3<f64>>,
+    kept: Vec<usize>,
+    kept_mu: [Vec<Vector3<f64>>; 3],
 }
 
 impl TeamControl {
@@ -80,7 +89,127 @@ impl TeamControl {
             mu_dot: vec![Vector3::zeros(); n],
             mu_ddot: vec![Vector3::zeros(); n],
             work: vec![Vector3::zeros(); 3 * n],
+            excluded: vec![false; n],
+            reduced: None,
+            kept_rho: Vec::with_capacity(n),
+            kept: Vec::with_capacity(n),
+            kept_mu: std::array::from_fn(|_| vec![Vector3::zeros(); n]),
         })
+    }
+
+    /// Leaves robot `j` out of the allocation (`out`) or takes it back: the wrench is shared
+    /// among the others, whose attach points must still apply every wrench (rank(P) = 6, three
+    /// or more non-collinear points). Returns whether the allocation now leaves `j` out; when
+    /// the others cannot apply every wrench, nobody is left out (the full team's allocation
+    /// stays, the best there is). Never leaves the robot itself out.
+    pub(super) fn exclude(&mut self, j: usize, out: bool) -> bool {
+        if j == self.id || j >= self.excluded.len() || self.excluded[j] == out {
+            return self.excluded.get(j).copied().unwrap_or(false);
+        }
+        self.excluded[j] = out;
+        if !self.rebuild() {
+            // The others cannot hold every wrench: `j` stays in.
+            self.excluded[j] = !out;
+            self.rebuild();
+        }
+        self.excluded[j]
+    }
+
+    /// Whether some robot is left out of the allocation now.
+    pub(super) fn reduced(&self) -> bool {
+        self.reduced.is_some()
+    }
+
+    /// The allocation over the robots not left out; `false` (and nothing changed but the lists)
+    /// when their attach points cannot apply every wrench.
+    fn rebuild(&mut self) -> bool {
+        self.kept.clear();
+        self.kept_rho.clear();
+        for (k, r) in self.rho.iter().enumerate() {
+            if !self.excluded[k] {
+                self.kept.push(k);
+                self.kept_rho.push(*r);
+            }
+        }
+        if self.kept.len() == self.rho.len() {
+            self.reduced = None;
+            return true;
+        }
+        match Allocation::new(&self.kept_rho) {
+            Ok(a) => {
+                self.reduced = Some(a);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// The largest share of its maximum thrust any robot the wrench is shared among needs to
+    /// hover, the payload level and still: its part of the payload's weight (the allocation of
+    /// `m_L g e3`) plus its own weight. Every robot is taken with `robot`'s airframe (each is
+    /// told only of its own), so that every robot of a uniform team reaches the same answer.
+    pub(super) fn hover_share(&mut self, robot: &Robot, gravity: f64) -> f64 {
+        let weight = Vector3::z() * (self.payload_mass * gravity);
+        let [kept_mu, _, _] = &mut self.kept_mu;
+        let mut mu = std::mem::take(&mut self.mu_dot);
+        Self::share(
+            &self.allocation,
+            self.reduced.as_ref(),
+            &self.rho,
+            &self.kept_rho,
+            &self.kept,
+            kept_mu,
+            &Rotation3::identity(),
+            &weight,
+            &Vector3::zeros(),
+            None,
+            &mut mu,
+            &mut self.work,
+        );
+        let own = Vector3::z() * (robot.mass * gravity);
+        let share = mu
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| !self.excluded[*k])
+            .map(|(_, m)| (m + own).norm() / robot.max_thrust())
+            .fold(0.0, f64::max);
+        self.mu_dot = mu;
+        share
+    }
+
+    /// (9) over the robots the wrench is shared among, one force per robot into `mu` (zero
+    /// for those left out); `limit` keeps the cables within that angle of vertical.
+    #[allow(clippy::too_many_arguments)]
+    fn share(
+        allocation: &Allocation,
+        reduced: Option<&Allocation>,
+        rho: &[Vector3<f64>],
+        kept_rho: &[Vector3<f64>],
+        kept: &[usize],
+        kept_mu: &mut [Vector3<f64>],
+        r_l: &Rotation3<f64>,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+        limit: Option<f64>,
+        mu: &mut [Vector3<f64>],
+        work: &mut [Vector3<f64>],
+    ) {
+        let (a, points, out): (&Allocation, &[Vector3<f64>], &mut [Vector3<f64>]) = match reduced {
+            Some(r) => (r, kept_rho, &mut kept_mu[..kept.len()]),
+            None => (allocation, rho, &mut *mu),
+        };
+        match limit {
+            Some(angle) => {
+                a.distribute_within_angle(points, r_l, force, moment, angle, out, work);
+            }
+            None => a.distribute(points, r_l, force, moment, out),
+        }
+        if reduced.is_some() {
+            mu.fill(Vector3::zeros());
+            for (i, &k) in kept.iter().enumerate() {
+                mu[k] = kept_mu[i];
+            }
+        }
     }
 
     /// Starts the payload controller's integral again (at the lift).
@@ -121,23 +250,21 @@ impl TeamControl {
         // share m_k a_k,c, the filters' inputs) stays the commanded one.
         cmd.force += drag_force(&self.payload_drag, &reference.velocity);
         let m_l = self.payload_mass;
-        match self.gains.allocation.max_cable_angle {
-            Some(angle) => {
-                self.allocation.distribute_within_angle(
-                    &self.rho,
-                    &r_l,
-                    &cmd.force,
-                    &cmd.moment,
-                    angle,
-                    &mut self.mu,
-                    &mut self.work,
-                );
-            }
-            None => {
-                self.allocation
-                    .distribute(&self.rho, &r_l, &cmd.force, &cmd.moment, &mut self.mu)
-            }
-        }
+        let [kept_mu, kept_mu_dot, kept_mu_ddot] = &mut self.kept_mu;
+        Self::share(
+            &self.allocation,
+            self.reduced.as_ref(),
+            &self.rho,
+            &self.kept_rho,
+            &self.kept,
+            kept_mu,
+            &r_l,
+            &cmd.force,
+            &cmd.moment,
+            self.gains.allocation.max_cable_angle,
+            &mut self.mu,
+            &mut self.work,
+        );
         // Rates of μ_des from the trajectory: the allocation is linear in the force.
         let (jerk, snap) = if options.cable_feedforward {
             (reference.jerk * m_l, reference.snap * m_l)
@@ -145,10 +272,25 @@ impl TeamControl {
             (Vector3::zeros(), Vector3::zeros())
         };
         let none = Vector3::zeros();
-        self.allocation
-            .distribute(&self.rho, &r_l, &jerk, &none, &mut self.mu_dot);
-        self.allocation
-            .distribute(&self.rho, &r_l, &snap, &none, &mut self.mu_ddot);
+        for (rate, out, kept_out) in [
+            (&jerk, &mut self.mu_dot, kept_mu_dot),
+            (&snap, &mut self.mu_ddot, kept_mu_ddot),
+        ] {
+            Self::share(
+                &self.allocation,
+                self.reduced.as_ref(),
+                &self.rho,
+                &self.kept_rho,
+                &self.kept,
+                kept_out,
+                &r_l,
+                rate,
+                &none,
+                None,
+                out,
+                &mut self.work,
+            );
+        }
         // Ω̇_L in (16): the desired one, or the one the payload controller's moment asks for,
         // J_L⁻¹ (M_des − Ω × J_L Ω).
         let alpha = if options.implied_payload_alpha {
@@ -205,6 +347,7 @@ impl TeamControl {
             thrust: ThrustCommand { thrust, rates },
             attach_acceleration: a_kc,
             payload_acceleration,
+            force: self.mu[k],
         }
     }
 }
