@@ -434,3 +434,38 @@ fn a_robot_blind_for_two_seconds_flies_on_the_payload_estimate_and_the_flight_co
         .fold(0.0, f64::max);
     assert!(peak < 0.05, "peak error {peak} m");
 }
+
+#[test]
+fn hexagon6_losing_a_robot_in_its_trajectory_shares_the_load_among_the_rest_and_completes() {
+    use cablelift_core::agent::Noticed;
+    use cablelift_core::world::Outcome;
+    let t0 = trajectory_start("hexagon6");
+    let s = scenario(
+        "hexagon6",
+        "[{ kind = \"robot_lost\", robots = [5], start = 2.0 }]",
+    );
+    let mut world = World::new(&s).unwrap();
+    let log = world.run().unwrap();
+    assert_eq!(log.outcome, Some(Outcome::Completed));
+    // Every robot left noticed the silence within two message timeouts (and a control step).
+    let timeout = s.estimation.payload.message_timeout;
+    for k in 0..5 {
+        let (t, _) = world.agents()[k]
+            .noticed()
+            .iter()
+            .find(|(_, what)| *what == Noticed::PeerSilent(5))
+            .copied()
+            .expect("the loss is noticed");
+        let late = t - (t0 + 2.0);
+        assert!(
+            late > 2.0 * timeout - 0.01 && late < 2.0 * timeout + 0.02,
+            "robot {k}: {late} s"
+        );
+    }
+    let peak = log
+        .window()
+        .iter()
+        .map(|&i| (log.payload_position[i] - log.payload_position_des[i]).norm())
+        .fold(0.0, f64::max);
+    assert!(peak < 0.1, "peak error {peak} m");
+}

@@ -290,6 +290,8 @@ pub struct World {
     /// How fast the payload's lowest contact point came down on the ground in the landing,
     /// m/s, once it has.
     touchdown: Option<f64>,
+    /// The lowest contact point's descent speed at the last control step of the landing, m/s.
+    approach: f64,
     /// The scenario's faults as they stand, when it has any; the time robot 1 (the first robot
     /// not lost) began the trajectory; the rotor shares last given to the plant; scratch for
     /// the events of one tick.
@@ -388,6 +390,7 @@ impl World {
             time_limit: time_limit(scenario),
             recordings: None,
             touchdown: None,
+            approach: 0.0,
             faults: (!scenario.faults.is_empty()).then(|| {
                 Box::new(FaultRun {
                     state: faults::FaultState::new(&scenario.faults, n, scenario.seed),
@@ -808,17 +811,30 @@ impl World {
             }
         }
         if self.touchdown.is_none() && matches!(phase, Phase::Land | Phase::Done) {
+            // The lowest contact point's height and vertical speed (v + ω × r in I): the speed
+            // of the last control step above the ground is the touch-down's (at the step that
+            // finds it down, the contact has already stopped it).
             let p = &self.plant.state().payload;
-            // The contact point that touches, and its vertical speed (v + ω × r in I).
-            let touching = team
+            let w = p.orientation * p.angular_velocity;
+            let (height, speed) = team
                 .payload
                 .contact_points
                 .iter()
-                .find(|c| (p.position + p.orientation * *c).z - ground <= GROUND_TOUCH);
-            if let Some(c) = touching {
-                let r = p.orientation * c;
-                let w = p.orientation * p.angular_velocity;
-                self.touchdown = Some((p.velocity + w.cross(&r)).z.abs());
+                .map(|c| {
+                    let r = p.orientation * c;
+                    ((p.position + r).z - ground, -(p.velocity + w.cross(&r)).z)
+                })
+                .fold((f64::INFINITY, 0.0), |lowest, point| {
+                    if point.0 < lowest.0 {
+                        point
+                    } else {
+                        lowest
+                    }
+                });
+            if height <= GROUND_TOUCH {
+                self.touchdown = Some(self.approach.max(0.0));
+            } else {
+                self.approach = speed;
             }
         }
         None

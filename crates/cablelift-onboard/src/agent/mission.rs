@@ -519,7 +519,73 @@ impl Mission {
 
 #[cfg(test)]
 mod tests {
-    use super::climb_profile;
+    use super::*;
+    use crate::config::HoverTrajectory;
+
+    fn phases() -> Phases {
+        Phases {
+            start_slack: 0.1,
+            rest: 0.5,
+            takeoff_speed: 0.3,
+            calibration: 1.0,
+            lift: 2.0,
+            transfer: 1.0,
+            land: true,
+            landing: 4.0,
+        }
+    }
+
+    #[test]
+    fn an_emergency_landing_never_brakes_and_touches_down_at_its_speed() {
+        // Hovering 0.3 m up, the mission aborts into an emergency landing: from rest the
+        // payload's reference only ever accelerates downwards (no robot short of thrust is
+        // asked to brake it), and it reaches the ground after 2 h / v at −v.
+        let hover = Trajectory::Hover(HoverTrajectory {
+            position: [0.0, 0.0, 0.3],
+            duration: 20.0,
+            attitude: [0.0; 3],
+        });
+        let mut mission = Mission::new(&phases(), &hover);
+        let mut t = 0.0;
+        while mission.phase() != Phase::Fly {
+            t += 0.004;
+            mission.advance(t, Some(0.6), false);
+            mission.task(t);
+        }
+        for _ in 0..250 {
+            t += 0.004;
+            mission.advance(t, Some(0.6), false);
+            mission.task(t);
+        }
+        mission.land_in_emergency();
+        assert!(mission.advance(t, Some(0.6), true));
+        assert_eq!(mission.phase(), Phase::Land);
+        let start = t;
+        let expected = 2.0 * 0.3 / EMERGENCY_TOUCHDOWN;
+        assert!((mission.landing_time() - expected).abs() < 1e-9);
+        let mut last_z = f64::INFINITY;
+        while t - start < expected {
+            t += 0.004;
+            mission.advance(t, Some(0.6), false);
+            let Task::Payload { reference, .. } = mission.task(t) else {
+                panic!("landing the payload");
+            };
+            assert!(reference.acceleration.z <= 1e-9, "braking at {}", t - start);
+            assert!(reference.position.z <= last_z + 1e-12);
+            last_z = reference.position.z;
+        }
+        let Task::Payload { reference, .. } = mission.task(start + expected - 1e-9) else {
+            panic!("landing the payload");
+        };
+        assert!(reference.position.z.abs() < 1e-6);
+        assert!((reference.velocity.z + EMERGENCY_TOUCHDOWN).abs() < 1e-6);
+        // On the ground the reference stops (and sinks by the start's slack, as any landing).
+        let Task::Payload { reference, .. } = mission.task(start + expected + 2.0) else {
+            panic!("settling");
+        };
+        assert_eq!(reference.velocity, Vector3::zeros());
+        assert!(reference.position.z < 0.0);
+    }
 
     #[test]
     fn the_climb_is_smooth_and_reaches_its_speed() {

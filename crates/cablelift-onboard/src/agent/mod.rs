@@ -285,11 +285,6 @@ const PEER_LOST_TIMEOUTS: f64 = 2.0;
 /// it flies on (the feasibility of the rest of the plan is not re-checked on board).
 pub const LOST_HOVER_LIMIT: f64 = 0.97;
 
-/// The share of its cable's length a robot keeping station above its attach point holds it at
-/// (see [`Agent::payload_thrust`]): slack by a few centimetres, so that the VIO's and the pose's
-/// errors do not pull the cable taut against the others' allocation.
-const STATION_LENGTH: f64 = 0.95;
-
 /// How many notices a robot keeps (the first of a flight; later ones are dropped, so that no
 /// step allocates).
 const MAX_NOTICES: usize = 64;
@@ -949,10 +944,21 @@ impl Agent {
                         angular_velocity: self.cable.angular_velocity(),
                     },
                 };
-                self.payload_thrust(&own, &payload, &cable, &reference, attitude)
+                self.payload_thrust(&payload, &cable, &reference, attitude)
             }
         };
         self.expected = expected;
+        let mut thrust = thrust;
+        if self.landing_early.is_some() {
+            // Short of thrust in an emergency landing, the robot asks at most what its rotors
+            // give, along the direction its controllers want (its attitude kept, the magnitude
+            // cut): the landing is then judged by how fast the payload touches down.
+            let most = self.robot.max_thrust();
+            let asked = thrust.thrust.norm();
+            if asked > most {
+                thrust.thrust *= most / asked;
+            }
+        }
         self.thrust_demand = thrust.thrust.norm();
         let speeds = self.rotor_speeds(&own, &thrust);
         if !speeds.iter().all(|w| w.is_finite()) {
@@ -1078,41 +1084,14 @@ impl Agent {
     /// and what the command expects of the next interval (the filters' inputs).
     fn payload_thrust(
         &mut self,
-        own: &Own,
         payload: &PayloadState,
         cable: &CableState,
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
     ) -> (ThrustCommand, Expectation) {
-        let mut step = self
+        let step = self
             .team
             .step(&self.options, payload, cable, reference, attitude);
-        // With robots left out of the allocation, the rest may ask next to nothing of a cable
-        // (three corners of a square carry the payload on the diagonal): a cable controller
-        // with no force to aim has no direction to hold. Below the pull that ends a take-off,
-        // the robot keeps station on its own above its attach point (from the payload estimate,
-        // its cable a little short of taut) and leaves the load to the others.
-        if self.team.reduced() && step.force.norm() < TAUT_SHARE * self.share {
-            let r_l = payload.attitude.to_rotation_matrix();
-            let attach = payload.position + r_l * self.robot.attach_point;
-            let w = r_l * payload.angular_velocity;
-            let mut target = FlatOutput::rest(
-                attach + Vector3::z() * (self.robot.cable_length * STATION_LENGTH),
-                0.0,
-            );
-            target.velocity = payload.velocity + w.cross(&(r_l * self.robot.attach_point));
-            step.thrust = ThrustCommand {
-                thrust: position_thrust(
-                    &self.gains.cable,
-                    self.robot.mass,
-                    self.gravity,
-                    &own.position,
-                    &own.velocity,
-                    &target,
-                ),
-                rates: None,
-            };
-        }
         // What the cable EKF integrates is the attach point's true acceleration: the command
         // and what the payload did beyond the last ones.
         self.unrealized.set_command(&step.payload_acceleration.0);

@@ -5,6 +5,7 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use super::taut::TAUT_SHARE;
 use super::{drag_force, AgentOptions, ThrustCommand};
 use crate::config::{Drag, Gains, Robot};
 use crate::control::robot::{attach_acceleration, cable_thrust, CableState, CableTarget};
@@ -21,8 +22,6 @@ pub(super) struct TeamStep {
     pub attach_acceleration: Vector3<f64>,
     /// The payload's commanded acceleration: linear (m/s², I) and angular (rad/s², L).
     pub payload_acceleration: (Vector3<f64>, Vector3<f64>),
-    /// μ_k,des: the force the allocation asks of the robot's cable, N in I.
-    pub force: Vector3<f64>,
 }
 
 /// One robot's share of the team's control (see the module documentation).
@@ -50,6 +49,8 @@ pub(super) struct TeamControl {
     /// left out, the allocation over the others with their attach points, indices and forces.
     excluded: Vec<bool>,
     reduced: Option<Allocation>,
+    /// The least a cable is asked to pull while robots are left out, N.
+    min_pull: f64,
     kept_rho: Vec<Vector3<f64>>,
     kept: Vec<usize>,
     kept_mu: [Vec<Vector3<f64>>; 3],
@@ -91,6 +92,7 @@ impl TeamControl {
             work: vec![Vector3::zeros(); 3 * n],
             excluded: vec![false; n],
             reduced: None,
+            min_pull: TAUT_SHARE * mass * gravity / n as f64,
             kept_rho: Vec::with_capacity(n),
             kept: Vec::with_capacity(n),
             kept_mu: std::array::from_fn(|_| vec![Vector3::zeros(); n]),
@@ -113,11 +115,6 @@ impl TeamControl {
             self.rebuild();
         }
         self.excluded[j]
-    }
-
-    /// Whether some robot is left out of the allocation now.
-    pub(super) fn reduced(&self) -> bool {
-        self.reduced.is_some()
     }
 
     /// The allocation over the robots not left out; `false` (and nothing changed but the lists)
@@ -304,6 +301,17 @@ impl TeamControl {
             r_l.inverse() * (attitude.0 * attitude.2)
         };
         let k = self.id;
+        // With robots left out, the rest may ask next to nothing of a cable (three corners of a
+        // square carry the payload on the diagonal): a cable with no force to aim has no
+        // direction to hold, and slack it breaks the cable filter's model and the attach point
+        // the others fit the pose to. Below the pull that ends a take-off, the robot pulls that
+        // much straight up instead (the payload controller's feedback takes the difference).
+        let floor = self.min_pull;
+        if self.reduced.is_some() && self.mu[k].norm() < floor {
+            self.mu[k] = Vector3::z() * floor;
+            self.mu_dot[k] = Vector3::zeros();
+            self.mu_ddot[k] = Vector3::zeros();
+        }
         let a_kc = attach_acceleration(
             &cmd.acceleration,
             &r_l,
@@ -347,7 +355,6 @@ impl TeamControl {
             thrust: ThrustCommand { thrust, rates },
             attach_acceleration: a_kc,
             payload_acceleration,
-            force: self.mu[k],
         }
     }
 }
@@ -439,6 +446,91 @@ mod tests {
             pulls += mu;
         }
         assert_relative_eq!(pulls, Vector3::z() * (m_l * G), epsilon = 1e-12);
+    }
+
+    #[test]
+    fn a_robot_left_out_carries_nothing_and_the_others_hold_the_whole_wrench() {
+        // A square team of four: with robot 4 left out, the other three apply the payload's
+        // weight and no moment (their forces sum to it, their moments about the centre of mass
+        // vanish), robot 4's share is zero, and taking it back restores the full allocation.
+        let rho = vec![
+            Vector3::new(-0.25, 0.25, 0.011),
+            Vector3::new(0.25, 0.25, 0.011),
+            Vector3::new(0.25, -0.25, 0.011),
+            Vector3::new(-0.25, -0.25, 0.011),
+        ];
+        let (mass, inertia) = payload_mass_inertia();
+        let mut c = TeamControl::new(
+            0,
+            &robot(0),
+            &rho,
+            mass,
+            inertia,
+            Drag::default(),
+            &gains(),
+            G,
+            250.0,
+        )
+        .unwrap();
+        let weight = Vector3::z() * (mass * G);
+        let full: Vec<Vector3<f64>> = {
+            let mut mu = vec![Vector3::zeros(); 4];
+            c.allocation.distribute(
+                &rho,
+                &Rotation3::identity(),
+                &weight,
+                &Vector3::zeros(),
+                &mut mu,
+            );
+            mu
+        };
+        assert!(c.exclude(3, true));
+        let mut mu = vec![Vector3::zeros(); 4];
+        let [kept, _, _] = &mut c.kept_mu;
+        TeamControl::share(
+            &c.allocation,
+            c.reduced.as_ref(),
+            &c.rho,
+            &c.kept_rho,
+            &c.kept,
+            kept,
+            &Rotation3::identity(),
+            &weight,
+            &Vector3::zeros(),
+            None,
+            &mut mu,
+            &mut c.work,
+        );
+        assert_eq!(mu[3], Vector3::zeros());
+        let total: Vector3<f64> = mu.iter().sum();
+        assert_relative_eq!(total, weight, epsilon = 1e-12);
+        let moment: Vector3<f64> = mu.iter().zip(&rho).map(|(m, r)| r.cross(m)).sum();
+        assert_relative_eq!(moment, Vector3::zeros(), epsilon = 1e-12);
+        // The corner between the two left on the diagonal carries (next to) nothing, the two on
+        // the diagonal half the weight each: the statics of three corners of a square.
+        assert!(mu[1].norm() < 1e-9, "{:?}", mu[1]);
+        assert_relative_eq!(mu[0].z, 0.5 * mass * G, epsilon = 1e-9);
+        // Each would need (m_k g + m_L g / 2) / T_max of its thrust to hover.
+        let share = c.hover_share(&robot(0), G);
+        let expected = (robot(0).mass * G + 0.5 * mass * G) / robot(0).max_thrust();
+        assert_relative_eq!(share, expected, epsilon = 1e-9);
+        assert!(!c.exclude(3, false));
+        let mut back = vec![Vector3::zeros(); 4];
+        c.allocation.distribute(
+            &rho,
+            &Rotation3::identity(),
+            &weight,
+            &Vector3::zeros(),
+            &mut back,
+        );
+        assert_eq!(back, full);
+        assert!(c.reduced.is_none());
+        // Three robots cannot lose one: the allocation keeps everybody.
+        let mut three = control(0);
+        assert!(!three.exclude(2, true));
+        assert!(three.reduced.is_none());
+        // Nor can a robot leave itself out.
+        assert!(!c.exclude(0, true));
     }
 
     #[test]
