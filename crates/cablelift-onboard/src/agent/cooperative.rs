@@ -351,6 +351,7 @@ mod tests {
                         stamp: t,
                         taut_since: Some(0.0),
                         attach: Some(point(j, &x, &r)),
+                        sees_tag: true,
                     })
                 })
                 .collect();
@@ -379,12 +380,14 @@ mod tests {
                 stamp: 0.9,
                 taut_since: Some(0.0),
                 attach: Some(point(1, &x, &Rotation3::identity())),
+                sees_tag: true,
             }),
             Some(Message {
                 robot: 2,
                 stamp: 0.9 - 2.0 * timeout,
                 taut_since: Some(0.0),
                 attach: Some(point(2, &x, &Rotation3::identity())),
+                sees_tag: true,
             }),
         ];
         let s = e

@@ -100,6 +100,10 @@ pub struct Message {
     pub taut_since: Option<f64>,
     /// The sender's attach point in I, once it has calibrated its VIO offset.
     pub attach: Option<SharedPoint>,
+    /// Whether the sender saw its own tag in its last few camera frames: its attach point is
+    /// measured, not the one the payload estimate implies (a robot without its tag flies on
+    /// that estimate only while others that see theirs feed it).
+    pub sees_tag: bool,
 }
 
 /// A robot's attach point in I as it tells the others.
@@ -850,8 +854,21 @@ impl Agent {
         let unseen = self
             .last_detection
             .is_none_or(|(stamp, _, _)| t - stamp > BLIND_FRAMES * self.camera_period);
+        // The estimate is fed while at least two others send attach points they measured (with
+        // this robot's implied one, the three a pose needs).
+        let timeout = self.estimation.payload.message_timeout;
+        let seeing = self
+            .received
+            .iter()
+            .enumerate()
+            .filter(|(j, m)| {
+                *j != self.id
+                    && m.is_some_and(|m| m.sees_tag && m.attach.is_some() && t - m.stamp <= timeout)
+            })
+            .count();
         let carried = oracle.is_none()
             && self.payload.filter().is_some()
+            && seeing >= 2
             && matches!(
                 self.mission.phase(),
                 Phase::Lift | Phase::Transfer | Phase::Fly
@@ -981,6 +998,9 @@ impl Agent {
             stamp: t,
             taut_since: self.taut.since(),
             attach,
+            sees_tag: self
+                .last_detection
+                .is_some_and(|(stamp, _, _)| t - stamp <= BLIND_FRAMES * self.camera_period),
         }
     }
 
