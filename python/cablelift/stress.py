@@ -6,9 +6,10 @@
 Every case of :func:`cases` adds one fault (or one condition of the world: a steady wind, a lossy
 network) to the scenario and flies it on seeds 0…N−1 beside the scenario as it is. For each case
 the table gives the share of flights that completed (a failure is counted, never averaged in),
-the payload's peak and RMS distance from its reference over the trajectory (of the flights that
-completed: a statistic over no flight is shown as "—"), the closest two robots came (over every
-flight), and how the failures ended. The faults' times are drawn per seed inside the trajectory,
+the flights a team that lost robots set down early and safely (``landed_early``, touching down at
+no more than :data:`SAFE_TOUCHDOWN`), the payload's peak and RMS distance from its reference over
+the trajectory (of the flights that completed: a statistic over no flight is shown as "—"), the
+closest two robots came (over every flight), and how the other flights ended. The faults' times are drawn per seed inside the trajectory,
 so a case is flown at many moments of it.
 
 The robots are told of no fault. What they detect of one (missed messages, their own rotors,
@@ -29,6 +30,10 @@ from typing import Any
 
 from cablelift import sweep
 from cablelift._native import Config, InputError
+
+
+#: The fastest a payload may touch down for an early landing to count as safe, m/s.
+SAFE_TOUCHDOWN = 0.5
 
 
 @dataclasses.dataclass(frozen=True)
@@ -112,6 +117,7 @@ class Line:
     case: Case
     flights: int
     completed: int
+    landed_safely: int
     peak_error: float | None
     rms_error: float | None
     closest: float | None
@@ -135,12 +141,14 @@ class StressResult:
             return "—" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
 
         out = [f"## {self.scenario}: each fault alone, {self.seeds} seeds", "",
-               "| case | completed | peak error (m) | RMS error (m) | closest robots (m) |",
-               "| --- | --- | --- | --- | --- |"]
+               "| case | completed | landed early, safely | peak error (m) | RMS error (m) | closest robots (m) |",
+               "| --- | --- | --- | --- | --- | --- |"]
         for line in self.lines:
-            out.append(f"| {line.case.name} | {line.completed}/{line.flights} | {cell(line.peak_error)} "
-                       f"| {cell(line.rms_error)} | {cell(line.closest)} |")
+            out.append(f"| {line.case.name} | {line.completed}/{line.flights} | {line.landed_safely} "
+                       f"| {cell(line.peak_error)} | {cell(line.rms_error)} | {cell(line.closest)} |")
         failed = [line for line in self.lines if line.failures]
+        out += ["", f"Landed early, safely: a team that lost robots set the payload down before the "
+                f"trajectory's end, touching down at {SAFE_TOUCHDOWN} m/s or less."]
         out += ["", "Peak and RMS errors: the payload's distance from its reference over the "
                 "trajectory, mean over the flights that completed; closest robots: over every "
                 "flight." + (" Failed flights ended so:" if failed else " No flight failed.")]
@@ -154,7 +162,8 @@ class StressResult:
         return {"scenario": self.scenario, "seeds": self.seeds,
                 "cases": [{"name": line.case.name, "description": line.case.description,
                            "overrides": line.case.overrides, "flights": line.flights,
-                           "completed": line.completed, "peak_error": line.peak_error,
+                           "completed": line.completed, "landed_safely": line.landed_safely,
+                           "peak_error": line.peak_error,
                            "rms_error": line.rms_error, "closest": line.closest,
                            "failures": line.failures, "runs": list(self.runs[line.case.name])}
                           for line in self.lines]}
@@ -199,13 +208,26 @@ def _mean(values: list[float]) -> float | None:
     return statistics.fmean(values) if values else None
 
 
+def _safe_landing(run: dict[str, Any]) -> bool:
+    """Whether the flight ended with the team setting the payload down early and slowly."""
+    outcome = run.get("outcome") or {}
+    touchdown = outcome.get("touchdown")
+    return (outcome.get("reason") == "landed_early" and touchdown is not None
+            and math.isfinite(touchdown) and touchdown <= SAFE_TOUCHDOWN)
+
+
 def _reason(run: dict[str, Any]) -> str:
-    """The failure's reason in words, without its time and robot numbers' detail."""
-    text = run.get("error", "")
-    text = text.removeprefix("did not complete: ")
-    if text.startswith("aborted at "):
-        text = text.split(": ", 1)[-1]
-    return text.split(" (")[0]
+    """How a flight that failed ended: its outcome's reason and the robot it names, or the
+    error that stopped it."""
+    outcome = run.get("outcome") or {}
+    reason = outcome.get("reason")
+    if reason is None:
+        return run.get("error", "unknown")
+    if reason == "landed_early":
+        touchdown = outcome.get("touchdown")
+        return f"landed early, touching down at {touchdown:.1f} m/s" if touchdown is not None else reason
+    robot = outcome.get("robot")
+    return f"{reason} (robot {robot})" if robot is not None else reason
 
 
 def run(config: Config, seeds: int = 20, *, workers: int | None = None,
@@ -228,11 +250,14 @@ def run(config: Config, seeds: int = 20, *, workers: int | None = None,
         margins = [r.get("margins", {}) for r in done]
         closest = [r.get("margins", {}).get("min_robot_distance", math.nan) for r in result.runs]
         finite = [c for c in closest if c is not None and math.isfinite(c)]
-        failures = collections.Counter(_reason(r) for r in result.runs if not r.get("ok"))
+        safe = [r for r in result.runs if not r.get("ok") and _safe_landing(r)]
+        failures = collections.Counter(_reason(r) for r in result.runs
+                                       if not r.get("ok") and not _safe_landing(r))
         line = Line(
             case=case,
             flights=len(result.runs),
             completed=len(done),
+            landed_safely=len(safe),
             peak_error=_mean([m.get("peak_error", math.nan) for m in margins]),
             rms_error=_mean([math.sqrt(sum(r["metrics"]["tracking"][a]["rmse"] ** 2 for a in "xyz"))
                              for r in done]),

@@ -22,8 +22,10 @@ class Outcome:
     plant's ``time`` (s), the ``robot`` it concerns (from 1) if one, and a ``message``; the
     other reasons are ``"lost_tag"``, ``"infeasible_thrust"``, ``"robots_too_close"``,
     ``"robot_hit_ground"``, ``"payload_hit_ground"``, ``"payload_not_landed"``,
-    ``"payload_tilted"`` and ``"trajectory_not_flown"``. ``trajectory_flown`` is the share of
-    the planned trajectory flown."""
+    ``"payload_tilted"``, ``"trajectory_not_flown"`` and ``"landed_early"`` (a team that lost
+    robots set the payload down before the trajectory's end because the rest could not carry
+    it with margin; the outcome's dict then has the payload's ``touchdown`` speed, m/s).
+    ``trajectory_flown`` is the share of the planned trajectory flown."""
 
     status: str
     reason: str | None = None

@@ -82,8 +82,8 @@ def test_each_line_is_derived_from_its_flights() -> None:
             assert line.peak_error is None
         closest = min(r["margins"]["min_robot_distance"] for r in runs)
         assert line.closest == pytest.approx(closest, rel=1e-12)
-        assert sum(line.failures.values()) == line.flights - line.completed
-    assert "| none | 2/2 |" in result.table()
+        assert sum(line.failures.values()) == line.flights - line.completed - line.landed_safely
+    assert "| none | 2/2 | 0 |" in result.table()
     with pytest.raises(cablelift.InputError, match="no stress case 'meteor'"):
         stress.run(config, seeds=1, only=["meteor"])
 

@@ -45,6 +45,9 @@ pub fn outcome_dict<'py>(
             d.set_item("robot", reason.robot().map(|k| k + 1))?;
             d.set_item("message", o.to_string())?;
             d.set_item("detail", reason.to_string())?;
+            if let cablelift_core::world::AbortReason::LandedEarly { touchdown, .. } = reason {
+                d.set_item("touchdown", *touchdown)?;
+            }
         }
     }
     Ok(d)
