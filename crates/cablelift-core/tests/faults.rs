@@ -469,3 +469,108 @@ fn hexagon6_losing_a_robot_in_its_trajectory_shares_the_load_among_the_rest_and_
         .fold(0.0, f64::max);
     assert!(peak < 0.1, "peak error {peak} m");
 }
+
+/// One random fault of each kind's TOML, for a team of `n`: parameters across their whole
+/// domain (rates to 1, links down, rotors lost, gusts to 8 m/s, masses halved or doubled).
+fn random_fault(kind: usize, n: usize, u: &mut impl FnMut() -> f64) -> String {
+    let robot = ((u() * n as f64) as usize).min(n - 1);
+    let start = 3.0 * u();
+    let duration = 0.1 + 3.0 * u();
+    match kind {
+        0 => format!("{{ kind = \"camera_blind\", robots = [{robot}], start = {start}, duration = {duration} }}"),
+        1 => {
+            let pattern = ["random", "second_tag", "reflection"][((u() * 3.0) as usize).min(2)];
+            format!(
+                "{{ kind = \"false_detections\", robots = [{robot}], start = {start}, rate = {}, pattern = \"{pattern}\" }}",
+                0.01 + 0.99 * u()
+            )
+        }
+        2 => format!(
+            "{{ kind = \"detection_latency\", robots = [{robot}], start = {start}, duration = {duration}, latency = {} }}",
+            0.01 + 0.9 * u()
+        ),
+        3 => format!(
+            "{{ kind = \"link\", robots = [{robot}], start = {start}, duration = {duration}, loss = {} }}",
+            0.01 + 0.99 * u()
+        ),
+        4 => format!(
+            "{{ kind = \"vio_jump\", robots = [{robot}], start = {start}, offset = [{}, {}, {}] }}",
+            u() - 0.5,
+            u() - 0.5,
+            0.4 * (u() - 0.5)
+        ),
+        5 => format!(
+            "{{ kind = \"vio_drift\", robots = [{robot}], start = {start}, duration = {duration}, drift = {} }}",
+            0.01 + u()
+        ),
+        6 => format!("{{ kind = \"vio_reset\", robots = [{robot}], start = {start} }}"),
+        7 => format!(
+            "{{ kind = \"rotor\", robots = [{robot}], start = {start}, rotor = {}, factor = {} }}",
+            ((u() * 4.0) as usize).min(3),
+            0.99 * u()
+        ),
+        8 if n >= 4 => format!("{{ kind = \"robot_lost\", robots = [{robot}], start = {start} }}"),
+        9 => format!(
+            "{{ kind = \"gust\", start = {start}, duration = {duration}, speed = {}, direction = [{}, {}, {}] }}",
+            0.1 + 8.0 * u(),
+            u() - 0.5,
+            u() - 0.5,
+            0.2 * (u() - 0.5) + 1e-3
+        ),
+        _ => format!("{{ kind = \"payload_mass\", start = {start}, factor = {} }}", 0.5 + 1.5 * u()),
+    }
+}
+
+#[test]
+fn no_fault_ends_a_flight_without_an_outcome() {
+    // Two random faults at once, of random kinds and sizes, on short flights of a three- and a
+    // four-robot team: every flight runs to an outcome (no error, no panic, no hang), and one
+    // that completes ends level, every robot finished.
+    let mut seed = 0x853c_49e6_748f_ea9b_u64;
+    let mut u = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for trial in 0..10 {
+        let (name, n) = if trial % 2 == 0 {
+            ("circle", 3)
+        } else {
+            ("square4", 4)
+        };
+        // At most one robot lost: a team of four keeps three.
+        let first = ((u() * 11.0) as usize).min(10);
+        let second = match ((u() * 11.0) as usize).min(10) {
+            8 if first == 8 => 0,
+            k => k,
+        };
+        let a = random_fault(first, n, &mut u);
+        let b = random_fault(second, n, &mut u);
+        let faults = format!("[{a}, {b}]");
+        let s = ScenarioDocument::load(name)
+            .unwrap()
+            .with_override_str("trajectory.periods", "0.5")
+            .unwrap()
+            .with_override_str("seed", &trial.to_string())
+            .unwrap()
+            .with_override_str("faults", &faults)
+            .unwrap()
+            .scenario()
+            .unwrap_or_else(|e| panic!("{faults}: {e}"));
+        let mut world = World::new(&s).unwrap();
+        let log = world.run().unwrap_or_else(|e| panic!("{faults}: {e}"));
+        let outcome = log
+            .outcome
+            .clone()
+            .unwrap_or_else(|| panic!("{faults}: no outcome"));
+        if outcome.completed() {
+            let q = world.plant().state().payload.orientation;
+            let tilt = (q * Vector3::z()).z.clamp(-1.0, 1.0).acos();
+            assert!(
+                tilt < 10f64.to_radians(),
+                "{faults}: completed tilted by {tilt} rad"
+            );
+        }
+    }
+}

@@ -476,11 +476,13 @@ pub fn resolve(
             duration,
         });
     }
-    let lost: Vec<usize> = faults
+    let mut lost: Vec<usize> = faults
         .iter()
         .filter(|f| f.effect == FaultEffect::RobotLost)
         .flat_map(|f| f.robots.iter().copied())
         .collect();
+    lost.sort_unstable();
+    lost.dedup();
     if robots - lost.len().min(robots) < 3 {
         return Err((
             "faults".into(),
