@@ -32,6 +32,10 @@ from cablelift import sweep
 from cablelift._native import Config, InputError
 
 
+#: The floor's friction the steady-wind case flies on when the scenario's floor is frictionless
+#: (a plastic or wooden payload on a lab floor, μ ≈ 0.3–0.5).
+WIND_FLOOR_FRICTION = 0.4
+
 #: The fastest a payload may touch down for an early landing to count as safe, m/s.
 SAFE_TOUCHDOWN = 0.5
 
@@ -63,6 +67,10 @@ def cases(config: Config) -> list[Case]:
     least must stay); the other faults hit the last robot, or all of them where so named."""
     n = int(config.robots)
     last = n - 1
+    try:
+        frictionless = float(config.get("physics.ground_friction")) == 0.0
+    except InputError:  # not written: the default, frictionless
+        frictionless = True
     every = list(range(n))
     lost = [Case("robot lost", f"robot {n} lost (rotors stop, cable released) at a random time",
                  {"faults": [{"kind": "robot_lost", "robots": [last], "start": _window(config, 0.0)}]})] if n >= 4 else []
@@ -71,8 +79,11 @@ def cases(config: Config) -> list[Case]:
         Case("gust 3 m/s", "a 2 s gust of 3 m/s (1 − cos), horizontal",
              {"faults": [{"kind": "gust", "start": _window(config, 2.0), "duration": 2.0,
                           "speed": 3.0, "direction": [1.0, 1.0, 0.0]}]}),
-        Case("steady wind 3 m/s", "a steady 3 m/s wind along x for the whole flight",
-             {"wind.velocity": [3.0, 0.0, 0.0]}),
+        Case("steady wind 3 m/s", "a steady 3 m/s wind along x for the whole flight" + (
+                 f" (on a floor with μ = {WIND_FLOOR_FRICTION}: on the scenario's frictionless one "
+                 "the payload would slide downwind before the lift)" if frictionless else ""),
+             {"wind.velocity": [3.0, 0.0, 0.0],
+              **({"physics.ground_friction": WIND_FLOOR_FRICTION} if frictionless else {})}),
         Case("false detections 10 %", "every robot: 10 % of frames a false detection anywhere in the image",
              {"faults": [{"kind": "false_detections", "robots": every, "start": 0.0, "rate": 0.1,
                           "pattern": "random"}]}),

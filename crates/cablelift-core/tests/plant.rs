@@ -949,3 +949,71 @@ fn a_stretched_cable_is_taken_back_at_the_solvers_correction_speed() {
     let e = AnalyticPlant::with_parameters(&s, bad).unwrap_err();
     assert!(e.to_string().contains("refinement_tolerance"), "{e}");
 }
+
+/// The payload resting on the ground at the start with `velocity` (m/s, I), the robots at rest
+/// above it on slack cables holding their own weight, under `extra`: its velocity after `t` s.
+fn sliding(extra: &[(&str, &str)], velocity: Vector3<f64>, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+    let s = scenario(extra);
+    let mut plant = AnalyticPlant::new(&s).unwrap();
+    let mut state = AnalyticPlant::initial_state(&s);
+    state.payload.velocity = velocity;
+    plant.set_state(&state).unwrap();
+    let commands: Vec<[f64; 4]> = state.robots.iter().map(|r| r.rotor_speeds).collect();
+    let steps = (t / plant.model().step()).round() as usize;
+    plant.step(&commands, steps).unwrap();
+    (
+        plant.state().payload.velocity,
+        plant.state().payload.position,
+    )
+}
+
+#[test]
+fn a_payload_sliding_on_the_ground_slows_at_mu_g_and_one_pushed_below_mu_m_g_holds_still() {
+    let g = 9.81;
+    for mu in [0.2, 0.5] {
+        let friction = mu.to_string();
+        let sets = [
+            ("physics.ground_friction", friction.as_str()),
+            ("payload.drag", "{ linear = 0.0, quadratic = 0.0 }"),
+        ];
+        // Kinetic: v(t) = v₀ − μ g t until it stops (v₀/(μ g) = 0.2 s and more here).
+        let (v, _) = sliding(&sets, Vector3::new(0.4, 0.3, 0.0), 0.08);
+        let expected = 0.5 - mu * g * 0.08;
+        assert!(
+            (v.xy().norm() - expected).abs() < 1e-5,
+            "μ {mu}: {} against {expected}",
+            v.xy().norm()
+        );
+        // Along the sliding direction.
+        assert!((v.x / v.y - 4.0 / 3.0).abs() < 3e-3, "{v:?}");
+        // And it stops: after twice the stopping time it is at rest.
+        let (v, _) = sliding(
+            &sets,
+            Vector3::new(0.4, 0.3, 0.0),
+            2.0 * 0.5 / (mu * g) + 0.05,
+        );
+        assert!(v.xy().norm() < 1e-6, "μ {mu}: {v:?}");
+    }
+    // Static: a 3 m/s wind pushes the payload with 0.18 N, below μ m g = 1.2 N: it holds still;
+    // on a frictionless floor the same push slides it at F/m.
+    let wind = [("wind.velocity", "[3.0, 0.0, 0.0]")];
+    let held = [wind[0], ("physics.ground_friction", "0.5")];
+    let (v, x) = sliding(&held, Vector3::zeros(), 1.0);
+    assert!(v.norm() < 1e-6 && x.xy().norm() < 1e-6, "{v:?} {x:?}");
+    let (v, _) = sliding(&wind, Vector3::zeros(), 0.5);
+    let s = scenario(&[]);
+    let push = s.team.payload.drag.quadratic * 9.0;
+    assert!(
+        (v.x - push / s.team.payload.mass * 0.5).abs() < 0.02,
+        "{v:?}"
+    );
+    // Out of its domain the coefficient is refused, naming the key.
+    let e = cablelift_core::model::ScenarioDocument::load("circle")
+        .unwrap()
+        .with_override_str("physics.ground_friction", "-0.1")
+        .unwrap()
+        .scenario()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("physics.ground_friction"), "{e}");
+}

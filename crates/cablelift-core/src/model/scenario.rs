@@ -19,6 +19,9 @@ use crate::math::{eigenvalue_range6, rotation_from_matrix, symmetric_eigen3};
 /// dense solve of 8 unknowns per segment, a tenth of a second at this size.
 pub const MAX_WAYPOINTS: usize = 100;
 
+/// The largest ground friction coefficient accepted: rubber on dry concrete is about 1.
+const MAX_FRICTION: f64 = 2.0;
+
 /// The longest flight plan, s, from the lift to the end of the landing: an hour, several
 /// times what the batteries of such quadrotors hold (10–20 min), and a log of 900 000 control
 /// steps. Longer plans are refused before anything is sampled or flown.
@@ -182,6 +185,13 @@ impl Scenario {
         check.cables(&spec.physics, &team, spec.rates.physics)?;
         if let Some(aero) = &spec.physics.aerodynamics {
             check.aerodynamics(aero, spec.physics.ground)?;
+        }
+        let mu = spec.physics.ground_friction;
+        if !(mu.is_finite() && (0.0..=MAX_FRICTION).contains(&mu)) {
+            return Err(check.model(
+                "physics.ground_friction",
+                format!("a friction coefficient lies in [0, {MAX_FRICTION}], got {mu}"),
+            ));
         }
         check.at_least("network.latency", spec.network.latency, 0.0)?;
         check.at_least("network.jitter", spec.network.jitter, 0.0)?;

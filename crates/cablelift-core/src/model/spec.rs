@@ -344,6 +344,15 @@ pub struct PhysicsSpec {
     /// (`dynamics::aero`); none without the table.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aerodynamics: Option<AerodynamicsSpec>,
+    /// Coulomb friction coefficient μ between the payload's contact points and the ground
+    /// (0, the default: a frictionless floor). Each contact's tangential impulse stops its
+    /// sliding within the cone of μ times its normal impulse.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub ground_friction: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// `[physics.aerodynamics]`: the rotors' air beside their thrust.

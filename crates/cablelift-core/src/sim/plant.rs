@@ -23,7 +23,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix2, Matrix3, UnitQuaternion, Vector2, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -967,6 +967,10 @@ impl AnalyticPlant {
             &self.data.impulse,
             &self.model.inv,
         );
+        let mu = self.model.scenario.physics.ground_friction;
+        if mu > 0.0 {
+            ground_friction(&self.model, &mut self.data, &self.rows[..m], mu);
+        }
         if self.model.elastic.is_some() {
             for (taut, t) in self.data.taut.iter_mut().zip(&self.data.tensions) {
                 *taut = *t > 0.0;
@@ -1005,6 +1009,88 @@ impl AnalyticPlant {
         Ok(())
     }
 }
+
+/// Coulomb friction at the payload's contacts that carry a normal impulse this step (of
+/// `rows`): sequential impulses (Gauss–Seidel sweeps over the contacts), each
+/// contact's two tangential impulses set to stop its sliding and the pair held within the
+/// cone `‖f‖ ≤ μ λ_n`, pointing against the contact's sliding when it slides; sweeps until no impulse moves by more than a millionth of the
+/// largest normal one. A complementarity solver of its own for the friction cone is what no
+/// crate at hand provides for this plant's rows; the sweeps converge to the same
+/// stick–slip split for the few contacts of a resting payload.
+fn ground_friction(model: &PlantModel, data: &mut PlantData, rows: &[Row], mu: f64) {
+    let team = &model.scenario.team;
+    let mut contacts = [(0usize, 0.0f64); MAX_FRICTION_CONTACTS];
+    let mut count = 0;
+    for (i, row) in rows.iter().enumerate() {
+        if let ConstraintKind::PayloadContact(c) = row.kind {
+            let normal = data.impulse[i];
+            if normal > 0.0 && count < MAX_FRICTION_CONTACTS {
+                contacts[count] = (c, normal);
+                count += 1;
+            }
+        }
+    }
+    if count == 0 {
+        return;
+    }
+    let mut friction = [Vector2::zeros(); MAX_FRICTION_CONTACTS];
+    let largest = contacts[..count].iter().map(|c| c.1).fold(0.0, f64::max);
+    for _ in 0..FRICTION_SWEEPS {
+        let mut moved = 0.0f64;
+        for (j, &(c, normal)) in contacts[..count].iter().enumerate() {
+            let frame = PayloadFrame::new(&data.state.payload, &model.inv);
+            let p = &data.state.payload;
+            let point = &team.payload.contact_points[c];
+            let rows = [Vector3::x(), Vector3::y()].map(|d| {
+                let along = frame.rotation.transpose() * d;
+                let angular = point.cross(&along);
+                Row {
+                    kind: ConstraintKind::PayloadContact(c),
+                    payload_linear: d,
+                    payload_angular: angular,
+                    payload_angular_response: frame.inv_inertia * angular,
+                    robot: NO_ROBOT,
+                    robot_linear: Vector3::zeros(),
+                    gap: 0.0,
+                    rate: d.dot(&p.velocity) + angular.dot(&p.angular_velocity),
+                    velocity_term: 0.0,
+                    curvature_speed_sq: 0.0,
+                    curvature_length: 1.0,
+                }
+            });
+            // The contact's velocity without its own friction, v − K f (K the 2 × 2 map of its
+            // tangential impulses to its tangential velocity): stopped if that takes at most μ λ
+            // (sticking), else friction of μ λ against it (sliding).
+            let k = Matrix2::new(
+                model.inv.coupling(&rows[0], &rows[0]),
+                model.inv.coupling(&rows[0], &rows[1]),
+                model.inv.coupling(&rows[1], &rows[0]),
+                model.inv.coupling(&rows[1], &rows[1]),
+            );
+            let free = Vector2::new(rows[0].rate, rows[1].rate) - k * friction[j];
+            let limit = mu * normal;
+            let stick = k.try_inverse().map(|inv| -(inv * free));
+            let target = match stick {
+                Some(f) if f.norm() <= limit => f,
+                _ if free.norm() > 0.0 => -free * (limit / free.norm()),
+                _ => Vector2::zeros(),
+            };
+            let change = target - friction[j];
+            friction[j] = target;
+            moved = moved.max(change.norm());
+            apply_impulses(&mut data.state, &rows, &[change.x, change.y], &model.inv);
+        }
+        if moved <= 1e-6 * largest {
+            break;
+        }
+    }
+}
+
+/// The most payload contacts the ground friction takes at once (a payload rests on a few).
+const MAX_FRICTION_CONTACTS: usize = 16;
+
+/// Gauss–Seidel sweeps of the ground friction at most in one step.
+const FRICTION_SWEEPS: usize = 30;
 
 /// Each robot's jet (this step's thrust, from its position and attitude at the step's start)
 /// pushing on the payload and on the other robots: the totals, held from now on.
