@@ -433,7 +433,8 @@ def _stress(args: argparse.Namespace) -> int:
     if args.out is not None:
         result.write(args.out)
         print(f"stress folder: {args.out} (stress.md, stress.json, stress.png)")
-    return 0 if all(line.completed == line.flights for line in result.lines) else 1
+    # Every flight completed, or landed early and safely after losing robots.
+    return 0 if all(line.completed + line.landed_safely == line.flights for line in result.lines) else 1
 
 
 def _scenarios(args: argparse.Namespace) -> int:

@@ -3,8 +3,9 @@
     result = cablelift.stress.run(cablelift.load_config("circle"), seeds=20)
     print(result.table())
 
-Every case of :func:`cases` adds one fault (or one condition of the world: a steady wind, a lossy
-network) to the scenario and flies it on seeds 0…N−1 beside the scenario as it is. For each case
+Every case of :func:`cases` gives the scenario one fault (or one condition of the world: a steady
+wind, a lossy network) and flies it on seeds 0…N−1 beside the scenario as it is; a case's
+``[[faults]]`` replace the scenario's own, so that each fault is flown alone. For each case
 the table gives the share of flights that completed (a failure is counted, never averaged in),
 the flights a team that lost robots set down early and safely (``landed_early``, touching down at
 no more than :data:`SAFE_TOUCHDOWN`), the payload's peak and RMS distance from its reference over

@@ -193,6 +193,16 @@ impl Scenario {
                 format!("a friction coefficient lies in [0, {MAX_FRICTION}], got {mu}"),
             ));
         }
+        if mu > 0.0 && team.payload.contact_points.len() > crate::sim::MAX_FRICTION_CONTACTS {
+            return Err(check.model(
+                "payload.contact_points",
+                format!(
+                    "ground friction takes at most {} contact points, got {}",
+                    crate::sim::MAX_FRICTION_CONTACTS,
+                    team.payload.contact_points.len()
+                ),
+            ));
+        }
         check.at_least("network.latency", spec.network.latency, 0.0)?;
         check.at_least("network.jitter", spec.network.jitter, 0.0)?;
         if !(0.0..1.0).contains(&spec.network.loss) {

@@ -7,6 +7,9 @@ mod sensors;
 mod wind;
 
 pub use network::Links;
-pub use plant::{AnalyticPlant, Plant, PlantData, PlantModel, SolverParameters, StepReport};
+pub use plant::{
+    AnalyticPlant, Plant, PlantData, PlantModel, SolverParameters, StepReport,
+    MAX_FRICTION_CONTACTS,
+};
 pub use sensors::{Detection, ImuReading, Sensors};
 pub use wind::WindField;

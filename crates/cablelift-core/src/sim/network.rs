@@ -80,7 +80,6 @@ impl<M: Copy> Links<M> {
         }
     }
 
-    /// Copies sent and copies lost so far.
     /// Each link's loss probability from a fault, from → to (row-major, robots × robots), on
     /// top of the network's own; `None` for none. The draws per message stay the same.
     pub fn set_fault_loss(&mut self, links: Option<&[f64]>) {
@@ -95,6 +94,7 @@ impl<M: Copy> Links<M> {
         }
     }
 
+    /// Copies sent and copies lost so far.
     #[must_use]
     pub fn counts(&self) -> (usize, usize) {
         (self.sent, self.lost)

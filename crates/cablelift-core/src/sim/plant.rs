@@ -1086,8 +1086,9 @@ fn ground_friction(model: &PlantModel, data: &mut PlantData, rows: &[Row], mu: f
     }
 }
 
-/// The most payload contacts the ground friction takes at once (a payload rests on a few).
-const MAX_FRICTION_CONTACTS: usize = 16;
+/// The most payload contact points a scenario with ground friction may have (a payload rests on
+/// a few; more are refused when the scenario loads).
+pub const MAX_FRICTION_CONTACTS: usize = 16;
 
 /// Gauss–Seidel sweeps of the ground friction at most in one step.
 const FRICTION_SWEEPS: usize = 30;

@@ -12,7 +12,7 @@ use crate::model::faults::{FalsePattern, Fault, FaultEffect};
 /// detections and the drift bursts' directions.
 const STREAM: u64 = 0x6661_756c_7472_756e;
 
-/// A fault's one-off effects, done once at its start, and the windows' undoing.
+/// A fault's one-off effects, done once at its start (the windows' effects are the state's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Event {
     VioJump { robot: usize, offset: Vector3<f64> },

@@ -638,6 +638,13 @@ impl World {
             )));
         }
         let Some((pixel, range)) = found else {
+            // No tag found: a false detection of the faults may still come.
+            if self.faults.is_some() {
+                let latency = self.scenario.team.robots[robot].camera.latency;
+                if let (Some(d), extra) = self.faulty_detection(robot, time, None) {
+                    self.detections.push((time + latency + extra, robot, d));
+                }
+            }
             return Ok(());
         };
         if !(pixel.iter().all(|v| v.is_finite()) && range.is_finite() && range > 0.0) {

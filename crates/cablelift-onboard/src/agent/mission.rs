@@ -400,8 +400,10 @@ impl Mission {
                 if self.emergency {
                     let height = (from.position.z - self.start.z).max(0.0);
                     self.landing = (2.0 * height / EMERGENCY_TOUCHDOWN).max(EMERGENCY_MIN_TIME);
+                    // Near the ground the segment's floor on its length sets the speed: the
+                    // touch-down's is twice the mean (2 h / T), never more than its cap.
                     let mut end = FlatOutput::rest(down, 0.0);
-                    end.velocity.z = -EMERGENCY_TOUCHDOWN;
+                    end.velocity.z = -(2.0 * height / self.landing).min(EMERGENCY_TOUCHDOWN);
                     Some(MinSnapSegment::new(&from, &end, self.landing))
                 } else {
                     Some(MinSnapSegment::new(

@@ -269,7 +269,8 @@ pub enum Noticed {
     TagLost,
     /// Its tag seen again after a loss.
     TagBack,
-    /// No message from robot `j` (index from 0) for the payload filter's message timeout.
+    /// No message from robot `j` (index from 0) for [`PEER_LOST_TIMEOUTS`] of the payload
+    /// filter's message timeouts.
     PeerSilent(usize),
     /// Robot `j`'s messages again.
     PeerBack(usize),
@@ -277,9 +278,11 @@ pub enum Noticed {
 
 /// A peer silent for this many of the payload filter's message timeouts in the payload phases
 /// is taken as lost, and the team's wrench shared among the others (if they can apply every
-/// wrench without it): at the 250 Hz control rate even 90 % message loss leaves a silence of
-/// 0.2 s a chance of 0.9⁵⁰ ≈ 5·10⁻³ (60 % loss one of 10⁻¹¹), while a robot that has fallen
-/// off its cable must be left out before the payload sags far on the cables that are left.
+/// wrench without it): at the 250 Hz control rate, 60 % message loss gives a link a silence of
+/// 0.2 s with a chance of 10⁻¹¹ per window (none in a flight), while a robot that has fallen off
+/// its cable must be left out before the payload sags far on the cables that are left. At 90 %
+/// loss the chance is 5·10⁻³ per window, a few false losses per link in a 30 s flight: such a
+/// network is taken for lost robots now and then (and the robots taken back when heard).
 const PEER_LOST_TIMEOUTS: f64 = 2.0;
 
 /// After losing robots, the team lands the payload early when any robot left would need more
@@ -516,7 +519,7 @@ impl Agent {
             if silent != self.silent[j] {
                 self.silent[j] = silent;
                 // Left out only where the others can hold every wrench without it.
-                self.team.exclude(j, silent);
+                let left_out = self.team.exclude(j, silent);
                 self.notice(
                     t,
                     if silent {
@@ -525,7 +528,7 @@ impl Agent {
                         Noticed::PeerBack(j)
                     },
                 );
-                if silent && self.landing_early.is_none() {
+                if left_out && self.landing_early.is_none() {
                     let share = self.team.hover_share(&self.robot, self.gravity);
                     if share > LOST_HOVER_LIMIT {
                         self.landing_early = Some((t, share));
@@ -851,9 +854,9 @@ impl Agent {
         // Without its tag for a few frames while the payload filter runs, the robot flies its
         // cable on the payload estimate instead of landing alone (which would drop its corner
         // of the payload): at each camera period it fuses the cable that estimate implies.
-        let unseen = self
-            .last_detection
-            .is_none_or(|(stamp, _, _)| t - stamp > BLIND_FRAMES * self.camera_period);
+        let unseen = self.last_detection.is_none_or(|(stamp, _, _)| {
+            t - stamp > BLIND_FRAMES * self.camera_period + self.robot.camera.latency
+        });
         // The estimate is fed while at least two others send attach points they measured (with
         // this robot's implied one, the three a pose needs).
         let timeout = self.estimation.payload.message_timeout;
@@ -866,16 +869,15 @@ impl Agent {
                     && m.is_some_and(|m| m.sees_tag && m.attach.is_some() && t - m.stamp <= timeout)
             })
             .count();
-        let carried = oracle.is_none()
-            && self.payload.filter().is_some()
-            && seeing >= 2
+        let payload_phase = self.payload.filter().is_some()
             && matches!(
                 self.mission.phase(),
                 Phase::Lift | Phase::Transfer | Phase::Fly
             );
-        if carried {
+        if payload_phase {
             self.watch_peers(t);
         }
+        let carried = oracle.is_none() && payload_phase && seeing >= 2;
         if unseen && carried {
             if self.blind_since.is_none() {
                 self.blind_since = Some(t);
@@ -887,8 +889,12 @@ impl Agent {
                     self.cable.update(&m)?;
                 }
             }
-        } else if !unseen && self.blind_since.take().is_some() {
-            self.notice(t, Noticed::TagBack);
+        } else if self.blind_since.take().is_some() {
+            // Its tag back, or the estimate no longer fed by others that see theirs (then the
+            // tag's timeout below lands it, as a team blind together must).
+            if !unseen {
+                self.notice(t, Noticed::TagBack);
+            }
         }
         let before = self.mission.phase();
         let abort = (lost && oracle.is_none() && self.blind_since.is_none())
@@ -998,9 +1004,9 @@ impl Agent {
             stamp: t,
             taut_since: self.taut.since(),
             attach,
-            sees_tag: self
-                .last_detection
-                .is_some_and(|(stamp, _, _)| t - stamp <= BLIND_FRAMES * self.camera_period),
+            sees_tag: self.last_detection.is_some_and(|(stamp, _, _)| {
+                t - stamp <= BLIND_FRAMES * self.camera_period + self.robot.camera.latency
+            }),
         }
     }
 

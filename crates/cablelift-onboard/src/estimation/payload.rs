@@ -144,14 +144,27 @@ fn transition_rows(m: &mut Cov, e: &Matrix3<f64>, dt: f64, phi: f64, columns: &[
     }
 }
 
-/// The error states whose row or column of `p` is not all zero, in order, and how many there
+/// The error states whose row and column of `p` are not all zero, in order, and how many there
 /// are: the others nothing has made uncertain yet (the drift states a profile leaves off), and
-/// the transition and the updates leave them zero.
+/// the transition and the updates leave them zero. A state is uncertain once its variance is
+/// not zero; one whose variance is zero is checked entry by entry (its row and column), so that
+/// no non-zero entry is ever left out.
 fn uncertain_states(p: &Cov) -> ([usize; ERROR_DIM], usize) {
+    let mut uncertain = [false; ERROR_DIM];
+    for (i, u) in uncertain.iter_mut().enumerate() {
+        *u = p[(i, i)] != 0.0 || (0..ERROR_DIM).any(|j| p[(i, j)] != 0.0 || p[(j, i)] != 0.0);
+    }
+    // Closed under the transition: Φ carries δv into δx and δΩ into δΘ, so a position or
+    // attitude left certain while its rate is not becomes uncertain in the step.
+    for (to, from) in [(X, V), (TH, W)] {
+        if (from..from + 3).any(|i| uncertain[i]) {
+            uncertain[to..to + 3].fill(true);
+        }
+    }
     let mut states = [0usize; ERROR_DIM];
     let mut count = 0;
-    for i in 0..ERROR_DIM {
-        if p.row(i).iter().chain(p.column(i).iter()).any(|v| *v != 0.0) {
+    for (i, u) in uncertain.iter().enumerate() {
+        if *u {
             states[count] = i;
             count += 1;
         }
@@ -448,7 +461,7 @@ impl PayloadEskf {
             0.0
         };
         self.velocity_error *= phi;
-        // Rows outside these stay zero through Φ P Φᵀ (Φ maps none of them into another).
+        // Rows outside these stay zero through Φ P Φᵀ (the set is closed under Φ).
         let (states, count) = uncertain_states(&self.p);
         let states = &states[..count];
         transition_rows(&mut self.p, &e, dt, phi, states);
