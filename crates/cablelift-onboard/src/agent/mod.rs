@@ -872,7 +872,7 @@ impl Agent {
         let payload_phase = self.payload.filter().is_some()
             && matches!(
                 self.mission.phase(),
-                Phase::Lift | Phase::Transfer | Phase::Fly
+                Phase::Lift | Phase::Transfer | Phase::Fly | Phase::Land
             );
         if payload_phase {
             self.watch_peers(t);
