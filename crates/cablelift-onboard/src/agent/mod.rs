@@ -34,7 +34,10 @@ mod team_control;
 pub use config::{AgentConfig, AssumedNoise, AssumedPayload};
 use cooperative::CooperativeEstimate;
 pub(crate) use mission::climb_profile;
-pub use mission::{planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task};
+pub use mission::{
+    planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task,
+    EMERGENCY_TOUCHDOWN,
+};
 use taut::{TautWatch, TAUT_SHARE};
 use team_control::TeamControl;
 
@@ -193,7 +196,7 @@ const TAG_TIMEOUT: f64 = 1.0;
 /// treats its tag as lost and takes its cable from the payload estimate: three frames is a
 /// tenth of a second at 30 Hz, about the cable's swing over a tenth of its period, and no
 /// gated outlier or single missed frame counts as a loss.
-const BLIND_FRAMES: f64 = 3.0;
+pub const BLIND_FRAMES: f64 = 3.0;
 
 /// The acceleration a landed robot's position integral may hold, as a share of g: a tenth
 /// covers a thrust coefficient off by 10 %, five of circle-real's 1σ.
@@ -283,7 +286,7 @@ pub enum Noticed {
 /// its cable must be left out before the payload sags far on the cables that are left. At 90 %
 /// loss the chance is 5·10⁻³ per window, a few false losses per link in a 30 s flight: such a
 /// network is taken for lost robots now and then (and the robots taken back when heard).
-const PEER_LOST_TIMEOUTS: f64 = 2.0;
+pub const PEER_LOST_TIMEOUTS: f64 = 2.0;
 
 /// After losing robots, the team lands the payload early when any robot left would need more
 /// than this share of its maximum thrust to hover with its part of the payload: the share
