@@ -234,12 +234,12 @@ def _reason(run: dict[str, Any]) -> str:
     outcome = run.get("outcome") or {}
     reason = outcome.get("reason")
     if reason is None:
-        return run.get("error", "unknown")
+        return str(run.get("error", "unknown"))
     if reason == "landed_early":
         touchdown = outcome.get("touchdown")
-        return f"landed early, touching down at {touchdown:.1f} m/s" if touchdown is not None else reason
+        return f"landed early, touching down at {touchdown:.1f} m/s" if touchdown is not None else str(reason)
     robot = outcome.get("robot")
-    return f"{reason} (robot {robot})" if robot is not None else reason
+    return f"{reason} (robot {robot})" if robot is not None else str(reason)
 
 
 def run(config: Config, seeds: int = 20, *, workers: int | None = None,
