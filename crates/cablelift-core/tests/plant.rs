@@ -984,7 +984,9 @@ fn a_payload_sliding_on_the_ground_slows_at_mu_g_and_one_pushed_below_mu_m_g_hol
             "μ {mu}: {} against {expected}",
             v.xy().norm()
         );
-        // Along the sliding direction.
+        // Along the sliding direction, to within the turn of a plate whose friction acts below
+        // its centre of mass (it pitches, its contacts' loads part by a few per cent, and their
+        // equal-and-opposite frictions no longer meet on the centre of mass: 0.07 % here).
         assert!((v.x / v.y - 4.0 / 3.0).abs() < 3e-3, "{v:?}");
         // And it stops: after twice the stopping time it is at rest.
         let (v, _) = sliding(

@@ -70,21 +70,6 @@ impl FaultKind {
         }
     }
 
-    /// Every kind, in the order of the documentation.
-    pub const ALL: [FaultKind; 11] = [
-        Self::CameraBlind,
-        Self::FalseDetections,
-        Self::DetectionLatency,
-        Self::Link,
-        Self::VioJump,
-        Self::VioDrift,
-        Self::VioReset,
-        Self::Rotor,
-        Self::RobotLost,
-        Self::Gust,
-        Self::PayloadMass,
-    ];
-
     /// Whether the kind hits chosen robots (`robots` required) or the whole world.
     fn hits_robots(self) -> bool {
         !matches!(self, Self::Gust | Self::PayloadMass)
@@ -234,24 +219,6 @@ impl Fault {
     #[must_use]
     pub fn on(&self, tau: f64) -> bool {
         tau >= self.start && self.duration.is_none_or(|d| tau < self.start + d)
-    }
-
-    /// The kind.
-    #[must_use]
-    pub fn kind(&self) -> FaultKind {
-        match self.effect {
-            FaultEffect::CameraBlind => FaultKind::CameraBlind,
-            FaultEffect::FalseDetections { .. } => FaultKind::FalseDetections,
-            FaultEffect::DetectionLatency { .. } => FaultKind::DetectionLatency,
-            FaultEffect::Link { .. } => FaultKind::Link,
-            FaultEffect::VioJump { .. } => FaultKind::VioJump,
-            FaultEffect::VioDrift { .. } => FaultKind::VioDrift,
-            FaultEffect::VioReset => FaultKind::VioReset,
-            FaultEffect::Rotor { .. } => FaultKind::Rotor,
-            FaultEffect::RobotLost => FaultKind::RobotLost,
-            FaultEffect::Gust { .. } => FaultKind::Gust,
-            FaultEffect::PayloadMass { .. } => FaultKind::PayloadMass,
-        }
     }
 }
 

@@ -444,15 +444,6 @@ impl AnalyticPlant {
         self.data.faults.is_some()
     }
 
-    /// Whether robot `k`'s cable has come free.
-    #[must_use]
-    pub fn cable_released(&self, k: usize) -> bool {
-        self.data
-            .faults
-            .as_ref()
-            .is_some_and(|f| f.released.get(k) == Some(&true))
-    }
-
     /// A gust velocity (m/s, I) added to the wind from now on, until set again.
     pub fn set_gust(&mut self, gust: Vector3<f64>) -> Result<()> {
         if !gust.iter().all(|v| v.is_finite()) {

@@ -29,8 +29,6 @@ pub(super) struct TeamStep {
 pub(super) struct TeamControl {
     id: usize,
     robot: Robot,
-    /// Every robot's attach point ρ_j, in L, m.
-    rho: Vec<Vector3<f64>>,
     gravity: f64,
     control_dt: f64,
     payload_mass: f64,
@@ -38,83 +36,60 @@ pub(super) struct TeamControl {
     payload_drag: Drag,
     gains: Gains,
     controller: PayloadController,
-    allocation: Allocation,
-    /// μ_j,des and its first two derivatives for every robot (N, N/s, N/s², I), and the
-    /// allocation's workspace (kept to allocate nothing per step).
+    sharing: Sharing,
+    /// μ_j,des and its first two derivatives for every robot (N, N/s, N/s², I), kept to
+    /// allocate nothing per step.
     mu: Vec<Vector3<f64>>,
     mu_dot: Vec<Vector3<f64>>,
     mu_ddot: Vec<Vector3<f64>>,
-    work: Vec<Vector3<f64>>,
-    /// The robots the team's wrench is shared among without (lost ones), and, while some are
-    /// left out, the allocation over the others with their attach points, indices and forces.
-    excluded: Vec<bool>,
-    reduced: Option<Allocation>,
     /// The least a cable is asked to pull while robots are left out, N.
     min_pull: f64,
-    kept_rho: Vec<Vector3<f64>>,
-    kept: Vec<usize>,
-    kept_mu: [Vec<Vector3<f64>>; 3],
 }
 
-impl TeamControl {
-    /// For robot `id` (its airframe `robot`) of the team with attach points `rho`, carrying a
-    /// payload of `mass` (kg), `inertia` (kg m², L) and `drag`, with `gains`, under `gravity`
-    /// (m/s²), stepped at `control_rate` (Hz). Refused when the attach points cannot apply
-    /// every wrench (rank(P) < 6).
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn new(
-        id: usize,
-        robot: &Robot,
-        rho: &[Vector3<f64>],
-        mass: f64,
-        inertia: Matrix3<f64>,
-        drag: Drag,
-        gains: &Gains,
-        gravity: f64,
-        control_rate: f64,
-    ) -> Result<Self> {
-        let n = rho.len();
-        Ok(Self {
-            id,
-            robot: robot.clone(),
-            rho: rho.to_vec(),
-            gravity,
-            control_dt: 1.0 / control_rate,
-            payload_mass: mass,
-            payload_inertia: inertia,
-            payload_drag: drag,
-            gains: gains.clone(),
-            controller: PayloadController::new(&gains.payload, mass, inertia, gravity),
-            allocation: Allocation::new(rho)?,
-            mu: vec![Vector3::zeros(); n],
-            mu_dot: vec![Vector3::zeros(); n],
-            mu_ddot: vec![Vector3::zeros(); n],
-            work: vec![Vector3::zeros(); 3 * n],
-            excluded: vec![false; n],
-            reduced: None,
-            min_pull: TAUT_SHARE * mass * gravity / n as f64,
-            kept_rho: Vec::with_capacity(n),
-            kept: Vec::with_capacity(n),
-            kept_mu: std::array::from_fn(|_| vec![Vector3::zeros(); n]),
-        })
-    }
+/// The allocation (9) of the team's wrench among the robots not left out, with its workspace.
+#[derive(Debug, Clone)]
+struct Sharing {
+    /// Every robot's attach point ρ_j (L, m) and the whole team's allocation.
+    rho: Vec<Vector3<f64>>,
+    allocation: Allocation,
+    /// The robots left out (lost ones), and, while some are, the allocation over the others
+    /// with their attach points, indices and forces; the allocation's workspace.
+    excluded: Vec<bool>,
+    reduced: Option<Allocation>,
+    kept_rho: Vec<Vector3<f64>>,
+    kept: Vec<usize>,
+    kept_mu: Vec<Vector3<f64>>,
+    work: Vec<Vector3<f64>>,
+}
 
-    /// Leaves robot `j` out of the allocation (`out`) or takes it back: the wrench is shared
-    /// among the others, whose attach points must still apply every wrench (rank(P) = 6, three
-    /// or more non-collinear points). Returns whether the allocation now leaves `j` out; when
-    /// the others cannot apply every wrench, nobody is left out (the full team's allocation
-    /// stays, the best there is). Never leaves the robot itself out.
-    pub(super) fn exclude(&mut self, j: usize, out: bool) -> bool {
-        if j == self.id || j >= self.excluded.len() || self.excluded[j] == out {
-            return self.excluded.get(j).copied().unwrap_or(false);
+impl Sharing {
+    /// (9) over the robots the wrench is shared among, one force per robot into `mu` (zero
+    /// for those left out); `limit` keeps the cables within that angle of vertical.
+    fn share(
+        &mut self,
+        r_l: &Rotation3<f64>,
+        force: &Vector3<f64>,
+        moment: &Vector3<f64>,
+        limit: Option<f64>,
+        mu: &mut [Vector3<f64>],
+    ) {
+        let (a, points, out): (&Allocation, &[Vector3<f64>], &mut [Vector3<f64>]) =
+            match &self.reduced {
+                Some(r) => (r, &self.kept_rho, &mut self.kept_mu[..self.kept.len()]),
+                None => (&self.allocation, &self.rho, &mut *mu),
+            };
+        match limit {
+            Some(angle) => {
+                a.distribute_within_angle(points, r_l, force, moment, angle, out, &mut self.work);
+            }
+            None => a.distribute(points, r_l, force, moment, out),
         }
-        self.excluded[j] = out;
-        if !self.rebuild() {
-            // The others cannot hold every wrench: `j` stays in.
-            self.excluded[j] = !out;
-            self.rebuild();
+        if self.reduced.is_some() {
+            mu.fill(Vector3::zeros());
+            for (i, &k) in self.kept.iter().enumerate() {
+                mu[k] = self.kept_mu[i];
+            }
         }
-        self.excluded[j]
     }
 
     /// The allocation over the robots not left out; `false` (and nothing changed but the lists)
@@ -140,6 +115,71 @@ impl TeamControl {
             Err(_) => false,
         }
     }
+}
+
+impl TeamControl {
+    /// For robot `id` (its airframe `robot`) of the team with attach points `rho`, carrying a
+    /// payload of `mass` (kg), `inertia` (kg m², L) and `drag`, with `gains`, under `gravity`
+    /// (m/s²), stepped at `control_rate` (Hz). Refused when the attach points cannot apply
+    /// every wrench (rank(P) < 6).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn new(
+        id: usize,
+        robot: &Robot,
+        rho: &[Vector3<f64>],
+        mass: f64,
+        inertia: Matrix3<f64>,
+        drag: Drag,
+        gains: &Gains,
+        gravity: f64,
+        control_rate: f64,
+    ) -> Result<Self> {
+        let n = rho.len();
+        Ok(Self {
+            id,
+            robot: robot.clone(),
+            gravity,
+            control_dt: 1.0 / control_rate,
+            payload_mass: mass,
+            payload_inertia: inertia,
+            payload_drag: drag,
+            gains: gains.clone(),
+            controller: PayloadController::new(&gains.payload, mass, inertia, gravity),
+            sharing: Sharing {
+                rho: rho.to_vec(),
+                allocation: Allocation::new(rho)?,
+                excluded: vec![false; n],
+                reduced: None,
+                kept_rho: Vec::with_capacity(n),
+                kept: Vec::with_capacity(n),
+                kept_mu: vec![Vector3::zeros(); n],
+                work: vec![Vector3::zeros(); 3 * n],
+            },
+            mu: vec![Vector3::zeros(); n],
+            mu_dot: vec![Vector3::zeros(); n],
+            mu_ddot: vec![Vector3::zeros(); n],
+            min_pull: TAUT_SHARE * mass * gravity / n as f64,
+        })
+    }
+
+    /// Leaves robot `j` out of the allocation (`out`) or takes it back: the wrench is shared
+    /// among the others, whose attach points must still apply every wrench (rank(P) = 6, three
+    /// or more non-collinear points). Returns whether the allocation now leaves `j` out; when
+    /// the others cannot apply every wrench, nobody is left out (the full team's allocation
+    /// stays, the best there is). Never leaves the robot itself out.
+    pub(super) fn exclude(&mut self, j: usize, out: bool) -> bool {
+        let sharing = &mut self.sharing;
+        if j == self.id || j >= sharing.excluded.len() || sharing.excluded[j] == out {
+            return sharing.excluded.get(j).copied().unwrap_or(false);
+        }
+        sharing.excluded[j] = out;
+        if !sharing.rebuild() {
+            // The others cannot hold every wrench: `j` stays in.
+            sharing.excluded[j] = !out;
+            sharing.rebuild();
+        }
+        sharing.excluded[j]
+    }
 
     /// The largest share of its maximum thrust any robot the wrench is shared among needs to
     /// hover, the payload level and still: its part of the payload's weight (the allocation of
@@ -147,66 +187,21 @@ impl TeamControl {
     /// told only of its own), so that every robot of a uniform team reaches the same answer.
     pub(super) fn hover_share(&mut self, robot: &Robot, gravity: f64) -> f64 {
         let weight = Vector3::z() * (self.payload_mass * gravity);
-        let [kept_mu, _, _] = &mut self.kept_mu;
-        let mut mu = std::mem::take(&mut self.mu_dot);
-        Self::share(
-            &self.allocation,
-            self.reduced.as_ref(),
-            &self.rho,
-            &self.kept_rho,
-            &self.kept,
-            kept_mu,
+        // μ̇ is scratch here: the next control step writes it again.
+        self.sharing.share(
             &Rotation3::identity(),
             &weight,
             &Vector3::zeros(),
             None,
-            &mut mu,
-            &mut self.work,
+            &mut self.mu_dot,
         );
         let own = Vector3::z() * (robot.mass * gravity);
-        let share = mu
+        self.mu_dot
             .iter()
-            .enumerate()
-            .filter(|(k, _)| !self.excluded[*k])
-            .map(|(_, m)| (m + own).norm() / robot.max_thrust())
-            .fold(0.0, f64::max);
-        self.mu_dot = mu;
-        share
-    }
-
-    /// (9) over the robots the wrench is shared among, one force per robot into `mu` (zero
-    /// for those left out); `limit` keeps the cables within that angle of vertical.
-    #[allow(clippy::too_many_arguments)]
-    fn share(
-        allocation: &Allocation,
-        reduced: Option<&Allocation>,
-        rho: &[Vector3<f64>],
-        kept_rho: &[Vector3<f64>],
-        kept: &[usize],
-        kept_mu: &mut [Vector3<f64>],
-        r_l: &Rotation3<f64>,
-        force: &Vector3<f64>,
-        moment: &Vector3<f64>,
-        limit: Option<f64>,
-        mu: &mut [Vector3<f64>],
-        work: &mut [Vector3<f64>],
-    ) {
-        let (a, points, out): (&Allocation, &[Vector3<f64>], &mut [Vector3<f64>]) = match reduced {
-            Some(r) => (r, kept_rho, &mut kept_mu[..kept.len()]),
-            None => (allocation, rho, &mut *mu),
-        };
-        match limit {
-            Some(angle) => {
-                a.distribute_within_angle(points, r_l, force, moment, angle, out, work);
-            }
-            None => a.distribute(points, r_l, force, moment, out),
-        }
-        if reduced.is_some() {
-            mu.fill(Vector3::zeros());
-            for (i, &k) in kept.iter().enumerate() {
-                mu[k] = kept_mu[i];
-            }
-        }
+            .zip(&self.sharing.excluded)
+            .filter(|(_, out)| !**out)
+            .map(|(m, _)| (m + own).norm() / robot.max_thrust())
+            .fold(0.0, f64::max)
     }
 
     /// Starts the payload controller's integral again (at the lift).
@@ -247,20 +242,12 @@ impl TeamControl {
         // share m_k a_k,c, the filters' inputs) stays the commanded one.
         cmd.force += drag_force(&self.payload_drag, &reference.velocity);
         let m_l = self.payload_mass;
-        let [kept_mu, kept_mu_dot, kept_mu_ddot] = &mut self.kept_mu;
-        Self::share(
-            &self.allocation,
-            self.reduced.as_ref(),
-            &self.rho,
-            &self.kept_rho,
-            &self.kept,
-            kept_mu,
+        self.sharing.share(
             &r_l,
             &cmd.force,
             &cmd.moment,
             self.gains.allocation.max_cable_angle,
             &mut self.mu,
-            &mut self.work,
         );
         // Rates of μ_des from the trajectory: the allocation is linear in the force.
         let (jerk, snap) = if options.cable_feedforward {
@@ -269,25 +256,10 @@ impl TeamControl {
             (Vector3::zeros(), Vector3::zeros())
         };
         let none = Vector3::zeros();
-        for (rate, out, kept_out) in [
-            (&jerk, &mut self.mu_dot, kept_mu_dot),
-            (&snap, &mut self.mu_ddot, kept_mu_ddot),
-        ] {
-            Self::share(
-                &self.allocation,
-                self.reduced.as_ref(),
-                &self.rho,
-                &self.kept_rho,
-                &self.kept,
-                kept_out,
-                &r_l,
-                rate,
-                &none,
-                None,
-                out,
-                &mut self.work,
-            );
-        }
+        self.sharing
+            .share(&r_l, &jerk, &none, None, &mut self.mu_dot);
+        self.sharing
+            .share(&r_l, &snap, &none, None, &mut self.mu_ddot);
         // Ω̇_L in (16): the desired one, or the one the payload controller's moment asks for,
         // J_L⁻¹ (M_des − Ω × J_L Ω).
         let alpha = if options.implied_payload_alpha {
@@ -307,7 +279,7 @@ impl TeamControl {
         // the others fit the pose to. Below the pull that ends a take-off, the robot pulls that
         // much straight up instead (the payload controller's feedback takes the difference).
         let floor = self.min_pull;
-        if self.reduced.is_some() && self.mu[k].norm() < floor {
+        if self.sharing.reduced.is_some() && self.mu[k].norm() < floor {
             self.mu[k] = Vector3::z() * floor;
             self.mu_dot[k] = Vector3::zeros();
             self.mu_ddot[k] = Vector3::zeros();
@@ -475,7 +447,7 @@ mod tests {
         let weight = Vector3::z() * (mass * G);
         let full: Vec<Vector3<f64>> = {
             let mut mu = vec![Vector3::zeros(); 4];
-            c.allocation.distribute(
+            c.sharing.allocation.distribute(
                 &rho,
                 &Rotation3::identity(),
                 &weight,
@@ -486,20 +458,12 @@ mod tests {
         };
         assert!(c.exclude(3, true));
         let mut mu = vec![Vector3::zeros(); 4];
-        let [kept, _, _] = &mut c.kept_mu;
-        TeamControl::share(
-            &c.allocation,
-            c.reduced.as_ref(),
-            &c.rho,
-            &c.kept_rho,
-            &c.kept,
-            kept,
+        c.sharing.share(
             &Rotation3::identity(),
             &weight,
             &Vector3::zeros(),
             None,
             &mut mu,
-            &mut c.work,
         );
         assert_eq!(mu[3], Vector3::zeros());
         let total: Vector3<f64> = mu.iter().sum();
@@ -516,7 +480,7 @@ mod tests {
         assert_relative_eq!(share, expected, epsilon = 1e-9);
         assert!(!c.exclude(3, false));
         let mut back = vec![Vector3::zeros(); 4];
-        c.allocation.distribute(
+        c.sharing.allocation.distribute(
             &rho,
             &Rotation3::identity(),
             &weight,
@@ -524,11 +488,11 @@ mod tests {
             &mut back,
         );
         assert_eq!(back, full);
-        assert!(c.reduced.is_none());
+        assert!(c.sharing.reduced.is_none());
         // Three robots cannot lose one: the allocation keeps everybody.
         let mut three = control(0);
         assert!(!three.exclude(2, true));
-        assert!(three.reduced.is_none());
+        assert!(three.sharing.reduced.is_none());
         // Nor can a robot leave itself out.
         assert!(!c.exclude(0, true));
     }
