@@ -178,6 +178,7 @@ class Experiment:
         m["measurement"] = str(self.config.get("measurement"))
         m["state"] = str(self.config.get("state"))
         m["outcome"] = dict(summary["outcome"])
+        m["faults"] = dict(summary["faults"])
         return Result(self.config, m, log, summary, tuple(frames))
 
 

@@ -134,6 +134,13 @@ class Line:
     rms_error: float | None
     closest: float | None
     failures: dict[str, int]
+    #: Of the flights whose fault started and has an on-board detector: how many, in how many
+    #: it was noticed, and the median time from its start to the first notice, s.
+    detectable: int = 0
+    detected: int = 0
+    time_to_detect: float | None = None
+    #: Peers taken as silent that no fault explains, over every flight.
+    false_alarms: int = 0
 
     @property
     def success(self) -> float:
@@ -153,17 +160,25 @@ class StressResult:
             return "—" if v is None or not math.isfinite(v) else f"{v:.{digits}f}"
 
         out = [f"## {self.scenario}: each fault alone, {self.seeds} seeds", "",
-               "| case | completed | landed early, safely | peak error (m) | RMS error (m) | closest robots (m) |",
-               "| --- | --- | --- | --- | --- | --- |"]
+               "| case | completed | landed early, safely | peak error (m) | RMS error (m) | closest robots (m) "
+               "| noticed | time to notice (s) | false alarms |",
+               "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for line in self.lines:
+            noticed = f"{line.detected}/{line.detectable}" if line.detectable else "—"
             out.append(f"| {line.case.name} | {line.completed}/{line.flights} | {line.landed_safely} "
-                       f"| {cell(line.peak_error)} | {cell(line.rms_error)} | {cell(line.closest)} |")
+                       f"| {cell(line.peak_error)} | {cell(line.rms_error)} | {cell(line.closest)} "
+                       f"| {noticed} | {cell(line.time_to_detect, 2)} | {line.false_alarms} |")
         failed = [line for line in self.lines if line.failures]
         out += ["", f"Landed early, safely: a team that lost robots set the payload down before the "
                 f"trajectory's end, touching down at {SAFE_TOUCHDOWN} m/s or less."]
         out += ["", "Peak and RMS errors: the payload's distance from its reference over the "
                 "trajectory, mean over the flights that completed; closest robots: over every "
-                "flight." + (" Failed flights ended so:" if failed else " No flight failed.")]
+                "flight. Noticed: of the flights whose fault started and that a robot can notice on "
+                "board (its own tag gone; a peer's messages gone), those in which one did, and the "
+                "median time from the fault's start to the first notice (— for the kinds nothing "
+                "on board looks for: the team rides those out on its loops). False alarms: peers "
+                "taken as silent that no fault explains, over every flight."
+                + (" Failed flights ended so:" if failed else " No flight failed.")]
         for line in failed:
             if line.failures:
                 ends = "; ".join(f"{count}× {why}" for why, count in line.failures.items())
@@ -177,7 +192,10 @@ class StressResult:
                            "completed": line.completed, "landed_safely": line.landed_safely,
                            "peak_error": line.peak_error,
                            "rms_error": line.rms_error, "closest": line.closest,
-                           "failures": line.failures, "runs": list(self.runs[line.case.name])}
+                           "failures": line.failures, "detectable": line.detectable,
+                           "detected": line.detected, "time_to_detect": line.time_to_detect,
+                           "false_alarms": line.false_alarms,
+                           "runs": list(self.runs[line.case.name])}
                           for line in self.lines]}
 
     def write(self, directory: str | os.PathLike[str]) -> Path:
@@ -228,6 +246,24 @@ def _safe_landing(run: dict[str, Any]) -> bool:
             and math.isfinite(touchdown) and touchdown <= SAFE_TOUCHDOWN)
 
 
+def _detections(runs: tuple[dict[str, Any], ...]) -> tuple[int, int, float | None, int]:
+    """Over ``runs``: the faults that started and have an on-board detector, how many of them
+    were noticed, the median time to notice (s), and the false alarms."""
+    detectable = detected = alarms = 0
+    delays: list[float] = []
+    for r in runs:
+        faults = (r.get("metrics") or {}).get("faults") or {}
+        alarms += len(faults.get("false_alarms", ()))
+        for f in faults.get("faults", ()):
+            if f.get("started") is None or f.get("detector") == "none":
+                continue
+            detectable += 1
+            if f.get("time_to_detect") is not None:
+                detected += 1
+                delays.append(float(f["time_to_detect"]))
+    return detectable, detected, (statistics.median(delays) if delays else None), alarms
+
+
 def _reason(run: dict[str, Any]) -> str:
     """How a flight that failed ended: its outcome's reason and the robot it names, or the
     error that stopped it."""
@@ -276,6 +312,9 @@ def run(config: Config, seeds: int = 20, *, workers: int | None = None,
             closest=min(finite) if finite else None,
             failures=dict(failures.most_common()),
         )
+        detectable, detected, delay, alarms = _detections(result.runs)
+        line = dataclasses.replace(line, detectable=detectable, detected=detected,
+                                   time_to_detect=delay, false_alarms=alarms)
         lines.append(line)
         runs[case.name] = result.runs
         if on_case is not None:

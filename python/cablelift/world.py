@@ -70,7 +70,15 @@ class FlightSummary:
     mean NEES; ``payload_nees`` (robot 1's payload filter) and ``window``. The estimates are
     robot 1's, against the simulator's truth. In ``images`` mode ``detection`` adds the camera
     frames rendered, the tags detected, and the RMS and largest distance, px, of the detected
-    centres from the true projected ones."""
+    centres from the true projected ones.
+
+    ``faults`` lists the scenario's ``[[faults]]`` and what the team noticed of each: its
+    ``kind``, ``robots`` (from 1), ``started`` (s, or None: the flight ended first), its on-board
+    ``detector`` (``"own_tag"``: the robot finds its tag gone; ``"peer_silence"``: the others
+    find its messages gone; ``"none"``: nothing on board looks for it), ``detected`` (s) and
+    ``detected_by`` (the robot that noticed first, from 1), and ``time_to_detect`` (s; None when
+    not noticed); ``false_alarms`` the peers taken as silent that no fault explains (``time``,
+    ``robot``, ``peer``)."""
 
     rmse: dict[str, float]
     saturated_fraction: float
@@ -85,6 +93,8 @@ class FlightSummary:
     wall_s: float
     metrics: dict[str, Any]
     outcome: Outcome
+    faults: list[dict[str, Any]] = dataclasses.field(default_factory=list)
+    false_alarms: list[dict[str, Any]] = dataclasses.field(default_factory=list)
 
     @property
     def realtime_factor(self) -> float:
@@ -277,4 +287,6 @@ def fly(config: Config) -> FlightSummary:
         wall_s=data["wall_s"],
         metrics=data["metrics"],
         outcome=Outcome.from_dict(data["outcome"]),
+        faults=list(data["faults"]["faults"]),
+        false_alarms=list(data["faults"]["false_alarms"]),
     )

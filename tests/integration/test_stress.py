@@ -83,6 +83,24 @@ def test_each_line_is_derived_from_its_flights() -> None:
         closest = min(r["margins"]["min_robot_distance"] for r in runs)
         assert line.closest == pytest.approx(closest, rel=1e-12)
         assert sum(line.failures.values()) == line.flights - line.completed - line.landed_safely
+        # The notices: a blind camera is noticed by its own robot, counted from the fault's
+        # start on the plant's clock; the scenario as it is has nothing to notice.
+        reports = [f for r in runs for f in r["metrics"]["faults"]["faults"]]
+        delays = [f["time_to_detect"] for f in reports if f["time_to_detect"] is not None]
+        assert line.detectable == len(reports) and line.detected == len(delays)
+        assert line.false_alarms == sum(len(r["metrics"]["faults"]["false_alarms"]) for r in runs)
+        if line.case.name == "none":
+            assert not reports and line.time_to_detect is None
+        else:
+            assert line.detected == 2
+            assert all(f["detector"] == "own_tag" and f["detected_by"] == 3 for f in reports)
+            for f in reports:
+                assert f["time_to_detect"] == pytest.approx(f["detected"] - f["started"], abs=1e-12)
+            # Noticed after the frames the tag-loss fallback waits for, and no later than that
+            # and one more frame (and a control step).
+            frame = 1.0 / float(config.get("team.airframe.camera.rate"))
+            assert all(0.0 < d < 4.0 * frame + 0.02 for d in delays)
+            assert line.time_to_detect == pytest.approx(statistics.median(delays), rel=1e-12)
     assert "| none | 2/2 | 0 |" in result.table()
     with pytest.raises(cablelift.InputError, match="no stress case 'meteor'"):
         stress.run(config, seeds=1, only=["meteor"])

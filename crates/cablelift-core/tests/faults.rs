@@ -427,6 +427,19 @@ fn a_robot_blind_for_two_seconds_flies_on_the_payload_estimate_and_the_flight_co
         "back at {}",
         back.0
     );
+    // The report gives the same notice, on the plant's clock, counted from the fault's start.
+    let report = &world.fault_reports()[0];
+    assert_eq!(report.detector, cablelift_core::world::Detector::OwnTag);
+    let started = report.started.expect("the fault started");
+    assert!(
+        (started - (t0 + 2.0)).abs() < 1.5 / s.rates.control,
+        "{started}"
+    );
+    let (_, by) = report.detected.expect("noticed");
+    assert_eq!(by, 2);
+    let delay = report.time_to_detect().unwrap();
+    assert!(delay > 0.0 && delay < 3.0 * frame + 0.02, "{delay} s");
+    assert!(world.false_alarms().is_empty());
     let peak = log
         .window()
         .iter()
@@ -462,6 +475,22 @@ fn hexagon6_losing_a_robot_in_its_trajectory_shares_the_load_among_the_rest_and_
             "robot {k}: {late} s"
         );
     }
+    let report = &world.fault_reports()[0];
+    assert_eq!(
+        report.detector,
+        cablelift_core::world::Detector::PeerSilence
+    );
+    let delay = report.time_to_detect().expect("noticed");
+    assert!(
+        delay > 2.0 * timeout - 0.02 && delay < 2.0 * timeout + 0.02,
+        "{delay} s"
+    );
+    assert_ne!(
+        report.detected.unwrap().1,
+        5,
+        "noticed by one of the others"
+    );
+    assert!(world.false_alarms().is_empty());
     let peak = log
         .window()
         .iter()

@@ -53,15 +53,52 @@ pub fn outcome_dict<'py>(
     Ok(d)
 }
 
+/// The scenario's faults and what the team noticed of them, as `summary()["faults"]` gives
+/// them: per fault its `kind`, `robots` (from 1), `started` (s, or None if the flight ended
+/// first), `detector` (`"own_tag"`, `"peer_silence"` or `"none"`), `detected` (s, or None)
+/// with the robot that noticed it first (`detected_by`, from 1), and `time_to_detect` (s, or
+/// None); and the team's false alarms (`time`, `robot` from 1, `peer` from 1): peers taken as
+/// silent that no fault explains.
+fn faults_dict<'py>(py: Python<'py>, world: &World) -> PyResult<Bound<'py, PyDict>> {
+    let reports = PyList::empty(py);
+    for r in world.fault_reports() {
+        let d = PyDict::new(py);
+        d.set_item("kind", r.kind.name())?;
+        d.set_item("robots", r.robots.iter().map(|k| k + 1).collect::<Vec<_>>())?;
+        d.set_item("started", r.started)?;
+        d.set_item("detector", r.detector.name())?;
+        d.set_item("detected", r.detected.map(|(t, _)| t))?;
+        d.set_item("detected_by", r.detected.map(|(_, k)| k + 1))?;
+        d.set_item("time_to_detect", r.time_to_detect())?;
+        reports.append(d)?;
+    }
+    let alarms = PyList::empty(py);
+    for a in world.false_alarms() {
+        let d = PyDict::new(py);
+        d.set_item("time", a.time)?;
+        d.set_item("robot", a.robot + 1)?;
+        if let cablelift_core::agent::Noticed::PeerSilent(j) = a.noticed {
+            d.set_item("peer", j + 1)?;
+        }
+        alarms.append(d)?;
+    }
+    let d = PyDict::new(py);
+    d.set_item("faults", reports)?;
+    d.set_item("false_alarms", alarms)?;
+    Ok(d)
+}
+
 /// The summary of a flown log, `wall` s after it started, `flown` the share of its trajectory.
 fn summary<'py>(
     py: Python<'py>,
     log: &FlightLog,
+    world: &World,
     wall: f64,
-    flown: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let flown = world.trajectory_flown();
     let s = log.summary();
     let d = PyDict::new(py);
+    d.set_item("faults", faults_dict(py, world)?)?;
     d.set_item("outcome", outcome_dict(py, s.outcome.as_ref(), flown)?)?;
     d.set_item("rmse", s.rmse.to_vec())?;
     d.set_item("saturated_fraction", s.saturated_fraction)?;
@@ -292,8 +329,8 @@ impl Flight {
             summary(
                 py,
                 &flying.log,
+                &flying.world,
                 self.start.elapsed().as_secs_f64(),
-                flying.world.trajectory_flown(),
             )
         })
     }

@@ -199,6 +199,26 @@ pub enum FaultEffect {
     },
 }
 
+impl FaultEffect {
+    /// The kind of fault this is.
+    #[must_use]
+    pub fn kind(&self) -> FaultKind {
+        match self {
+            Self::CameraBlind => FaultKind::CameraBlind,
+            Self::FalseDetections { .. } => FaultKind::FalseDetections,
+            Self::DetectionLatency { .. } => FaultKind::DetectionLatency,
+            Self::Link { .. } => FaultKind::Link,
+            Self::VioJump { .. } => FaultKind::VioJump,
+            Self::VioDrift { .. } => FaultKind::VioDrift,
+            Self::VioReset => FaultKind::VioReset,
+            Self::Rotor { .. } => FaultKind::Rotor,
+            Self::RobotLost => FaultKind::RobotLost,
+            Self::Gust { .. } => FaultKind::Gust,
+            Self::PayloadMass { .. } => FaultKind::PayloadMass,
+        }
+    }
+}
+
 /// A fault of the flight, checked, its start drawn for the scenario's seed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Fault {

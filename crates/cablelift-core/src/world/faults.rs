@@ -6,7 +6,8 @@ use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::model::faults::{FalsePattern, Fault, FaultEffect};
+use crate::agent::Noticed;
+use crate::model::faults::{FalsePattern, Fault, FaultEffect, FaultKind};
 
 /// Mixed into the seed for the faults' draws at run time ("faultrun" in ASCII): false
 /// detections and the drift bursts' directions.
@@ -25,7 +26,8 @@ pub(crate) enum Event {
 #[derive(Debug, Clone)]
 pub(crate) struct FaultState {
     faults: Vec<Fault>,
-    started: Vec<bool>,
+    /// When each fault started, s on the plant's clock (`None`: not yet).
+    started: Vec<Option<f64>>,
     rng: Xoshiro256PlusPlus,
     /// Each drift fault's horizontal direction, drawn at the start.
     drift_directions: Vec<Vector3<f64>>,
@@ -48,7 +50,7 @@ impl FaultState {
     pub fn new(faults: &[Fault], n: usize, seed: u64) -> Self {
         Self {
             faults: faults.to_vec(),
-            started: vec![false; faults.len()],
+            started: vec![None; faults.len()],
             rng: Xoshiro256PlusPlus::seed_from_u64(seed ^ STREAM),
             drift_directions: vec![Vector3::zeros(); faults.len()],
             blind: vec![false; n],
@@ -62,9 +64,16 @@ impl FaultState {
         }
     }
 
-    /// The faults' state `tau` s after the trajectory started (`None`: not yet started), and
-    /// the one-off events of the faults that start now, in the order of the list.
-    pub fn update(&mut self, tau: Option<f64>, events: &mut Vec<Event>) {
+    /// The faults, in the scenario's order, each with when it started (s, the plant's clock;
+    /// `None`: not yet).
+    pub fn faults(&self) -> impl Iterator<Item = (&Fault, Option<f64>)> {
+        self.faults.iter().zip(self.started.iter().copied())
+    }
+
+    /// The faults' state at `now` (s, the plant's clock), `tau` s after the trajectory
+    /// started (`None`: not yet started), and the one-off events of the faults that start now,
+    /// in the order of the list.
+    pub fn update(&mut self, now: f64, tau: Option<f64>, events: &mut Vec<Event>) {
         let n = self.blind.len();
         self.blind.fill(false);
         self.false_detections.fill(None);
@@ -80,9 +89,9 @@ impl FaultState {
         };
         for (i, fault) in self.faults.iter().enumerate() {
             let on = fault.on(tau);
-            let starts = on && !self.started[i];
+            let starts = on && self.started[i].is_none();
             if starts {
-                self.started[i] = true;
+                self.started[i] = Some(now);
                 if let FaultEffect::VioDrift { .. } = fault.effect {
                     let angle = std::f64::consts::TAU * self.rng.random::<f64>();
                     self.drift_directions[i] = Vector3::new(angle.cos(), angle.sin(), 0.0);
@@ -166,5 +175,136 @@ impl FaultState {
     /// A uniform draw in [0, 1) from the faults' run-time stream.
     pub fn uniform(&mut self) -> f64 {
         self.rng.random::<f64>()
+    }
+}
+
+/// What a robot on board can notice of a fault, and how.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detector {
+    /// The robot itself finds its tag gone ([`crate::agent::Noticed::TagLost`]).
+    OwnTag,
+    /// The other robots find the robot's messages gone
+    /// ([`crate::agent::Noticed::PeerSilent`]); for a link, either end.
+    PeerSilence,
+    /// No on-board detector looks for this kind: the team rides it out on its loops alone.
+    None,
+}
+
+impl Detector {
+    /// The detector of faults of `kind`.
+    #[must_use]
+    pub fn of(kind: FaultKind) -> Self {
+        match kind {
+            FaultKind::CameraBlind => Self::OwnTag,
+            FaultKind::RobotLost | FaultKind::Link => Self::PeerSilence,
+            _ => Self::None,
+        }
+    }
+
+    /// `"own_tag"`, `"peer_silence"` or `"none"`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::OwnTag => "own_tag",
+            Self::PeerSilence => "peer_silence",
+            Self::None => "none",
+        }
+    }
+}
+
+/// One fault of a flight and what the team noticed of it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FaultReport {
+    pub kind: FaultKind,
+    /// The robots it hits, from 0 (empty for the world's faults).
+    pub robots: Vec<usize>,
+    /// When it started, s on the plant's clock (`None`: the flight ended before).
+    pub started: Option<f64>,
+    /// How it can be noticed on board.
+    pub detector: Detector,
+    /// When a robot first noticed it, s on the plant's clock, and which robot (`None`: nobody
+    /// did, or the kind has no detector).
+    pub detected: Option<(f64, usize)>,
+}
+
+impl FaultReport {
+    /// The time from the fault's start to its first notice, s.
+    #[must_use]
+    pub fn time_to_detect(&self) -> Option<f64> {
+        Some(self.detected?.0 - self.started?)
+    }
+}
+
+/// What a robot noticed that no fault of the list explains, s on the plant's clock: a false
+/// alarm (a peer taken as silent on a lossy network that has no fault, say).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FalseAlarm {
+    pub time: f64,
+    pub robot: usize,
+    pub noticed: Noticed,
+}
+
+/// Whether `noticed`, by robot `by`, is a notice of `fault` (robots from 0).
+pub(crate) fn explains(fault: &Fault, by: usize, noticed: Noticed) -> bool {
+    let hit = |k: usize| fault.robots.contains(&k);
+    let peer = |k: usize| fault.peers.is_empty() || fault.peers.contains(&k);
+    match (fault.effect, noticed) {
+        (FaultEffect::CameraBlind, Noticed::TagLost) => hit(by),
+        (FaultEffect::RobotLost, Noticed::PeerSilent(j)) => hit(j) && !hit(by),
+        // A link is silent from both ends.
+        (FaultEffect::Link { .. }, Noticed::PeerSilent(j)) => {
+            (hit(j) && !hit(by) && peer(by)) || (hit(by) && !hit(j) && peer(j))
+        }
+        _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fault(effect: FaultEffect, robots: &[usize], peers: &[usize]) -> Fault {
+        Fault {
+            effect,
+            robots: robots.to_vec(),
+            peers: peers.to_vec(),
+            start: 1.0,
+            duration: None,
+        }
+    }
+
+    #[test]
+    fn a_notice_is_a_faults_only_when_the_fault_can_cause_it() {
+        let link = fault(FaultEffect::Link { loss: 1.0 }, &[2], &[]);
+        // Either end of a link finds the other silent; a third robot's silence is not it.
+        assert!(explains(&link, 0, Noticed::PeerSilent(2)));
+        assert!(explains(&link, 2, Noticed::PeerSilent(1)));
+        assert!(!explains(&link, 0, Noticed::PeerSilent(1)));
+        assert!(!explains(&link, 2, Noticed::TagLost));
+        // A link to robot 0 only: robot 1 hears robot 2 on.
+        let one = fault(FaultEffect::Link { loss: 1.0 }, &[2], &[0]);
+        assert!(explains(&one, 0, Noticed::PeerSilent(2)));
+        assert!(!explains(&one, 1, Noticed::PeerSilent(2)));
+        assert!(!explains(&one, 2, Noticed::PeerSilent(1)));
+        // A lost robot is noticed by the others, never by itself.
+        let lost = fault(FaultEffect::RobotLost, &[3], &[]);
+        assert!(explains(&lost, 1, Noticed::PeerSilent(3)));
+        assert!(!explains(&lost, 3, Noticed::PeerSilent(1)));
+        // A blind camera is noticed by its own robot.
+        let blind = fault(FaultEffect::CameraBlind, &[1], &[]);
+        assert!(explains(&blind, 1, Noticed::TagLost));
+        assert!(!explains(&blind, 0, Noticed::TagLost));
+        assert!(!explains(&blind, 0, Noticed::PeerSilent(1)));
+        // Nothing on board looks for a weak rotor.
+        let rotor = fault(
+            FaultEffect::Rotor {
+                rotor: 0,
+                factor: 0.5,
+            },
+            &[1],
+            &[],
+        );
+        assert_eq!(Detector::of(rotor.effect.kind()), Detector::None);
+        assert!(!explains(&rotor, 1, Noticed::TagLost));
     }
 }

@@ -27,6 +27,7 @@ mod metrics;
 mod outcome;
 
 pub use crate::agent::Phase;
+pub use faults::{Detector, FalseAlarm, FaultReport};
 pub use metrics::{cable_angles, rpy, CableMetrics, Metrics, Stats};
 pub use outcome::{AbortReason, Outcome};
 
@@ -51,7 +52,7 @@ const LANDED_TOLERANCE: f64 = 0.05;
 
 use nalgebra::{UnitQuaternion, Vector3};
 
-use crate::agent::{Agent, AgentOptions, Input, Message, Oracle};
+use crate::agent::{Agent, AgentOptions, Input, Message, Noticed, Oracle};
 use crate::control::robot::CableState;
 use crate::dynamics::BodyState;
 use crate::error::{Error, Result};
@@ -454,6 +455,82 @@ impl World {
         &self.agents
     }
 
+    /// Every robot's notices of faults (its [`Agent::noticed`]), the robot's clock taken back
+    /// to the plant's: when (s), who, what, in order of time.
+    fn notices(&self) -> Vec<(f64, usize, Noticed)> {
+        let mut all: Vec<_> = (0..self.agents.len())
+            .flat_map(|k| {
+                let offset = self.sensors.local_time(k, 0.0);
+                self.agents[k]
+                    .noticed()
+                    .iter()
+                    .map(move |&(t, what)| (t - offset, k, what))
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        all
+    }
+
+    /// The scenario's faults, in its order, with when each started and when a robot first
+    /// noticed it (empty without faults).
+    #[must_use]
+    pub fn fault_reports(&self) -> Vec<FaultReport> {
+        let Some(run) = self.faults.as_deref() else {
+            return Vec::new();
+        };
+        let notices = self.notices();
+        run.state
+            .faults()
+            .map(|(fault, started)| {
+                let kind = fault.effect.kind();
+                let detected = started.and_then(|t0| {
+                    notices
+                        .iter()
+                        .find(|&&(t, by, what)| t >= t0 && faults::explains(fault, by, what))
+                        .map(|&(t, by, _)| (t, by))
+                });
+                FaultReport {
+                    kind,
+                    robots: fault.robots.clone(),
+                    started,
+                    detector: Detector::of(kind),
+                    detected,
+                }
+            })
+            .collect()
+    }
+
+    /// The peers taken as silent (and so shut out of the team's allocation) that none of the
+    /// scenario's faults explains: the team's false alarms, in order of time (on a lossy
+    /// network, say). A tag lost is never one: the tag was not seen, whatever the cause.
+    #[must_use]
+    pub fn false_alarms(&self) -> Vec<FalseAlarm> {
+        let faults: Vec<(&crate::model::faults::Fault, f64)> = self
+            .faults
+            .as_deref()
+            .map(|run| {
+                run.state
+                    .faults()
+                    .filter_map(|(f, started)| started.map(|t| (f, t)))
+                    .collect()
+            })
+            .unwrap_or_default();
+        self.notices()
+            .into_iter()
+            .filter(|&(_, _, what)| matches!(what, Noticed::PeerSilent(_)))
+            .filter(|&(t, by, what)| {
+                !faults
+                    .iter()
+                    .any(|&(f, t0)| t >= t0 && faults::explains(f, by, what))
+            })
+            .map(|(time, robot, noticed)| FalseAlarm {
+                time,
+                robot,
+                noticed,
+            })
+            .collect()
+    }
+
     /// Records, from now on, every input of every robot's agent and the commands it gives
     /// ([`World::recording`]); a new agent of the same configuration and the same
     /// [`AgentOptions`] as this world's replays them to the bit. Only from the start of a flight (a recording must hold all an
@@ -510,7 +587,7 @@ impl World {
             return Ok(());
         };
         let tau = run.fly_started.map(|start| t - start);
-        run.state.update(tau, &mut run.events);
+        run.state.update(t, tau, &mut run.events);
         for event in run.events.drain(..) {
             match event {
                 faults::Event::VioJump { robot, offset } => self.sensors.vio_jump(robot, &offset),
