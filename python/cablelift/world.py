@@ -58,10 +58,11 @@ class FlightSummary:
     ``rmse`` maps ``x y z`` (m) and ``roll pitch yaw`` (rad) to the root-mean-square error of
     the payload against its reference over the window; ``saturated_fraction`` is the share of
     the window with a rotor at its speed limit; ``min_robot_distance`` (m) is the closest two
-    robots came and ``min_gear_clearance`` (m) the lowest a landing gear came to the ground,
-    over the whole flight; ``max_cable_angle`` (rad) the largest cable angle from vertical in
-    the window and ``peak_error`` (m) the payload's largest distance from its reference there
-    (both NaN without a window).
+    robots came over the whole flight, and ``min_gear_clearance`` (m) the lowest a landing gear
+    came to the ground until the robots set themselves down beside the landed payload;
+    ``max_cable_angle`` (rad) the largest cable angle from vertical in the window and
+    ``peak_error`` (m) the payload's largest distance from its reference there (both NaN
+    without a window).
 
     ``metrics`` holds the paper's statistics over the window, in the layout of ``metrics.json``:
     ``tracking`` and ``pose_estimation`` (keys ``x y z roll pitch yaw``), ``velocity_estimation``

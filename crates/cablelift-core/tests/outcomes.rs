@@ -2,6 +2,7 @@
 //! scenario that provokes it, and the share of the trajectory flown.
 
 use cablelift_core::model::{Scenario, ScenarioDocument};
+use cablelift_core::sim::Plant;
 use cablelift_core::world::{AbortReason, Outcome, World};
 
 fn scenario(name: &str, sets: &[(&str, &str)]) -> Scenario {
@@ -32,6 +33,62 @@ fn the_paper_circle_completes_and_flies_all_of_its_trajectory() {
     let (outcome, _, flown) = fly(&scenario("circle", &[]));
     assert_eq!(outcome, Outcome::Completed);
     assert_eq!(flown, 1.0);
+}
+
+#[test]
+fn a_completed_flight_ends_with_every_robot_set_down_beside_the_payload_its_rotors_stopped() {
+    use cablelift_core::agent::Phase;
+    use cablelift_core::dynamics::TeamState;
+    for (name, seed) in [("square4", "1"), ("circle-real", "2")] {
+        let s = scenario(name, &[("seed", seed)]);
+        let mut world = World::new(&s).unwrap();
+        let start = world.plant().state().clone();
+        let log = world.run().unwrap();
+        assert_eq!(log.outcome, Some(Outcome::Completed), "{name}");
+        let end = world.plant().state();
+        let ground = s.team.ground_height();
+        let centre = |st: &TeamState| st.payload.position.xy();
+        for k in 0..s.team.len() {
+            let body = &end.robots[k].body;
+            // On the ground, not bouncing (square4's floor is frictionless: a robot on it may
+            // slide).
+            let gear = body.position.z - s.team.robots[k].gear_height - ground;
+            assert!(gear.abs() < 5e-3, "{name} robot {k}: gear {gear} m up");
+            assert!(
+                body.velocity.z.abs() < 0.01,
+                "{name} robot {k}: {}",
+                body.velocity
+            );
+            // Farther out from the payload than it flew (it swung out on its slack cable), and
+            // within its cable's reach of its attach point, the cable slack.
+            let out = (body.position.xy() - centre(end)).norm();
+            let before = (start.robots[k].body.position.xy() - centre(&start)).norm();
+            assert!(out > before + 0.2, "{name} robot {k}: {out} vs {before}");
+            let attach =
+                end.payload.position + end.payload.orientation * s.team.robots[k].attach_point;
+            let reach = (body.position - attach).norm();
+            assert!(
+                reach < s.team.robots[k].cable_length,
+                "{name} robot {k}: {reach} m"
+            );
+            // Its mission over on the ground: the rotors are commanded to stop.
+            let agent = &world.agents()[k];
+            assert_eq!(agent.phase(), Phase::Done);
+            assert!(agent.setting_down());
+        }
+        // The set-down is logged as its own phase, after the landing.
+        let setdown = log
+            .phase
+            .iter()
+            .position(|p| *p == Some(Phase::Setdown))
+            .unwrap();
+        let land = log
+            .phase
+            .iter()
+            .position(|p| *p == Some(Phase::Land))
+            .unwrap();
+        assert!(setdown > land);
+    }
 }
 
 #[test]

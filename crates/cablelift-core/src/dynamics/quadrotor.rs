@@ -38,13 +38,25 @@ pub fn rotor_wrench(robot: &Robot, speeds: &[f64; 4]) -> (f64, Vector3<f64>) {
     (thrust, Vector3::new(mx, my, mz))
 }
 
+/// The speed a rotor settles at for a command `c`, rad/s: the command within the rotor's range,
+/// or zero for a command of zero (the rotor disarmed, as a robot on the ground stops it).
+#[must_use]
+#[inline]
+pub fn commanded_speed(rotor: &Rotor, c: f64) -> f64 {
+    if c == 0.0 {
+        0.0
+    } else {
+        c.clamp(rotor.speed_min, rotor.speed_max)
+    }
+}
+
 /// Advances rotor speeds by `dt` towards `command`: the command is clamped to the rotor's speed
-/// range, then followed with the exact solution of `τ ω̇ = ω_cmd − ω` over the step.
-/// `decay` is `exp(−dt/τ)`, computed once per model.
+/// range ([`commanded_speed`]), then followed with the exact solution of `τ ω̇ = ω_cmd − ω`
+/// over the step. `decay` is `exp(−dt/τ)`, computed once per model.
 #[inline]
 pub fn rotor_step(rotor: &Rotor, speeds: &mut [f64; 4], command: &[f64; 4], decay: f64) {
     for (w, &c) in speeds.iter_mut().zip(command) {
-        let target = c.clamp(rotor.speed_min, rotor.speed_max);
+        let target = commanded_speed(rotor, c);
         *w = target + (*w - target) * decay;
     }
 }

@@ -282,7 +282,12 @@ impl Scenario {
             estimation: self.algorithm.estimation(&self.estimation),
             noise: self.belief.noise,
             state: self.state,
-            phases: self.phases.clone(),
+            // The plan tells the robots where the payload starts, resting on a floor or (in a
+            // world without one) hanging in free space: only on a floor do they set down.
+            phases: Phases {
+                floor: self.physics.ground,
+                ..self.phases.clone()
+            },
             trajectory: self.trajectory.clone(),
         })
     }

@@ -35,7 +35,9 @@ use crate::dynamics::maximal::{
     cable_row, payload_contact_row, robot_contact_row, ConstraintKind, InverseMass, PayloadFrame,
     Row, NO_ROBOT,
 };
-use crate::dynamics::quadrotor::{rotor_position, rotor_step, rotor_wrench, speed_for_thrust};
+use crate::dynamics::quadrotor::{
+    commanded_speed, rotor_position, rotor_step, rotor_wrench, speed_for_thrust,
+};
 use crate::dynamics::{BodyState, RobotState, TeamState};
 use crate::error::{Error, Result};
 use crate::model::{CableModel, Drag, Scenario};
@@ -783,7 +785,7 @@ impl AnalyticPlant {
             robot.body.angular_velocity += self.model.robot_inertia[k].apply_inverse(&moment) * dt;
             // A sagging battery: the speed a command settles at, and the largest, fall alike.
             let command = if sag < 1.0 {
-                commands[k].map(|c| c.clamp(spec.rotor.speed_min, spec.rotor.speed_max) * sag)
+                commands[k].map(|c| commanded_speed(&spec.rotor, c) * sag)
             } else {
                 commands[k]
             };

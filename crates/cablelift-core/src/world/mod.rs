@@ -29,7 +29,7 @@ mod outcome;
 pub use crate::agent::Phase;
 pub use faults::{Detector, FalseAlarm, FaultReport};
 pub use metrics::{cable_angles, rpy, CableMetrics, Metrics, Stats};
-pub use outcome::{AbortReason, Outcome};
+pub use outcome::{AbortReason, Outcome, MAX_ROBOT_TOUCHDOWN};
 
 /// Simulated seconds after which a flight of `scenario` that has not ended is stopped (the
 /// `time_limit` outcome): half as long again as planned, and a minute more — a flight that
@@ -118,7 +118,8 @@ pub struct FlightSummary {
     pub saturated_fraction: f64,
     /// Whether every cable was taut at every step of the window (false without a window).
     pub all_taut: bool,
-    /// Over the whole flight: closest approach of two robots (m), lowest gear clearance (m).
+    /// Over the whole flight, closest approach of two robots (m); until the robots set
+    /// themselves down, lowest gear clearance (m).
     pub min_robot_distance: f64,
     pub min_gear_clearance: f64,
     /// Largest cable angle from vertical in the window, rad (NaN without a window).
@@ -210,10 +211,13 @@ impl FlightLog {
                 .iter()
                 .copied()
                 .fold(f64::INFINITY, f64::min),
+            // Until the robots set themselves down on the ground.
             min_gear_clearance: self
                 .min_gear_clearance
                 .iter()
-                .copied()
+                .zip(&self.phase)
+                .filter(|(_, p)| p.is_none_or(|p| p < Phase::Setdown))
+                .map(|(c, _)| *c)
                 .fold(f64::INFINITY, f64::min),
             max_cable_angle: if fly.is_empty() {
                 f64::NAN
@@ -293,6 +297,10 @@ pub struct World {
     touchdown: Option<f64>,
     /// The lowest contact point's descent speed at the last control step of the landing, m/s.
     approach: f64,
+    /// Per robot setting itself down: its descent speed at the last control step above the
+    /// ground (m/s), and whether it has touched down.
+    robot_approach: Vec<f64>,
+    robot_down: Vec<bool>,
     /// The scenario's faults as they stand, when it has any; the time robot 1 (the first robot
     /// not lost) began the trajectory; the rotor shares last given to the plant; scratch for
     /// the events of one tick.
@@ -391,6 +399,8 @@ impl World {
             time_limit: time_limit(scenario),
             recordings: None,
             touchdown: None,
+            robot_approach: vec![0.0; n],
+            robot_down: vec![false; n],
             approach: 0.0,
             faults: (!scenario.faults.is_empty()).then(|| {
                 Box::new(FaultRun {
@@ -883,8 +893,22 @@ impl World {
             return None;
         }
         for (k, (s, r)) in st.robots.iter().zip(&team.robots).enumerate() {
-            if !lost(k) && s.body.position.z - r.gear_height - ground <= GROUND_TOUCH {
-                return Some(AbortReason::RobotHitGround { robot: k });
+            if lost(k) {
+                continue;
+            }
+            let down = s.body.position.z - r.gear_height - ground <= GROUND_TOUCH;
+            if self.agents[k].phase() < Phase::Setdown {
+                if down {
+                    return Some(AbortReason::RobotHitGround { robot: k });
+                }
+            } else if down && !self.robot_down[k] {
+                self.robot_down[k] = true;
+                let speed = self.robot_approach[k].max(0.0);
+                if speed > MAX_ROBOT_TOUCHDOWN {
+                    return Some(AbortReason::RobotLandedHard { robot: k, speed });
+                }
+            } else if !down {
+                self.robot_approach[k] = -s.body.velocity.z;
             }
         }
         let phase = self.phase();
@@ -894,7 +918,7 @@ impl World {
                 return Some(AbortReason::PayloadHitGround { phase });
             }
         }
-        if self.touchdown.is_none() && matches!(phase, Phase::Land | Phase::Done) {
+        if self.touchdown.is_none() && phase >= Phase::Land {
             // The lowest contact point's height and vertical speed (v + ω × r in I): the speed
             // of the last control step above the ground is the touch-down's (at the step that
             // finds it down, the contact has already stopped it).
@@ -973,6 +997,22 @@ impl World {
                 });
             }
         }
+        if self.scenario.physics.ground {
+            // Every robot left set itself down after a landing.
+            let st = self.plant.state();
+            let ground = self.scenario.team.ground_height();
+            let airborne = (0..self.agents.len())
+                .filter(|&k| !self.lost(k) && self.agents[k].phase() == Phase::Done)
+                .filter(|&k| self.agents[k].setting_down())
+                .map(|k| {
+                    let gear = self.scenario.team.robots[k].gear_height;
+                    (k, st.robots[k].body.position.z - gear - ground)
+                })
+                .find(|&(_, height)| height > LANDED_TOLERANCE);
+            if let Some((robot, height)) = airborne {
+                return Some(AbortReason::RobotNotLanded { robot, height });
+            }
+        }
         match early {
             Some(share) if short => Some(AbortReason::LandedEarly {
                 flown,
@@ -1007,6 +1047,8 @@ impl World {
         if self.step.is_multiple_of(self.camera_steps) {
             for k in 0..n {
                 match self.scenario.measurement {
+                    // A robot setting itself down no longer looks for its tag.
+                    Measurement::Pixels if self.agents[k].setting_down() => {}
                     Measurement::Pixels => {
                         let seen = self.sensors.camera(self.plant.state(), k);
                         let (seen, extra) = if self.faults.is_some() {
@@ -1019,7 +1061,7 @@ impl World {
                             self.detections.push((t + latency, k, d));
                         }
                     }
-                    Measurement::Images if self.lost(k) => {}
+                    Measurement::Images if self.lost(k) || self.agents[k].setting_down() => {}
                     Measurement::Images => {
                         let state = self.plant.state();
                         self.exposures.push(Exposure {

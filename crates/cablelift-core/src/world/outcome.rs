@@ -5,6 +5,11 @@ use std::fmt;
 use crate::agent::Phase;
 use crate::error::Error;
 
+/// The fastest a robot setting itself down may touch the ground, m/s (a landing gear's
+/// touch-down that common flight stacks stay below, and what a safe landing of the payload may
+/// take).
+pub const MAX_ROBOT_TOUCHDOWN: f64 = 0.5;
+
 /// How a flight ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
@@ -48,6 +53,12 @@ pub enum AbortReason {
     },
     /// A robot's landing gear touched the ground in flight.
     RobotHitGround { robot: usize },
+    /// A robot setting itself down came down on the ground at `speed` m/s, faster than
+    /// [`MAX_ROBOT_TOUCHDOWN`].
+    RobotLandedHard { robot: usize, speed: f64 },
+    /// At the end of a flight that lands, a robot was still in the air: its landing gear
+    /// `height` m above the ground.
+    RobotNotLanded { robot: usize, height: f64 },
     /// The payload touched the ground during the transfer or the trajectory.
     PayloadHitGround { phase: Phase },
     /// At the end the payload was not on the ground: its lowest contact point `height` m up.
@@ -98,6 +109,8 @@ impl AbortReason {
             AbortReason::InfeasibleThrust { .. } => "infeasible_thrust",
             AbortReason::RobotsTooClose { .. } => "robots_too_close",
             AbortReason::RobotHitGround { .. } => "robot_hit_ground",
+            AbortReason::RobotLandedHard { .. } => "robot_landed_hard",
+            AbortReason::RobotNotLanded { .. } => "robot_not_landed",
             AbortReason::PayloadHitGround { .. } => "payload_hit_ground",
             AbortReason::PayloadNotLanded { .. } => "payload_not_landed",
             AbortReason::PayloadTilted { .. } => "payload_tilted",
@@ -113,7 +126,9 @@ impl AbortReason {
             AbortReason::Diverged { robot, .. }
             | AbortReason::LostTag { robot }
             | AbortReason::InfeasibleThrust { robot, .. }
-            | AbortReason::RobotHitGround { robot } => Some(*robot),
+            | AbortReason::RobotHitGround { robot }
+            | AbortReason::RobotLandedHard { robot, .. }
+            | AbortReason::RobotNotLanded { robot, .. } => Some(*robot),
             AbortReason::RobotsTooClose { robots, .. } => Some(robots.0),
             _ => None,
         }
@@ -182,6 +197,17 @@ impl fmt::Display for AbortReason {
             AbortReason::RobotHitGround { robot } => {
                 write!(f, "robot {}'s landing gear hit the ground", robot + 1)
             }
+            AbortReason::RobotLandedHard { robot, speed } => write!(
+                f,
+                "robot {} came down on the ground at {speed:.2} m/s setting itself down (at most \
+                 {MAX_ROBOT_TOUCHDOWN} m/s)",
+                robot + 1
+            ),
+            AbortReason::RobotNotLanded { robot, height } => write!(
+                f,
+                "the flight ended with robot {} in the air, its landing gear {height:.3} m up",
+                robot + 1
+            ),
             AbortReason::PayloadHitGround { phase } => {
                 write!(f, "the payload hit the ground in phase {}", phase.name())
             }

@@ -25,7 +25,10 @@ pub enum Phase {
     Fly,
     /// Down to the ground.
     Land,
-    /// Landed.
+    /// The payload down, each robot swings down beside it on its slack cable and stops its
+    /// rotors on the ground.
+    Setdown,
+    /// Landed, rotors stopped (without a landing: holding the trajectory's last point).
     Done,
 }
 
@@ -41,12 +44,13 @@ impl Phase {
             Phase::Transfer => "transfer",
             Phase::Fly => "fly",
             Phase::Land => "land",
+            Phase::Setdown => "setdown",
             Phase::Done => "done",
         }
     }
 
     /// Every phase, in the order a flight goes through them.
-    pub const ALL: [Phase; 8] = [
+    pub const ALL: [Phase; 9] = [
         Phase::Rest,
         Phase::Takeoff,
         Phase::Calibration,
@@ -54,6 +58,7 @@ impl Phase {
         Phase::Transfer,
         Phase::Fly,
         Phase::Land,
+        Phase::Setdown,
         Phase::Done,
     ];
 
@@ -129,12 +134,18 @@ impl Reference for Flight {
 
 /// The flight's length as planned, s: rest, the climb of `start_slack` at `takeoff_speed` after
 /// its ramp (the take-off ends when the cables come taut, so this is an estimate), calibration,
-/// lift, transfer, the trajectory, and the landing with its settling.
+/// lift, transfer, the trajectory, and the landing with its settling and the robots' set-down
+/// (its creep to the ground an estimate too).
 #[must_use]
 pub fn planned_duration(phases: &Phases, trajectory: &Trajectory) -> f64 {
     let climb = CLIMB_RAMP + phases.start_slack / phases.takeoff_speed.max(1e-9);
+    let setdown = if phases.floor {
+        phases.setdown + SETDOWN_CREEP_ESTIMATE
+    } else {
+        0.0
+    };
     let landing = if phases.land {
-        phases.landing + SETTLE
+        phases.landing + SETTLE + setdown
     } else {
         0.0
     };
@@ -153,8 +164,19 @@ pub fn trajectory_duration(trajectory: &Trajectory) -> f64 {
     Flight::new(trajectory).duration()
 }
 
-/// Time the payload is held on the ground after the landing segment before the flight ends, s.
+/// Time the payload is held on the ground after the landing segment, before the robots set
+/// down, s.
 pub const SETTLE: f64 = 1.0;
+
+/// What the plan counts for a robot's creep from level with its attach point to the ground,
+/// s: a payload's attach points 0.3 m up at [`SETDOWN_CREEP`] (the flight's end waits for
+/// the real one).
+const SETDOWN_CREEP_ESTIMATE: f64 = 1.0;
+
+/// Speed of a robot's creep to the ground after its swing, m/s: it touches down at this speed
+/// (slower than the 0.5 m/s a landing may take, and than the 0.7 m/s common flight stacks
+/// land at).
+pub const SETDOWN_CREEP: f64 = 0.3;
 
 /// How long the climb of the take-off takes to reach its speed, s.
 const CLIMB_RAMP: f64 = 1.0;
@@ -180,7 +202,7 @@ pub fn climb_profile(speed: f64, t: f64) -> (f64, f64, f64, f64) {
 
 /// S(x) = 35x⁴ − 84x⁵ + 70x⁶ − 20x⁷ on [0, 1] and its first two derivatives: from 0 to 1 with
 /// its first three derivatives zero at both ends.
-fn smoothstep(x: f64) -> (f64, f64, f64) {
+pub(crate) fn smoothstep(x: f64) -> (f64, f64, f64) {
     let x = x.clamp(0.0, 1.0);
     (
         x.powi(4) * (35.0 - 84.0 * x + 70.0 * x * x - 20.0 * x.powi(3)),
@@ -220,6 +242,10 @@ pub enum Task {
         reference: FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
     },
+    /// Set the robot down beside the landed payload (`since` s into the set-down).
+    SetDown { since: f64 },
+    /// Landed: rotors stopped.
+    Stopped,
 }
 
 /// One instant of the payload's planned references (see [`Mission::planned`]).
@@ -252,6 +278,8 @@ pub struct Mission {
     /// the landing segment's length, s.
     emergency: bool,
     landing: f64,
+    /// Whether the robot has set itself down (its mission ended on the ground).
+    set_down: bool,
 }
 
 /// How fast an emergency landing sets the payload down, m/s: the speed of a fall from 4.6 mm
@@ -296,6 +324,7 @@ impl Mission {
             attitude: Rotation3::identity(),
             emergency: false,
             landing: phases.landing,
+            set_down: false,
         }
     }
 
@@ -417,6 +446,16 @@ impl Mission {
         };
     }
 
+    /// Ends the set-down at time `t` (s, the robot's clock): the robot is on the ground
+    /// (`grounded`; its rotors stop) or found none (it hovers on). Does nothing in another
+    /// phase.
+    pub fn finish(&mut self, t: f64, grounded: bool) {
+        if self.phase == Phase::Setdown {
+            self.set_down = grounded;
+            self.enter(Phase::Done, t);
+        }
+    }
+
     /// Moves on to the next phase when its time has come: at time `t` (s, the robot's
     /// clock), with `calibration_start` the time every robot's cable was taut (once known)
     /// and `abort`
@@ -441,7 +480,9 @@ impl Mission {
             Phase::Fly if since >= self.flight.duration() => {
                 Some(if p.land { Phase::Land } else { Phase::Done })
             }
-            Phase::Land if since >= self.landing + SETTLE => Some(Phase::Done),
+            Phase::Land if since >= self.landing + SETTLE => {
+                Some(if p.floor { Phase::Setdown } else { Phase::Done })
+            }
             _ => None,
         };
         if let (Some(phase), false) = (next, entered) {
@@ -455,6 +496,8 @@ impl Mission {
         let since = t - self.phase_start;
         let level = Rotation3::identity();
         match self.phase {
+            Phase::Setdown => Task::SetDown { since },
+            Phase::Done if self.set_down => Task::Stopped,
             Phase::Rest | Phase::Takeoff | Phase::Calibration | Phase::Done => {
                 if self.phase != Phase::Done {
                     self.reference = FlatOutput::rest(self.start, 0.0);
@@ -534,6 +577,8 @@ mod tests {
             transfer: 1.0,
             land: true,
             landing: 4.0,
+            setdown: 5.0,
+            floor: true,
         }
     }
 

@@ -28,6 +28,7 @@ mod config;
 mod cooperative;
 mod inputs;
 mod mission;
+mod setdown;
 mod taut;
 mod team_control;
 
@@ -36,8 +37,9 @@ use cooperative::CooperativeEstimate;
 pub(crate) use mission::climb_profile;
 pub use mission::{
     planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task,
-    EMERGENCY_TOUCHDOWN,
+    EMERGENCY_TOUCHDOWN, SETDOWN_CREEP,
 };
+use setdown::{Found, SetDown};
 use taut::{TautWatch, TAUT_SHARE};
 use team_control::TeamControl;
 
@@ -45,9 +47,7 @@ use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
 
 use crate::config::{Camera, Drag, Estimation, Gains, PayloadModel, Robot, StateSource};
 use crate::control::mixer::Mixer;
-use crate::control::robot::{
-    attitude_for_thrust, attitude_moment, hover_gains, position_thrust, CableState,
-};
+use crate::control::robot::{attitude_for_thrust, attitude_moment, position_thrust, CableState};
 use crate::control::FlatOutput;
 use crate::error::{Error, Result};
 use crate::estimation::cable::payload_mode_frequency;
@@ -62,7 +62,9 @@ pub use inputs::{Detection, ImuReading, Input};
 /// message for the other robots.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command {
-    /// Rotor speed commands, rad/s (the X layout's order, see `control::mixer::YAW_SIGN`).
+    /// Rotor speed commands, rad/s (the X layout's order, see `control::mixer::YAW_SIGN`): within
+    /// the rotors' speed range in flight, all zero once the robot has set itself down (rotors
+    /// stopped).
     pub rotor_speeds: [f64; 4],
     /// What the robot tells the others.
     pub message: Message,
@@ -198,9 +200,6 @@ const TAG_TIMEOUT: f64 = 1.0;
 /// gated outlier or single missed frame counts as a loss.
 pub const BLIND_FRAMES: f64 = 3.0;
 
-/// The acceleration a landed robot's position integral may hold, as a share of g: a tenth
-/// covers a thrust coefficient off by 10 %, five of circle-real's 1σ.
-const LANDED_INTEGRAL_SHARE: f64 = 0.1;
 /// 1σ on the rate of a detected attach point beyond its pixels' share (the difference of two
 /// frames stands for the rate at the later one), m/s.
 const RATE_FLOOR: f64 = 0.02;
@@ -232,10 +231,12 @@ pub struct Agent {
     taut: TautWatch,
     /// Hold position of the hover phases, in the agent's navigation frame.
     hold: Option<Vector3<f64>>,
-    /// Once landed: how far below its landing position the robot holds (the start's slack),
-    /// m, and the integral of its position error there, m s.
-    landed_slack: f64,
-    landed_integral: Vector3<f64>,
+    /// Its set-down beside the landed payload, from the set-down on: its cable no longer
+    /// carries the payload, and its filters stop.
+    setdown: Option<SetDown>,
+    /// The set-down's duration, s, and the slack it keeps its cable at (the start's), m.
+    setdown_time: f64,
+    start_slack: f64,
     /// What the last control step expects of the interval it started: the filters' inputs.
     expected: Expectation,
     /// The payload's acceleration beyond its command, from the payload filter.
@@ -380,13 +381,9 @@ impl Agent {
             last_detection: None,
             taut: TautWatch::new(robot.mass, gravity, share, 1.0 / config.control_rate),
             hold: None,
-            // Without a landing the flight ends hovering, the payload hanging: no slack then.
-            landed_slack: if config.phases.land {
-                config.phases.start_slack
-            } else {
-                0.0
-            },
-            landed_integral: Vector3::zeros(),
+            setdown: None,
+            setdown_time: config.phases.setdown,
+            start_slack: config.phases.start_slack,
             expected: Expectation {
                 attach: Vector3::z() * gravity,
                 payload: (Vector3::zeros(), Vector3::zeros()),
@@ -435,6 +432,13 @@ impl Agent {
     #[must_use]
     pub fn phase(&self) -> Phase {
         self.mission.phase()
+    }
+
+    /// Whether the robot has begun to set itself down beside the landed payload (its mission
+    /// then ends on the ground, rotors stopped, unless it finds none).
+    #[must_use]
+    pub fn setting_down(&self) -> bool {
+        self.setdown.is_some()
     }
 
     /// The payload's reference the mission last gave.
@@ -660,7 +664,11 @@ impl Agent {
                 imu.stamp
             )));
         }
-        self.cable.predict(imu.stamp, &input)?;
+        // Setting down, the robot's cable no longer holds the payload: (29) no longer describes
+        // it, and nothing needs its estimate.
+        if self.setdown.is_none() {
+            self.cable.predict(imu.stamp, &input)?;
+        }
         self.imu = Some(*imu);
         Ok(())
     }
@@ -669,6 +677,10 @@ impl Agent {
     /// what the cable EKF made of it (`Rejected` also for the range gate and for pixels
     /// without a valid attach point). `Diverged` when the cable EKF cannot hold the update.
     pub fn on_detection(&mut self, detection: &Detection) -> Result<Update> {
+        if self.setdown.is_some() {
+            // Its cable no longer estimated (see `on_imu`): neither fused nor counted.
+            return Ok(Update::Rejected { nis: f64::NAN });
+        }
         let outcome = self.fuse_detection(detection)?;
         match outcome {
             Update::Applied { .. } => self.counts.applied += 1,
@@ -910,7 +922,7 @@ impl Agent {
             {
                 self.lost_tag_at.get_or_insert(t);
             }
-            self.on_phase(&own)?;
+            self.on_phase(&own, oracle)?;
         }
         if self.mission.phase() == Phase::Calibration {
             self.offset.sample(
@@ -929,7 +941,7 @@ impl Agent {
                 && phase >= Phase::Calibration
                 && phase < Phase::Land,
         );
-        if self.payload.state().is_some() {
+        if self.payload.state().is_some() && self.setdown.is_none() {
             let own_point = self.own_point(&sensed);
             let step = self
                 .payload
@@ -939,6 +951,52 @@ impl Agent {
             }
         }
         let (thrust, expected) = match self.mission.task(t) {
+            Task::Stopped => {
+                // On the ground: the rotors stop (a command of zero disarms a rotor).
+                self.thrust_demand = 0.0;
+                let attach = self.attach_point(&sensed);
+                return Ok(Command {
+                    rotor_speeds: [0.0; 4],
+                    message: self.message(t, attach),
+                });
+            }
+            Task::SetDown { since } => {
+                let setdown = self.setdown.as_mut().expect("set on entering the set-down");
+                let mut target = setdown.target(since);
+                if setdown.held() {
+                    target.position.x = own.position.x;
+                    target.position.y = own.position.y;
+                    target.velocity.x = 0.0;
+                    target.velocity.y = 0.0;
+                    target.acceleration.x = 0.0;
+                    target.acceleration.y = 0.0;
+                }
+                let share = setdown.thrust_share(t);
+                match setdown.found(t, since, own.position.z, own.velocity.z, target.position.z) {
+                    Found::Ground => self.mission.finish(t, true),
+                    Found::NoGround => {
+                        self.hold = Some(own.position);
+                        self.mission.finish(t, false);
+                    }
+                    Found::Nothing => {}
+                }
+                let expected = Expectation {
+                    attach: Vector3::z() * self.gravity,
+                    ..self.expected
+                };
+                let thrust = ThrustCommand {
+                    thrust: position_thrust(
+                        &self.gains.cable,
+                        self.robot.mass,
+                        self.gravity,
+                        &own.position,
+                        &own.velocity,
+                        &target,
+                    ) * share,
+                    rates: None,
+                };
+                (thrust, expected)
+            }
             Task::Hover { climb, since } => {
                 // The attach point is held (up to what the cable EKF's noise covers); the
                 // payload filter, not yet running or landed, keeps its last input.
@@ -1046,7 +1104,7 @@ impl Agent {
         }
     }
 
-    fn on_phase(&mut self, own: &Own) -> Result<()> {
+    fn on_phase(&mut self, own: &Own, oracle: Option<&Oracle>) -> Result<()> {
         match self.mission.phase() {
             Phase::Lift => {
                 self.team.reset();
@@ -1054,12 +1112,32 @@ impl Agent {
                 self.payload.start(self.last_time)?;
                 self.unrealized.reset();
             }
-            // Landed: the robot lowers by the start's slack, so that its cable goes slack
-            // and no error of its thrust lifts a corner of the payload (see `hover_thrust`).
-            Phase::Done => {
-                self.hold = Some(own.position - Vector3::z() * self.landed_slack);
-                self.landed_integral = Vector3::zeros();
+            // The payload down, the robot swings down beside it about its attach point, where
+            // the payload's last estimate puts it.
+            Phase::Setdown => {
+                let payload = oracle.map(|o| o.payload).or(self.payload.state().copied());
+                let (attach, centre) = match payload {
+                    Some(p) => (
+                        p.position + p.attitude * self.robot.attach_point,
+                        p.position,
+                    ),
+                    None => {
+                        let below = own.position - Vector3::z() * self.robot.cable_length;
+                        (below, below)
+                    }
+                };
+                let angle = std::f64::consts::TAU * self.id as f64 / self.received.len() as f64;
+                self.setdown = Some(SetDown::new(
+                    &own.position,
+                    &attach,
+                    &centre,
+                    &Vector3::new(angle.cos(), angle.sin(), 0.0),
+                    (self.robot.cable_length, self.start_slack),
+                    self.setdown_time,
+                ));
             }
+            // The flight over without a landing: the robot holds where it is.
+            Phase::Done => self.hold = Some(own.position),
             _ => {}
         }
         Ok(())
@@ -1083,30 +1161,14 @@ impl Agent {
             target.position.z = own.position.z;
             target.acceleration.z = TAUT_SHARE * self.share / self.robot.mass;
         }
-        let thrust = position_thrust(
+        position_thrust(
             gains,
             self.robot.mass,
             self.gravity,
             &own.position,
             &own.velocity,
             &target,
-        );
-        if self.mission.phase() != Phase::Done || self.landed_slack == 0.0 {
-            return thrust;
-        }
-        // Landed, on a slack cable: the PD loop alone would settle δg/K_p off its hold for
-        // a thrust coefficient off by δ (7 cm for 3 % at K_p = 4 1/s²), which can take the
-        // cable taut again. An integral removes that offset: K_i = K_p K_d / 10 keeps the
-        // loop's Routh margin (stable for K_i < K_p K_d) tenfold, and its bound lets it hold
-        // LANDED_INTEGRAL_SHARE of g on each axis.
-        let (kp, kd) = hover_gains(gains);
-        let ki = kp.component_mul(&kd) * 0.1;
-        let error = target.position - own.position;
-        let limit = ki.map(|k| LANDED_INTEGRAL_SHARE * self.gravity / k);
-        self.landed_integral = (self.landed_integral + error * self.control_dt)
-            .sup(&-limit)
-            .inf(&limit);
-        thrust + ki.component_mul(&self.landed_integral) * self.robot.mass
+        )
     }
 
     /// The payload phases' step: this robot's share of the team's control (the thrust vector),

@@ -183,4 +183,29 @@ pub struct Phases {
     pub land: bool,
     /// Duration of the descent to the ground, s.
     pub landing: f64,
+    /// Duration of each robot's swing down beside the landed payload, s: a quarter turn about
+    /// its attach point on a slack cable, from above the attach point to level with it (then
+    /// it creeps down to the ground and stops its rotors). The default, 5 s, swings a robot
+    /// 0.9 m from its attach point at a peak speed of 0.5 m/s (the smoothstep's peak rate is
+    /// 35/16 of its mean).
+    #[cfg_attr(feature = "serde", serde(default = "default_setdown"))]
+    pub setdown: f64,
+    /// Whether the payload starts resting on a floor (the robots then set themselves down on
+    /// it after a landing; in free space they hold where the landing ends). Not a scenario
+    /// key: the world's `physics.ground` tells the robots.
+    #[cfg_attr(feature = "serde", serde(skip, default = "on_a_floor"))]
+    pub floor: bool,
+}
+
+#[cfg(feature = "serde")]
+fn on_a_floor() -> bool {
+    true
+}
+
+/// [`Phases::setdown`] when a scenario does not give it, s.
+pub const DEFAULT_SETDOWN: f64 = 5.0;
+
+#[cfg(feature = "serde")]
+fn default_setdown() -> f64 {
+    DEFAULT_SETDOWN
 }

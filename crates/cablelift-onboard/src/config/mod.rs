@@ -15,6 +15,6 @@ pub use filters::{CableFilter, Estimation, PayloadFilter, PayloadModel, PoseMeth
 pub use gains::{AllocationOptions, CableGains, Gains, PayloadGains, RobotGains};
 pub use mission::{
     CircleTrajectory, HoverTrajectory, LissajousTrajectory, Phases, StateSource, Trajectory,
-    WaypointsTrajectory,
+    WaypointsTrajectory, DEFAULT_SETDOWN,
 };
 pub use robot::{Camera, Drag, Lens, Robot, Rotor};
