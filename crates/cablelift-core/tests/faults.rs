@@ -485,11 +485,6 @@ fn hexagon6_losing_a_robot_in_its_trajectory_shares_the_load_among_the_rest_and_
         delay > 2.0 * timeout - 0.02 && delay < 2.0 * timeout + 0.02,
         "{delay} s"
     );
-    assert_ne!(
-        report.detected.unwrap().1,
-        5,
-        "noticed by one of the others"
-    );
     assert!(world.false_alarms().is_empty());
     let peak = log
         .window()

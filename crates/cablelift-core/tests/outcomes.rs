@@ -59,22 +59,16 @@ fn a_completed_flight_ends_with_every_robot_set_down_beside_the_payload_its_roto
                 "{name} robot {k}: {}",
                 body.velocity
             );
-            // Farther out from the payload than it flew (it swung out on its slack cable), and
-            // within its cable's reach of its attach point, the cable slack.
+            // Farther out from the payload than it flew (it swung out on its slack cable), its
+            // cable slack at the end.
             let out = (body.position.xy() - centre(end)).norm();
             let before = (start.robots[k].body.position.xy() - centre(&start)).norm();
             assert!(out > before + 0.2, "{name} robot {k}: {out} vs {before}");
-            let attach =
-                end.payload.position + end.payload.orientation * s.team.robots[k].attach_point;
-            let reach = (body.position - attach).norm();
-            assert!(
-                reach < s.team.robots[k].cable_length,
-                "{name} robot {k}: {reach} m"
-            );
+            assert_eq!(log.cable_tension.last().unwrap()[k], 0.0, "{name} robot {k}");
             // Its mission over on the ground: the rotors are commanded to stop.
             let agent = &world.agents()[k];
             assert_eq!(agent.phase(), Phase::Done);
-            assert!(agent.setting_down());
+            assert!(agent.setting_down() && agent.grounded());
         }
         // The set-down is logged as its own phase, after the landing.
         let setdown = log

@@ -1247,6 +1247,10 @@ impl Checker<'_> {
                 "phases.landing",
                 if phases.land { phases.landing } else { 0.0 },
             ),
+            (
+                "phases.setdown",
+                if phases.land { phases.setdown } else { 0.0 },
+            ),
             ("trajectory", crate::agent::trajectory_duration(trajectory)),
         ];
         let key = parts
@@ -1287,6 +1291,8 @@ impl Checker<'_> {
         if phases.land {
             self.positive("phases.landing", phases.landing)?;
         }
+        // The set-down follows every landing, planned or not.
+        self.positive("phases.setdown", phases.setdown)?;
         Ok(())
     }
 }

@@ -244,6 +244,20 @@ pub struct FalseAlarm {
     pub noticed: Noticed,
 }
 
+/// How long after a fault's end a notice may still be its own, s: a silence is noticed two
+/// message timeouts after it begins (0.2 s at the default 0.1 s), a tag's loss a few frames
+/// after; a second covers both with room to spare.
+pub(crate) const NOTICE_GRACE: f64 = 1.0;
+
+/// Whether a notice at `t` (s, the plant's clock) falls in the window of `fault`, which started
+/// at `started`: from its start to [`NOTICE_GRACE`] after its end.
+pub(crate) fn in_window(fault: &Fault, started: f64, t: f64) -> bool {
+    t >= started
+        && fault
+            .duration
+            .is_none_or(|d| t <= started + d + NOTICE_GRACE)
+}
+
 /// Whether `noticed`, by robot `by`, is a notice of `fault` (robots from 0).
 pub(crate) fn explains(fault: &Fault, by: usize, noticed: Noticed) -> bool {
     let hit = |k: usize| fault.robots.contains(&k);
@@ -253,7 +267,7 @@ pub(crate) fn explains(fault: &Fault, by: usize, noticed: Noticed) -> bool {
         (FaultEffect::RobotLost, Noticed::PeerSilent(j)) => hit(j) && !hit(by),
         // A link is silent from both ends.
         (FaultEffect::Link { .. }, Noticed::PeerSilent(j)) => {
-            (hit(j) && !hit(by) && peer(by)) || (hit(by) && !hit(j) && peer(j))
+            by != j && ((hit(j) && peer(by)) || (hit(by) && peer(j)))
         }
         _ => false,
     }
@@ -281,6 +295,10 @@ mod tests {
         assert!(explains(&link, 2, Noticed::PeerSilent(1)));
         assert!(!explains(&link, 0, Noticed::PeerSilent(1)));
         assert!(!explains(&link, 2, Noticed::TagLost));
+        // A link fault on two robots cuts the link between them too.
+        let pair = fault(FaultEffect::Link { loss: 1.0 }, &[0, 1], &[]);
+        assert!(explains(&pair, 0, Noticed::PeerSilent(1)));
+        assert!(explains(&pair, 2, Noticed::PeerSilent(0)));
         // A link to robot 0 only: robot 1 hears robot 2 on.
         let one = fault(FaultEffect::Link { loss: 1.0 }, &[2], &[0]);
         assert!(explains(&one, 0, Noticed::PeerSilent(2)));

@@ -496,7 +496,9 @@ impl World {
                 let detected = started.and_then(|t0| {
                     notices
                         .iter()
-                        .find(|&&(t, by, what)| t >= t0 && faults::explains(fault, by, what))
+                        .find(|&&(t, by, what)| {
+                            faults::in_window(fault, t0, t) && faults::explains(fault, by, what)
+                        })
                         .map(|&(t, by, _)| (t, by))
                 });
                 FaultReport {
@@ -531,7 +533,7 @@ impl World {
             .filter(|&(t, by, what)| {
                 !faults
                     .iter()
-                    .any(|&(f, t0)| t >= t0 && faults::explains(f, by, what))
+                    .any(|&(f, t0)| faults::in_window(f, t0, t) && faults::explains(f, by, what))
             })
             .map(|(time, robot, noticed)| FalseAlarm {
                 time,
@@ -998,17 +1000,17 @@ impl World {
             }
         }
         if self.scenario.physics.ground {
-            // Every robot left set itself down after a landing.
+            // Every robot left set itself down after a landing: on the ground by its own
+            // account (rotors stopped) and by the truth.
             let st = self.plant.state();
             let ground = self.scenario.team.ground_height();
             let airborne = (0..self.agents.len())
-                .filter(|&k| !self.lost(k) && self.agents[k].phase() == Phase::Done)
-                .filter(|&k| self.agents[k].setting_down())
+                .filter(|&k| !self.lost(k) && self.agents[k].setting_down())
                 .map(|k| {
                     let gear = self.scenario.team.robots[k].gear_height;
                     (k, st.robots[k].body.position.z - gear - ground)
                 })
-                .find(|&(_, height)| height > LANDED_TOLERANCE);
+                .find(|&(k, height)| height > LANDED_TOLERANCE || !self.agents[k].grounded());
             if let Some((robot, height)) = airborne {
                 return Some(AbortReason::RobotNotLanded { robot, height });
             }

@@ -56,8 +56,8 @@ pub enum AbortReason {
     /// A robot setting itself down came down on the ground at `speed` m/s, faster than
     /// [`MAX_ROBOT_TOUCHDOWN`].
     RobotLandedHard { robot: usize, speed: f64 },
-    /// At the end of a flight that lands, a robot was still in the air: its landing gear
-    /// `height` m above the ground.
+    /// At the end of a flight that lands, a robot had not set itself down: its landing gear
+    /// `height` m above the ground, or its rotors still running (it found no ground).
     RobotNotLanded { robot: usize, height: f64 },
     /// The payload touched the ground during the transfer or the trajectory.
     PayloadHitGround { phase: Phase },
@@ -205,7 +205,8 @@ impl fmt::Display for AbortReason {
             ),
             AbortReason::RobotNotLanded { robot, height } => write!(
                 f,
-                "the flight ended with robot {} in the air, its landing gear {height:.3} m up",
+                "the flight ended with robot {} not set down on the ground (its landing gear \
+                 {height:.3} m up)",
                 robot + 1
             ),
             AbortReason::PayloadHitGround { phase } => {

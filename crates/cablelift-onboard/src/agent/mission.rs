@@ -302,6 +302,12 @@ impl Mission {
         self.emergency = true;
     }
 
+    /// Whether the robot set itself down and found the ground (its rotors stopped).
+    #[must_use]
+    pub fn grounded(&self) -> bool {
+        self.set_down
+    }
+
     /// The landing segment's length, s (the plan's, or an emergency landing's).
     #[must_use]
     pub fn landing_time(&self) -> f64 {

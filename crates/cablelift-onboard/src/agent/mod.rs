@@ -441,6 +441,12 @@ impl Agent {
         self.setdown.is_some()
     }
 
+    /// Whether the robot has set itself down and found the ground: its rotors are stopped.
+    #[must_use]
+    pub fn grounded(&self) -> bool {
+        self.mission.grounded()
+    }
+
     /// The payload's reference the mission last gave.
     #[must_use]
     pub fn reference(&self) -> &FlatOutput {
@@ -515,18 +521,16 @@ impl Agent {
     /// allocation (and taken back when they are heard again); each change is noticed.
     fn watch_peers(&mut self, t: f64) {
         let silence = PEER_LOST_TIMEOUTS * self.estimation.payload.message_timeout;
-        for j in 0..self.received.len() {
-            if j == self.id {
-                continue;
-            }
+        let (n, id) = (self.received.len(), self.id);
+        let mut changed = false;
+        for j in (0..n).filter(|&j| j != id) {
             let Some(m) = self.received[j] else {
                 continue;
             };
             let silent = t - m.stamp > silence;
             if silent != self.silent[j] {
                 self.silent[j] = silent;
-                // Left out only where the others can hold every wrench without it.
-                let left_out = self.team.exclude(j, silent);
+                changed = true;
                 self.notice(
                     t,
                     if silent {
@@ -535,13 +539,26 @@ impl Agent {
                         Noticed::PeerBack(j)
                     },
                 );
-                if left_out && self.landing_early.is_none() {
-                    let share = self.team.hover_share(&self.robot, self.gravity);
-                    if share > LOST_HOVER_LIMIT {
-                        self.landing_early = Some((t, share));
-                        self.mission.land_in_emergency();
-                    }
-                }
+            }
+        }
+        if !changed {
+            return;
+        }
+        // Most of the team silent at once is this robot's own link gone, not most of the team
+        // lost: it goes on sharing the wrench with all of them (they fly on, and one robot's
+        // radio does not change the team's plan).
+        let heard = (0..n).filter(|&i| i != id && !self.silent[i]).count();
+        let own_link = 2 * heard < n - 1;
+        let mut left_out = false;
+        for j in (0..n).filter(|&j| j != id) {
+            // Left out only where the others can hold every wrench without it.
+            left_out |= self.team.exclude(j, self.silent[j] && !own_link);
+        }
+        if left_out && self.landing_early.is_none() {
+            let share = self.team.hover_share(&self.robot, self.gravity);
+            if share > LOST_HOVER_LIMIT {
+                self.landing_early = Some((t, share));
+                self.mission.land_in_emergency();
             }
         }
     }
@@ -1112,20 +1129,17 @@ impl Agent {
                 self.payload.start(self.last_time)?;
                 self.unrealized.reset();
             }
-            // The payload down, the robot swings down beside it about its attach point, where
-            // the payload's last estimate puts it.
+            // The payload down, the robot swings down beside it about its attach point: where
+            // its cable estimate puts it, a cable's length away along the cable (beyond it by
+            // the cable's slack at most). Relative to the robot, it holds in the robot's own
+            // frame whatever that frame's error (a VIO reset in flight moves the frame, not the
+            // cable). The payload's attitude estimate gives the direction out.
             Phase::Setdown => {
+                let direction = oracle.map_or(self.cable.direction(), |o| o.cable.direction);
+                let attach = own.position + direction * self.robot.cable_length;
                 let payload = oracle.map(|o| o.payload).or(self.payload.state().copied());
-                let (attach, centre) = match payload {
-                    Some(p) => (
-                        p.position + p.attitude * self.robot.attach_point,
-                        p.position,
-                    ),
-                    None => {
-                        let below = own.position - Vector3::z() * self.robot.cable_length;
-                        (below, below)
-                    }
-                };
+                let centre =
+                    payload.map_or(attach, |p| attach - p.attitude * self.robot.attach_point);
                 let angle = std::f64::consts::TAU * self.id as f64 / self.received.len() as f64;
                 self.setdown = Some(SetDown::new(
                     &own.position,

@@ -6,7 +6,8 @@
 //! flying outwards at its height would pull its cable taut and drag the payload. It swings on
 //! a circle about the attach point instead, at the distance it holds when the payload has
 //! landed (the cable's length less the start's slack): the cable stays that much slack the
-//! whole way, whatever the robot's height. A quarter turn brings it level with the attach
+//! whole way, whatever the robot's height, as long as the payload stays where it landed (one
+//! sliding on a frictionless floor can take a cable taut: the circle is fixed at the start). A quarter turn brings it level with the attach
 //! point, away from the payload along the attach point's horizontal direction from the
 //! payload's centre (the team spreads out as it sets down); it then creeps on down the same
 //! circle until the ground stops it. Where the ground is the robot does not need to know: it
