@@ -598,3 +598,40 @@ fn no_fault_ends_a_flight_without_an_outcome() {
         }
     }
 }
+
+#[test]
+fn a_link_down_is_told_from_a_lost_robot_by_the_payload_keeping_its_support() {
+    use cablelift_core::agent::Noticed;
+    use cablelift_core::world::Outcome;
+    // Robot 5's radio down for a second, its rotors and cable fine: the others find it silent,
+    // as they would a lost robot, but the payload keeps its support, so they go on sharing the
+    // wrench with it; robot 5, finding every peer silent, takes it as its own link.
+    for name in ["hexagon6", "square4"] {
+        let last = if name == "hexagon6" { 5 } else { 3 };
+        let s = scenario(
+            name,
+            &format!(
+                "[{{ kind = \"link\", robots = [{last}], start = 2.0, duration = 1.0, loss = 1.0 }}]"
+            ),
+        );
+        let mut world = World::new(&s).unwrap();
+        let log = world.run().unwrap();
+        assert_eq!(log.outcome, Some(Outcome::Completed), "{name}");
+        for k in 0..s.team.len() {
+            let noticed = world.agents()[k].noticed();
+            let silent = noticed
+                .iter()
+                .filter(|(_, what)| matches!(what, Noticed::PeerSilent(_)))
+                .count();
+            // The others each notice robot `last`; it notices every one of them.
+            let expected = if k == last { s.team.len() - 1 } else { 1 };
+            assert_eq!(silent, expected, "{name} robot {k}: {noticed:?}");
+        }
+        let peak = log
+            .window()
+            .iter()
+            .map(|&i| (log.payload_position[i] - log.payload_position_des[i]).norm())
+            .fold(0.0, f64::max);
+        assert!(peak < 0.05, "{name}: peak error {peak} m");
+    }
+}

@@ -64,7 +64,11 @@ fn a_completed_flight_ends_with_every_robot_set_down_beside_the_payload_its_roto
             let out = (body.position.xy() - centre(end)).norm();
             let before = (start.robots[k].body.position.xy() - centre(&start)).norm();
             assert!(out > before + 0.2, "{name} robot {k}: {out} vs {before}");
-            assert_eq!(log.cable_tension.last().unwrap()[k], 0.0, "{name} robot {k}");
+            assert_eq!(
+                log.cable_tension.last().unwrap()[k],
+                0.0,
+                "{name} robot {k}"
+            );
             // Its mission over on the ground: the rotors are commanded to stop.
             let agent = &world.agents()[k];
             assert_eq!(agent.phase(), Phase::Done);

@@ -190,6 +190,13 @@ pub struct DetectionCounts {
     pub too_old: usize,
 }
 
+/// The share of one robot's part of the payload's support (g/n of vertical acceleration) whose
+/// loss, after a peer falls silent, shows the peer lost rather than its link: a quarter. The
+/// unrealized acceleration settles near half the lost share (the feedback of the rest takes up
+/// the other half, measured on hexagon6), and in flight without a fault it stays within a
+/// tenth of g/6.
+const SUPPORT_LOST: f64 = 0.25;
+
 /// Without an accepted detection for this long in flight, the robot takes its cable from the
 /// payload estimate the team shares (or, before there is one, lands as the real robots do), s.
 const TAG_TIMEOUT: f64 = 1.0;
@@ -254,8 +261,10 @@ pub struct Agent {
     /// and when it last fused the cable that estimate implies.
     blind_since: Option<f64>,
     last_implied: f64,
-    /// Which peers have been silent for longer than [`PEER_LOST_TIMEOUTS`] timeouts.
+    /// Which peers have been silent for longer than [`PEER_LOST_TIMEOUTS`] timeouts, and the
+    /// payload's unrealized vertical acceleration when each peer was last heard (m/s²).
     silent: Vec<bool>,
+    heard_support: Vec<f64>,
     /// When the robot decided to land the payload early for robots lost (its clock, s) and
     /// the share of its maximum thrust the team left would need to hover.
     landing_early: Option<(f64, f64)>,
@@ -397,6 +406,7 @@ impl Agent {
             blind_since: None,
             last_implied: f64::NEG_INFINITY,
             silent: vec![false; config.attach_points.len()],
+            heard_support: vec![0.0; config.attach_points.len()],
             landing_early: None,
             noticed: Vec::with_capacity(MAX_NOTICES),
             thrust_demand: 0.0,
@@ -541,7 +551,8 @@ impl Agent {
                 );
             }
         }
-        if !changed {
+        let pending = (0..n).any(|j| self.silent[j] && !self.team.excluded(j));
+        if !changed && !pending {
             return;
         }
         // Most of the team silent at once is this robot's own link gone, not most of the team
@@ -549,10 +560,19 @@ impl Agent {
         // radio does not change the team's plan).
         let heard = (0..n).filter(|&i| i != id && !self.silent[i]).count();
         let own_link = 2 * heard < n - 1;
+        // A silent robot still pulling its cable (its link down, not the robot) leaves the
+        // payload as it was; a lost one takes its share of the payload's support with it, about
+        // g/n of the payload's vertical acceleration, which the payload filter sees as
+        // acceleration no command explains. It is left out once SUPPORT_LOST of that is missing.
+        let sharing = self.team.sharing_count().max(1) as f64;
+        let deficit = SUPPORT_LOST * self.gravity / sharing;
+        let now = self.unrealized.value().z;
         let mut left_out = false;
         for j in (0..n).filter(|&j| j != id) {
+            let unsupported = now - self.heard_support[j] < -deficit;
+            let out = self.silent[j] && !own_link && (self.team.excluded(j) || unsupported);
             // Left out only where the others can hold every wrench without it.
-            left_out |= self.team.exclude(j, self.silent[j] && !own_link);
+            left_out |= self.team.exclude(j, out);
         }
         if left_out && self.landing_early.is_none() {
             let share = self.team.hover_share(&self.robot, self.gravity);
@@ -815,7 +835,10 @@ impl Agent {
         if let Some(slot) = self.received.get_mut(message.robot) {
             match slot {
                 Some(old) if old.stamp >= message.stamp => {}
-                _ => *slot = Some(*message),
+                _ => {
+                    *slot = Some(*message);
+                    self.heard_support[message.robot] = self.unrealized.value().z;
+                }
             }
         }
     }

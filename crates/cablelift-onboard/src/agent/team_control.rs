@@ -167,6 +167,16 @@ impl TeamControl {
     /// or more non-collinear points). Returns whether the allocation now leaves `j` out; when
     /// the others cannot apply every wrench, nobody is left out (the full team's allocation
     /// stays, the best there is). Never leaves the robot itself out.
+    /// Whether robot `j` is left out of the wrench's sharing.
+    pub(super) fn excluded(&self, j: usize) -> bool {
+        self.sharing.excluded.get(j).copied().unwrap_or(false)
+    }
+
+    /// How many robots the wrench is shared among.
+    pub(super) fn sharing_count(&self) -> usize {
+        self.sharing.excluded.iter().filter(|out| !**out).count()
+    }
+
     pub(super) fn exclude(&mut self, j: usize, out: bool) -> bool {
         let sharing = &mut self.sharing;
         if j == self.id || j >= sharing.excluded.len() || sharing.excluded[j] == out {
