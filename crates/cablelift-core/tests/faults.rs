@@ -635,3 +635,31 @@ fn a_link_down_is_told_from_a_lost_robot_by_the_payload_keeping_its_support() {
         assert!(peak < 0.05, "{name}: peak error {peak} m");
     }
 }
+
+#[test]
+fn a_payload_heavier_than_believed_is_lifted_to_its_reference_with_the_disturbance_estimate() {
+    use cablelift_core::world::Outcome;
+    // The payload 25 % heavier than the robots are told: the payload loop's integral alone holds
+    // it centimetres low; the vertical disturbance estimate, cancelled, takes the sag out.
+    let fly = |disturbance: &str| {
+        let s = ScenarioDocument::load("circle")
+            .unwrap()
+            .with_override_str("payload.mass", "0.3125")
+            .unwrap()
+            .with_override_str("belief.payload.mass", "0.25")
+            .unwrap()
+            .with_override_str("estimation.payload.disturbance", disturbance)
+            .unwrap()
+            .scenario()
+            .unwrap();
+        let mut world = World::new(&s).unwrap();
+        let log = world.run().unwrap();
+        assert_eq!(log.outcome, Some(Outcome::Completed), "{disturbance}");
+        log.summary().rmse[2]
+    };
+    let (without, with) = (fly("false"), fly("true"));
+    assert!(
+        with < 0.5 * without,
+        "z RMSE {with} m with the estimate, {without} m without"
+    );
+}

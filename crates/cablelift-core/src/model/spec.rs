@@ -396,10 +396,10 @@ pub enum Algorithm {
     Cablelift,
     /// Exactly what the paper describes, whatever `[estimation]` says: the SVD pose
     /// (18)–(20), the constant-velocity payload ESKF (22) fusing the pose alone (24) with its
-    /// covariance as white noise, no VIO drift states, and each cable EKF with a process noise
-    /// that holds (`adapt = false`: the density derived from its cable and the payload's
-    /// pendulum mode, in place of the paper's hand tuning). Gains, rates and the mission are
-    /// the scenario's.
+    /// covariance as white noise, no VIO drift states, no disturbance estimate, and each cable
+    /// EKF with a process noise that holds (`adapt = false`: the density derived from its cable
+    /// and the payload's pendulum mode, in place of the paper's hand tuning). Gains, rates and
+    /// the mission are the scenario's.
     Paper,
 }
 
@@ -415,6 +415,7 @@ impl Algorithm {
                 e.payload.model = PayloadModel::ConstantVelocity;
                 e.payload.velocity_measurement = false;
                 e.payload.drift_states = false;
+                e.payload.disturbance = false;
                 e.payload.correlation = Tuning::Fixed(1.0);
                 e.cable.process_noise = Tuning::Auto;
                 e.cable.adapt = false;

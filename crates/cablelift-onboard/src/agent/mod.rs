@@ -248,6 +248,11 @@ pub struct Agent {
     expected: Expectation,
     /// The payload's acceleration beyond its command, from the payload filter.
     unrealized: UnrealizedAcceleration,
+    /// The payload's disturbance, the acceleration no command explains, of which the payload
+    /// controller cancels the vertical part (when the filter tuning asks for it): the same
+    /// estimate as `unrealized` against the whole command, averaged over four of the payload's
+    /// vertical loop's time constants.
+    disturbance: Option<UnrealizedAcceleration>,
     received: Vec<Option<Message>>,
     counts: DetectionCounts,
     /// Its share of the team's control in the payload phases.
@@ -353,6 +358,18 @@ impl Agent {
             .hypot(config.estimation.cable.position_floor / robot.cable_length);
         cable.follow_mode(mode, sigma_direction, 1.0 / robot.camera.frame_rate)?;
         let unrealized = UnrealizedAcceleration::for_mode(mode)?;
+        // Averaged over four of the payload's vertical position loop's time constants, 1/√K_p,z
+        // (1.6 s at the paper's gains): a change of weight is taken up within a few seconds,
+        // and the noise of a velocity's difference between control steps, averaged over four
+        // hundred of them, leaves the attitude tracking as it was (over one time constant, the
+        // cables' share of that noise raised the roll and pitch errors by half).
+        let disturbance = if config.estimation.payload.disturbance {
+            Some(UnrealizedAcceleration::new(
+                4.0 / config.gains.payload.kp[2].sqrt(),
+            )?)
+        } else {
+            None
+        };
         let share = payload.mass * gravity / n as f64;
         Ok(Self {
             id,
@@ -398,6 +415,7 @@ impl Agent {
                 payload: (Vector3::zeros(), Vector3::zeros()),
             },
             unrealized,
+            disturbance,
             received: vec![None; n],
             counts: DetectionCounts::default(),
             last_time: 0.0,
@@ -575,7 +593,11 @@ impl Agent {
             left_out |= self.team.exclude(j, out);
         }
         if left_out && self.landing_early.is_none() {
-            let share = self.team.hover_share(&self.robot, self.gravity);
+            // The weight the team has been lifting, as far as it has measured it.
+            let unexplained = self.disturbance.as_ref().map_or(0.0, |d| d.value().z);
+            let share = self
+                .team
+                .hover_share(&self.robot, self.gravity, unexplained);
             if share > LOST_HOVER_LIMIT {
                 self.landing_early = Some((t, share));
                 self.mission.land_in_emergency();
@@ -988,6 +1010,9 @@ impl Agent {
                 .step(t, own_point, &self.received, &self.expected.payload)?;
             if let Some(estimate) = step {
                 self.unrealized.update(t, &estimate.velocity)?;
+                if let Some(d) = &mut self.disturbance {
+                    d.update(t, &estimate.velocity)?;
+                }
             }
         }
         let (thrust, expected) = match self.mission.task(t) {
@@ -1151,6 +1176,9 @@ impl Agent {
                 self.offset.fix();
                 self.payload.start(self.last_time)?;
                 self.unrealized.reset();
+                if let Some(d) = &mut self.disturbance {
+                    d.reset();
+                }
             }
             // The payload down, the robot swings down beside it about its attach point: where
             // its cable estimate puts it, a cable's length away along the cable (beyond it by
@@ -1217,12 +1245,29 @@ impl Agent {
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
     ) -> (ThrustCommand, Expectation) {
-        let step = self
-            .team
-            .step(&self.options, payload, cable, reference, attitude);
+        // Only its vertical part is cancelled: the payload's weight as the team lifts it (a
+        // payload heavier or lighter than believed, a pick-up or a spill). A horizontal push
+        // comes and goes with the air and the cables' swing, and is left to the feedback.
+        let cancelled = self
+            .disturbance
+            .as_ref()
+            .map_or(Vector3::zeros(), |d| Vector3::z() * d.value().z);
+        let step = self.team.step(
+            &self.options,
+            payload,
+            cable,
+            reference,
+            attitude,
+            &cancelled,
+        );
         // What the cable EKF integrates is the attach point's true acceleration: the command
         // and what the payload did beyond the last ones.
         self.unrealized.set_command(&step.payload_acceleration.0);
+        // The disturbance estimate measures against what the cables were asked for, the
+        // cancellation included: what is left over is the disturbance itself.
+        if let Some(d) = &mut self.disturbance {
+            d.set_command(&(step.payload_acceleration.0 - cancelled));
+        }
         let payload_expected = if self.estimation.payload.model == PayloadModel::Commanded {
             // The command and what the payload has been doing beyond it (an external force
             // the model does not know, such as the rotors' downwash on it).

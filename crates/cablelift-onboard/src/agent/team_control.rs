@@ -195,8 +195,11 @@ impl TeamControl {
     /// hover, the payload level and still: its part of the payload's weight (the allocation of
     /// `m_L g e3`) plus its own weight. Every robot is taken with `robot`'s airframe (each is
     /// told only of its own), so that every robot of a uniform team reaches the same answer.
-    pub(super) fn hover_share(&mut self, robot: &Robot, gravity: f64) -> f64 {
-        let weight = Vector3::z() * (self.payload_mass * gravity);
+    /// `unexplained` is the payload's vertical acceleration no command explains (m/s²; its
+    /// weight heavier than believed when negative): the weight hovering asks for is
+    /// `m_L (g − unexplained)`.
+    pub(super) fn hover_share(&mut self, robot: &Robot, gravity: f64, unexplained: f64) -> f64 {
+        let weight = Vector3::z() * (self.payload_mass * (gravity - unexplained));
         // μ̇ is scratch here: the next control step writes it again.
         self.sharing.share(
             &Rotation3::identity(),
@@ -221,7 +224,8 @@ impl TeamControl {
 
     /// One control step on the payload estimate `payload` and the cable's state `cable`, for
     /// the payload's `reference` and its attitude target `attitude` (attitude, angular velocity
-    /// and acceleration) under the controllers' `options`.
+    /// and acceleration) under the controllers' `options`, `disturbance` the payload's
+    /// acceleration that no command explains (m/s² in I; zero when not estimated).
     pub(super) fn step(
         &mut self,
         options: &AgentOptions,
@@ -229,6 +233,7 @@ impl TeamControl {
         cable: &CableState,
         reference: &FlatOutput,
         attitude: (Rotation3<f64>, Vector3<f64>, Vector3<f64>),
+        disturbance: &Vector3<f64>,
     ) -> TeamStep {
         let r_l = payload.attitude.to_rotation_matrix();
         let pose = PayloadPose {
@@ -252,6 +257,9 @@ impl TeamControl {
         // share m_k a_k,c, the filters' inputs) stays the commanded one.
         cmd.force += drag_force(&self.payload_drag, &reference.velocity);
         let m_l = self.payload_mass;
+        // What the plan's model leaves out (a payload heavier than believed), as the
+        // disturbance estimate has measured it, is cancelled the same way: a force.
+        cmd.force -= disturbance * m_l;
         self.sharing.share(
             &r_l,
             &cmd.force,
@@ -400,6 +408,7 @@ mod tests {
                 },
                 &reference,
                 still,
+                &Vector3::zeros(),
             );
             let mu = c.mu[k];
             let cable = CableState {
@@ -413,6 +422,7 @@ mod tests {
                 &cable,
                 &reference,
                 still,
+                &Vector3::zeros(),
             );
             assert_relative_eq!(
                 s.thrust.thrust,
@@ -485,7 +495,7 @@ mod tests {
         assert!(mu[1].norm() < 1e-9, "{:?}", mu[1]);
         assert_relative_eq!(mu[0].z, 0.5 * mass * G, epsilon = 1e-9);
         // Each would need (m_k g + m_L g / 2) / T_max of its thrust to hover.
-        let share = c.hover_share(&robot(0), G);
+        let share = c.hover_share(&robot(0), G, 0.0);
         let expected = (robot(0).mass * G + 0.5 * mass * G) / robot(0).max_thrust();
         assert_relative_eq!(share, expected, epsilon = 1e-9);
         assert!(!c.exclude(3, false));
@@ -522,6 +532,7 @@ mod tests {
             &cable,
             &reference,
             still,
+            &Vector3::zeros(),
         );
         // (6): K_p,z e_z + K_i,z ∫e_z over the first step.
         let kz = gains().payload.kp[2];

@@ -196,6 +196,16 @@ pub struct PayloadFilter {
     /// mean heading error as random walks grown from the assumed drift (else both stay 0 and
     /// the drift is left to the pose measurement's white noise, as in the paper).
     pub drift_states: bool,
+    /// Whether each robot estimates the payload's vertical disturbance, the vertical
+    /// acceleration no command explains (its weight other than believed: a mass error, a
+    /// pick-up, a spill), from the filter's velocity averaged over four of the vertical loop's
+    /// time constants, and the payload controller cancels it (and the team counts the weight
+    /// it measures when it decides to land for robots lost). Off by default: it halves the
+    /// tracking error of a payload 25 % off its believed mass, but raises the roll and pitch
+    /// errors of a nominal flight by 5–12 % and, in `lissajous-real`, where it cancels the
+    /// downwash's load on the payload too, asks one flight in twenty for more thrust than the
+    /// rotors give.
+    pub disturbance: bool,
 }
 
 impl Default for PayloadFilter {
@@ -210,6 +220,7 @@ impl Default for PayloadFilter {
             message_timeout: 0.1,
             gate: 0.9999,
             drift_states: true,
+            disturbance: false,
         }
     }
 }
