@@ -899,7 +899,9 @@ impl World {
                 continue;
             }
             let down = s.body.position.z - r.gear_height - ground <= GROUND_TOUCH;
-            if self.agents[k].phase() < Phase::Setdown {
+            // Only a robot setting itself down may touch the ground (one that ended its flight
+            // without a landing, in Done, still may not).
+            if !self.agents[k].setting_down() {
                 if down {
                     return Some(AbortReason::RobotHitGround { robot: k });
                 }

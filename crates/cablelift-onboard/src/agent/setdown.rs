@@ -61,9 +61,11 @@ pub(crate) struct SetDown {
     start_radius: f64,
     radius: f64,
     outward: Vector3<f64>,
-    /// Angle from straight above the attach point at the start, rad, and the swing's length,
-    /// s.
+    /// Angle from straight above the attach point (outward positive) at the start and at the
+    /// swing's end (level with the attach point, or where the robot already was if lower),
+    /// rad, and the swing's length, s.
     from: f64,
+    to: f64,
     duration: f64,
     /// Since when the robot has been held still behind its reference (its clock, s), and
     /// since when its thrust has been spooling down.
@@ -118,11 +120,17 @@ impl SetDown {
             start_radius,
             radius,
             outward,
-            from: out.atan2(up).clamp(0.0, FRAC_PI_2),
+            from: out.atan2(up),
+            to: out.atan2(up).max(FRAC_PI_2),
             duration: duration.max(1e-3),
             held_since: None,
             spool_since: None,
         }
+    }
+
+    /// Where the creep ends, rad from straight above the attach point.
+    fn creep_end(&self) -> f64 {
+        self.to.max(FRAC_PI_2 + CREEP_REACH)
     }
 
     /// The radius in the circle's plane `since` s in, with its first two derivatives.
@@ -143,7 +151,7 @@ impl SetDown {
     pub fn target(&self, since: f64) -> FlatOutput {
         let (angle, rate, acceleration) = if since <= self.duration {
             let (s, ds, dds) = smoothstep(since / self.duration);
-            let span = FRAC_PI_2 - self.from;
+            let span = self.to - self.from;
             (
                 self.from + span * s,
                 span * ds / self.duration,
@@ -152,10 +160,10 @@ impl SetDown {
         } else {
             let omega = SETDOWN_CREEP / self.radius.max(1e-3);
             let (angle, rate, acceleration, _) = climb_profile(omega, since - self.duration);
-            if angle >= CREEP_REACH {
-                (FRAC_PI_2 + CREEP_REACH, 0.0, 0.0)
+            if self.to + angle >= self.creep_end() {
+                (self.creep_end(), 0.0, 0.0)
             } else {
-                (FRAC_PI_2 + angle, rate, acceleration)
+                (self.to + angle, rate, acceleration)
             }
         };
         let (r, dr, ddr) = self.radius_at(since);
@@ -212,7 +220,7 @@ impl SetDown {
             let omega = SETDOWN_CREEP / self.radius.max(1e-3);
             let (angle, ..) = climb_profile(omega, since - self.duration);
             // At the creep's end with its reference caught up: nothing below.
-            return if angle >= CREEP_REACH && (target_z - z).abs() < GROUND_LAG {
+            return if self.to + angle >= self.creep_end() && (target_z - z).abs() < GROUND_LAG {
                 Found::NoGround
             } else {
                 Found::Nothing
@@ -291,8 +299,38 @@ mod tests {
         let peak = (100..500)
             .map(|i| s.target(i as f64 * 0.01).velocity.norm())
             .fold(0.0, f64::max);
-        let mean = s.radius * (FRAC_PI_2 - s.from) / 5.0;
+        let mean = s.radius * (s.to - s.from) / 5.0;
         assert!((peak / mean - 35.0 / 16.0).abs() < 1e-2, "{}", peak / mean);
+    }
+
+    #[test]
+    fn a_robot_inward_of_or_below_its_attach_point_starts_its_swing_where_it_is() {
+        let centre = Vector3::new(0.0, 0.0, 0.1);
+        for offset in [
+            Vector3::new(-0.2, 0.0, 0.8), // inward of the attach point (over the payload)
+            Vector3::new(0.85, 0.0, -0.1), // out and a little below it
+        ] {
+            let position = ATTACH + offset;
+            let s = SetDown::new(&position, &ATTACH, &centre, &Vector3::x(), (1.0, 0.1), 5.0);
+            assert!(
+                (s.target(0.0).position - position).norm() < 1e-12,
+                "{offset}"
+            );
+            // It ends its swing level with the attach point or, already lower, where it was.
+            let end = s.target(5.0).position;
+            assert!(end.z <= ATTACH.z.max(position.z) + 1e-12, "{offset}: {end}");
+            // The reference is continuous through the swing and the creep.
+            let mut last = s.target(0.0).position;
+            for i in 1..1500 {
+                let now = s.target(i as f64 * 0.01).position;
+                assert!(
+                    (now - last).norm() < 0.01,
+                    "{offset} at {} s",
+                    i as f64 * 0.01
+                );
+                last = now;
+            }
+        }
     }
 
     /// Flies the set-down on a robot that follows its reference exactly down to `cushion` m
