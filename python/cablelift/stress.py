@@ -136,11 +136,11 @@ class Line:
     failures: dict[str, int]
     #: Of the flights whose fault started and has an on-board detector: how many, in how many
     #: it was noticed, and the median time from its start to the first notice, s.
-    detectable: int = 0
-    detected: int = 0
-    time_to_detect: float | None = None
+    detectable: int
+    detected: int
+    time_to_detect: float | None
     #: Peers taken as silent that no fault explains, over every flight.
-    false_alarms: int = 0
+    false_alarms: int
 
     @property
     def success(self) -> float:
@@ -301,6 +301,7 @@ def run(config: Config, seeds: int = 20, *, workers: int | None = None,
         safe = [r for r in result.runs if not r.get("ok") and _safe_landing(r)]
         failures = collections.Counter(_reason(r) for r in result.runs
                                        if not r.get("ok") and not _safe_landing(r))
+        detectable, detected, delay, alarms = _detections(result.runs)
         line = Line(
             case=case,
             flights=len(result.runs),
@@ -311,10 +312,11 @@ def run(config: Config, seeds: int = 20, *, workers: int | None = None,
                              for r in done]),
             closest=min(finite) if finite else None,
             failures=dict(failures.most_common()),
+            detectable=detectable,
+            detected=detected,
+            time_to_detect=delay,
+            false_alarms=alarms,
         )
-        detectable, detected, delay, alarms = _detections(result.runs)
-        line = dataclasses.replace(line, detectable=detectable, detected=detected,
-                                   time_to_detect=delay, false_alarms=alarms)
         lines.append(line)
         runs[case.name] = result.runs
         if on_case is not None:

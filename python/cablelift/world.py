@@ -15,13 +15,15 @@ AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
 @dataclasses.dataclass(frozen=True)
 class Outcome:
-    """How a flight ended. ``status`` is ``"completed"`` (every robot flew its mission and
-    landed), ``"aborted"`` or, while it goes on, ``"flying"``. An aborted flight has its
+    """How a flight ended. ``status`` is ``"completed"`` (every robot flew its mission and,
+    after a landing, set itself down on the ground), ``"aborted"`` or, while it goes on, ``"flying"``. An aborted flight has its
     ``reason`` — ``"diverged"`` (a robot's filter stopped being finite or left its domain),
     ``"numerical_failure"`` (the simulated world could not go on) or ``"time_limit"`` — the
     plant's ``time`` (s), the ``robot`` it concerns (from 1) if one, and a ``message``; the
     other reasons are ``"lost_tag"``, ``"infeasible_thrust"``, ``"robots_too_close"``,
-    ``"robot_hit_ground"``, ``"payload_hit_ground"``, ``"payload_not_landed"``,
+    ``"robot_hit_ground"``, ``"robot_landed_hard"`` (setting itself down faster than 0.5 m/s),
+    ``"robot_not_landed"`` (not on the ground at the end), ``"payload_hit_ground"``,
+    ``"payload_not_landed"``,
     ``"payload_tilted"``, ``"trajectory_not_flown"`` and ``"landed_early"`` (a team that lost
     robots set the payload down before the trajectory's end because the rest could not carry
     it with margin; the outcome's dict then has the payload's ``touchdown`` speed, m/s).

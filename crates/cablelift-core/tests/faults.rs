@@ -7,6 +7,8 @@ use cablelift_core::model::{Scenario, ScenarioDocument};
 use cablelift_core::sim::{AnalyticPlant, Plant};
 use cablelift_core::world::{FlightLog, World};
 use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn scenario(name: &str, faults: &str) -> Scenario {
     ScenarioDocument::load(name)
@@ -550,13 +552,8 @@ fn no_fault_ends_a_flight_without_an_outcome() {
     // Two random faults at once, of random kinds and sizes, on short flights of a three- and a
     // four-robot team: every flight runs to an outcome (no error, no panic, no hang), and one
     // that completes ends level, every robot finished.
-    let mut seed = 0x853c_49e6_748f_ea9b_u64;
-    let mut u = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(0x853c_49e6_748f_ea9b);
+    let mut u = move || rng.random::<f64>();
     for trial in 0..10 {
         let (name, n) = if trial % 2 == 0 {
             ("circle", 3)

@@ -128,6 +128,14 @@ impl SetDown {
         }
     }
 
+    /// The creep's angle (rad from straight above the attach point), rate and angular
+    /// acceleration `since` s into the set-down, past the swing; `None` once it has ended.
+    fn creep(&self, since: f64) -> Option<(f64, f64, f64)> {
+        let omega = SETDOWN_CREEP / self.radius.max(1e-3);
+        let (angle, rate, acceleration, _) = climb_profile(omega, since - self.duration);
+        (self.to + angle < self.creep_end()).then_some((self.to + angle, rate, acceleration))
+    }
+
     /// Where the creep ends, rad from straight above the attach point.
     fn creep_end(&self) -> f64 {
         self.to.max(FRAC_PI_2 + CREEP_REACH)
@@ -158,13 +166,7 @@ impl SetDown {
                 span * dds / (self.duration * self.duration),
             )
         } else {
-            let omega = SETDOWN_CREEP / self.radius.max(1e-3);
-            let (angle, rate, acceleration, _) = climb_profile(omega, since - self.duration);
-            if self.to + angle >= self.creep_end() {
-                (self.creep_end(), 0.0, 0.0)
-            } else {
-                (self.to + angle, rate, acceleration)
-            }
+            self.creep(since).unwrap_or((self.creep_end(), 0.0, 0.0))
         };
         let (r, dr, ddr) = self.radius_at(since);
         let (sin, cos) = angle.sin_cos();
@@ -217,10 +219,8 @@ impl SetDown {
         let held = target_z - z < -GROUND_LAG && still;
         if !held {
             self.held_since = None;
-            let omega = SETDOWN_CREEP / self.radius.max(1e-3);
-            let (angle, ..) = climb_profile(omega, since - self.duration);
             // At the creep's end with its reference caught up: nothing below.
-            return if self.to + angle >= self.creep_end() && (target_z - z).abs() < GROUND_LAG {
+            return if self.creep(since).is_none() && (target_z - z).abs() < GROUND_LAG {
                 Found::NoGround
             } else {
                 Found::Nothing

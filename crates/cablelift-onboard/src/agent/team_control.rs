@@ -55,6 +55,8 @@ struct Sharing {
     /// The robots left out (lost ones), and, while some are, the allocation over the others
     /// with their attach points, indices and forces; the allocation's workspace.
     excluded: Vec<bool>,
+    /// The robots whose leaving out was refused (the rest could not hold every wrench).
+    refused: Vec<bool>,
     reduced: Option<Allocation>,
     kept_rho: Vec<Vector3<f64>>,
     kept: Vec<usize>,
@@ -149,6 +151,7 @@ impl TeamControl {
                 rho: rho.to_vec(),
                 allocation: Allocation::new(rho)?,
                 excluded: vec![false; n],
+                refused: vec![false; n],
                 reduced: None,
                 kept_rho: Vec::with_capacity(n),
                 kept: Vec::with_capacity(n),
@@ -162,11 +165,6 @@ impl TeamControl {
         })
     }
 
-    /// Leaves robot `j` out of the allocation (`out`) or takes it back: the wrench is shared
-    /// among the others, whose attach points must still apply every wrench (rank(P) = 6, three
-    /// or more non-collinear points). Returns whether the allocation now leaves `j` out; when
-    /// the others cannot apply every wrench, nobody is left out (the full team's allocation
-    /// stays, the best there is). Never leaves the robot itself out.
     /// Whether robot `j` is left out of the wrench's sharing.
     pub(super) fn excluded(&self, j: usize) -> bool {
         self.sharing.excluded.get(j).copied().unwrap_or(false)
@@ -177,16 +175,32 @@ impl TeamControl {
         self.sharing.excluded.iter().filter(|out| !**out).count()
     }
 
+    /// Leaves robot `j` out of the allocation (`out`) or takes it back: the wrench is shared
+    /// among the others, whose attach points must still apply every wrench (rank(P) = 6, three
+    /// or more non-collinear points). Returns whether the allocation now leaves `j` out; when
+    /// the others cannot apply every wrench, nobody is left out (the full team's allocation
+    /// stays, the best there is), and asking again changes nothing (nor costs a rebuild) until
+    /// the sharing changes or `j` is taken back. Never leaves the robot itself out.
     pub(super) fn exclude(&mut self, j: usize, out: bool) -> bool {
         let sharing = &mut self.sharing;
-        if j == self.id || j >= sharing.excluded.len() || sharing.excluded[j] == out {
-            return sharing.excluded.get(j).copied().unwrap_or(false);
+        if j == self.id || j >= sharing.excluded.len() {
+            return false;
+        }
+        if !out {
+            sharing.refused[j] = false;
+        }
+        if sharing.excluded[j] == out || (out && sharing.refused[j]) {
+            return sharing.excluded[j];
         }
         sharing.excluded[j] = out;
-        if !sharing.rebuild() {
+        if sharing.rebuild() {
+            // Another sharing: what the others could not hold before they may hold now.
+            sharing.refused.fill(false);
+        } else {
             // The others cannot hold every wrench: `j` stays in.
             sharing.excluded[j] = !out;
             sharing.rebuild();
+            sharing.refused[j] = out;
         }
         sharing.excluded[j]
     }
@@ -513,6 +527,12 @@ mod tests {
         let mut three = control(0);
         assert!(!three.exclude(2, true));
         assert!(three.sharing.reduced.is_none());
+        // Asked again, it is refused at once (remembered until taken back), and nothing moved.
+        assert!(three.sharing.refused[2]);
+        assert!(!three.exclude(2, true));
+        assert!(!three.excluded(2) && three.sharing_count() == 3);
+        assert!(!three.exclude(2, false));
+        assert!(!three.sharing.refused[2]);
         // Nor can a robot leave itself out.
         assert!(!c.exclude(0, true));
     }

@@ -231,18 +231,15 @@ pub fn kalman_update_with_gain<const N: usize, const M: usize>(
 mod tests {
     use super::*;
     use nalgebra::{Matrix2, Matrix2x3, Matrix3, Vector2};
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
 
     #[test]
     fn the_sparse_product_is_the_dense_one_bit_for_bit() {
         // A selection-and-sum Jacobian like the payload filter's (two identity blocks per
         // half, a weighted column in the first), and random symmetric matrices: equal bits.
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut next = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = StdRng::seed_from_u64(0x2545_f491_4f6c_dd1d);
+        let mut next = move || rng.random::<f64>() - 0.5;
         let mut h = SMatrix::<f64, 6, 25>::zeros();
         for i in 0..3 {
             h[(i, i)] = 1.0;
