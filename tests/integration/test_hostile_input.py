@@ -108,8 +108,10 @@ HANGS = [
     ("circle", ["noise.vio_position=1000"]),
     ("circle", ["noise.vio_drift_scale=1e9"]),
     ("square4", ["team.airframe.rotor.moment_coefficient=1e9"]),
-    ("circle", ["wind.gust_std=3", "seed=2", "state=truth"]),
-    ("circle", ["wind.gust_std=3", "seed=3", "state=truth"]),
+    # Cable EKFs that do not recover from their gates: those flights' filters still lose their
+    # cables (with the recovery, seed 3 completes).
+    ("circle", ["wind.gust_std=3", "seed=2", "state=truth", "estimation.cable.recover=false"]),
+    ("circle", ["wind.gust_std=3", "seed=3", "state=truth", "estimation.cable.recover=false"]),
 ]
 
 
@@ -130,9 +132,10 @@ def test_a_flight_whose_filter_fails_ends_with_a_named_outcome_in_seconds(scenar
 
 def test_the_diverged_outcome_names_robot_filter_and_time() -> None:
     # Gusts of 3 m/s on true state: the controllers fly on the truth, but the filters run on
-    # their sensors, and one of them leaves its domain (which one first is the filters' own
-    # business; the outcome must name it).
-    config = cablelift.load_config("circle").with_overrides({"state": "truth", "wind.gust_std": 3.0})
+    # their sensors (cable EKFs that do not recover from their gates), and one of them leaves
+    # its domain (which one first is the filters' own business; the outcome must name it).
+    config = cablelift.load_config("circle").with_overrides(
+        {"state": "truth", "wind.gust_std": 3.0, "estimation.cable.recover": False})
     result = Experiment(config).run(progress=False)
     outcome = result.outcome
     assert not outcome.completed and outcome.status == "aborted"

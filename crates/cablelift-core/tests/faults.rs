@@ -636,10 +636,14 @@ fn a_link_down_is_told_from_a_lost_robot_by_the_payload_keeping_its_support() {
 #[test]
 fn a_payload_heavier_than_believed_is_lifted_to_its_reference_with_the_disturbance_estimate() {
     use cablelift_core::world::Outcome;
-    // The payload 25 % heavier than the robots are told: the payload loop's integral alone holds
-    // it centimetres low; the vertical disturbance estimate, cancelled, takes the sag out.
+    // The payload 25 % heavier than the robots are told: 20 % of its weight, 1.96 m/s², goes
+    // missing. With the payload loop's integral bounded at 0.1 m s (K_i × 0.1 = 0.1 m/s²: it
+    // cannot hold the weight, so that what is measured is the estimate alone) the payload
+    // flies centimetres low; the vertical disturbance estimate, cancelled, takes the sag out.
     let fly = |disturbance: &str| {
         let s = ScenarioDocument::load("circle")
+            .unwrap()
+            .with_override_str("gains.payload.integral_limit", "0.1")
             .unwrap()
             .with_override_str("payload.mass", "0.3125")
             .unwrap()

@@ -4,7 +4,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use cablelift_core::estimation::{
-    chi_square_quantile, AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState, Update,
+    chi_square_quantile, AttachMeasurement, CableEkf, CableInput, PayloadEskf, PayloadState,
+    Update, RECOVERY_FRAMES,
 };
 use cablelift_core::model::{CableFilter, PayloadFilter};
 use nalgebra::{Matrix3, Matrix6, Rotation3, UnitQuaternion, Vector3};
@@ -499,4 +500,161 @@ fn the_eskf_keeps_the_uncertainty_of_a_drifting_measurement() {
     let var = eskf.covariance()[(0, 0)];
     eprintln!("position variance {var:.3e} m² with a bias of variance 1e-3 m²");
     assert!(var > 0.25e-3 && var < 1.2e-3, "{var}");
+}
+
+/// A filter on its cable, told an attach-point acceleration `bias` off the truth's from step
+/// `wrong.0` to `wrong.1` (an input its model cannot know, as a wind taking the payload off
+/// the ground), with the default gate. Returns, per detection, its step and outcome, the
+/// filter's angle from the truth after it (rad) and the filter.
+fn wrongly_driven(
+    tuning: &CableFilter,
+    bias: Vector3<f64>,
+    wrong: (usize, usize),
+    steps: usize,
+    seed: u64,
+) -> (Vec<(usize, Update, f64)>, CableEkf) {
+    let q = 0.05;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+    let mut truth = Truth {
+        xi: Vector3::new(0.05, 0.0, -1.0).normalize(),
+        v: Vector3::zeros(),
+    };
+    let tuning = CableFilter {
+        process_noise: q.into(),
+        ..tuning.clone()
+    };
+    let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
+    ekf.follow_mode(5.0, PIXEL_SIGMA / LENGTH, FRAME_STEPS as f64 * IMU_DT)
+        .unwrap();
+    let told = |i: usize| {
+        let mut u = input(i);
+        if (wrong.0..wrong.1).contains(&i) {
+            u.acceleration += bias;
+        }
+        u
+    };
+    let mut seen = Vec::new();
+    for i in 0..steps {
+        truth.advance(&input(i), q, &mut rng);
+        let t = (i + 1) as f64 * IMU_DT;
+        ekf.predict(t, &told(i + 1)).unwrap();
+        if (i + 1) % FRAME_STEPS == 0 {
+            let outcome = ekf
+                .update(&measurement(&truth, &input(i + 1), t, &mut rng))
+                .unwrap();
+            let angle = ekf.direction().angle(&truth.xi);
+            seen.push((i + 1, outcome, angle));
+        }
+    }
+    (seen, ekf)
+}
+
+#[test]
+fn a_filter_whose_gate_refuses_its_cable_takes_it_back_after_a_run_of_agreeing_detections() {
+    // 2 m/s² sideways for 0.6 s: a ξ̈ error of 4 1/s² that the density (0.05 1/s² per √Hz)
+    // cannot explain; the prediction leaves the gate within a few frames.
+    let bias = Vector3::new(2.0, 0.0, 0.0);
+    let (wrong, steps) = ((250, 400), 750);
+    let stuck = CableFilter {
+        recover: false,
+        ..CableFilter::default()
+    };
+    let (without, ekf) = wrongly_driven(&stuck, bias, wrong, steps, 3);
+    assert_eq!(ekf.recoveries(), 0);
+    let first_refused = without
+        .iter()
+        .position(|(_, o, _)| matches!(o, Update::Rejected { .. }))
+        .expect("the wrong input takes the prediction out of the gate");
+    // Without recovery it never comes back: every later detection is refused, and the
+    // estimate ends far from the cable even though the input is right again.
+    assert!(without[first_refused..]
+        .iter()
+        .all(|(_, o, _)| matches!(o, Update::Rejected { .. })));
+    assert!(without.last().unwrap().2 > 0.1, "{:?}", without.last());
+
+    let (with, ekf) = wrongly_driven(&CableFilter::default(), bias, wrong, steps, 3);
+    // The same detections up to the first refusal; then runs of exactly RECOVERY_FRAMES − 1
+    // refused detections, each ended by one fused with the covariance inflated.
+    assert_eq!(with[..first_refused], without[..first_refused]);
+    let mut run = 0;
+    for (step, outcome, _) in &with[first_refused..] {
+        match outcome {
+            Update::Rejected { .. } => run += 1,
+            Update::Applied { .. } => {
+                assert!(
+                    run == 0 || run == RECOVERY_FRAMES - 1,
+                    "a run of {run} refused detections ended at step {step}"
+                );
+                run = 0;
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    assert!(ekf.recoveries() >= 1);
+    // Once the input is right again, the filter is back on its cable: within 3σ of the
+    // detection noise (1 mm on a 0.5 m cable) at every frame of the last 0.5 s.
+    let settled: Vec<_> = with.iter().filter(|(s, _, _)| *s > steps - 125).collect();
+    assert!(
+        settled
+            .iter()
+            .all(|(_, o, a)| o.applied() && *a < 3.0 * 3.0 * PIXEL_SIGMA / LENGTH),
+        "{settled:?}"
+    );
+}
+
+#[test]
+fn detections_that_do_not_agree_never_open_the_gate() {
+    // A filter on its cable, every frame a false detection instead of the tag: 0.5–1.2 rad off
+    // the cable on alternate sides (no two in a row agree), or one standing still 0.6 rad off
+    // it, across, for RECOVERY_FRAMES − 1 frames at a time. None is fused: the state is that
+    // of a filter that saw nothing.
+    let tuning = CableFilter {
+        process_noise: 0.02.into(),
+        ..CableFilter::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+    let mut ekf = CableEkf::new(MASS, LENGTH, &tuning, IMU_DT).unwrap();
+    ekf.follow_mode(5.0, PIXEL_SIGMA / LENGTH, FRAME_STEPS as f64 * IMU_DT)
+        .unwrap();
+    // On its cable, hanging, to 2 mrad.
+    ekf.reset(0.0, &-Vector3::z(), &Vector3::zeros(), 0.002, 0.01)
+        .unwrap();
+    let mut blind = ekf.clone();
+    let standing = Rotation3::new(Vector3::new(0.0, 0.6, 0.0)) * Vector3::new(0.0, 0.0, -1.0);
+    let mut refused = 0;
+    // 4 s: the covariance, growing without a fused detection, stays 5σ inside the nearest.
+    for i in 0..1000 {
+        let t = (i + 1) as f64 * IMU_DT;
+        let u = input(i + 1);
+        ekf.predict(t, &u).unwrap();
+        blind.predict(t, &u).unwrap();
+        if (i + 1) % FRAME_STEPS == 0 {
+            let frame = (i + 1) / FRAME_STEPS;
+            let direction = if (5..5 + RECOVERY_FRAMES - 1).contains(&(frame % 10)) {
+                standing
+            } else {
+                let side = if frame.is_multiple_of(2) { 1.0 } else { -1.0 };
+                let off = side * rng.random_range(0.5..1.2);
+                Rotation3::new(Vector3::new(off, 0.0, 0.0)) * ekf.direction()
+            };
+            let m = AttachMeasurement {
+                stamp: t,
+                position: u.attitude.inverse() * direction * LENGTH,
+                position_covariance: Matrix3::identity() * PIXEL_SIGMA.powi(2),
+                rate: None,
+            };
+            let outcome = ekf.update(&m).unwrap();
+            assert!(
+                matches!(outcome, Update::Rejected { .. }),
+                "frame {frame}: {outcome:?}"
+            );
+            refused += 1;
+        }
+    }
+    assert_eq!(refused, 100);
+    assert_eq!(ekf.recoveries(), 0);
+    assert_eq!(
+        (ekf.state(), ekf.covariance()),
+        (blind.state(), blind.covariance())
+    );
 }

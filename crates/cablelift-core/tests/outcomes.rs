@@ -180,14 +180,19 @@ fn a_robot_that_falls_to_the_ground_stops_the_flight() {
 
 #[test]
 fn a_filter_that_leaves_its_domain_stops_the_flight_with_its_robot_and_name() {
-    // Gusts of 3 m/s with the filters fed by their sensors but not flown on (truth mode): the
-    // flight goes on long enough for a filter to leave its domain (a cable EKF's rate or a
-    // payload ESKF's attitude uncertainty past its bound; which one goes first depends on the
-    // filters' models, not on what this test checks); the step that would take it there is
-    // undone and the flight stops naming the filter.
+    // Gusts of 3 m/s with the filters fed by their sensors but not flown on (truth mode), and
+    // cable EKFs that do not recover from their gates (a filter that has lost its cable refuses
+    // every detection from then on): the flight goes on long enough for a filter to leave its
+    // domain (a cable EKF's rate or a payload ESKF's attitude uncertainty past its bound; which
+    // one goes first depends on the filters' models, not on what this test checks); the step
+    // that would take it there is undone and the flight stops naming the filter.
     let (outcome, end, _) = fly(&scenario(
         "circle",
-        &[("state", "truth"), ("wind.gust_std", "3")],
+        &[
+            ("state", "truth"),
+            ("wind.gust_std", "3"),
+            ("estimation.cable.recover", "false"),
+        ],
     ));
     let name = match reason(&outcome) {
         AbortReason::Diverged { filter, .. } => {

@@ -398,8 +398,8 @@ pub enum Algorithm {
     /// (18)–(20), the constant-velocity payload ESKF (22) fusing the pose alone (24) with its
     /// covariance as white noise, no VIO drift states, no disturbance estimate, and each cable
     /// EKF with a process noise that holds (`adapt = false`: the density derived from its cable
-    /// and the payload's pendulum mode, in place of the paper's hand tuning). Gains, rates and
-    /// the mission are the scenario's.
+    /// and the payload's pendulum mode, in place of the paper's hand tuning) and a gate that
+    /// never gives way (`recover = false`). Gains, rates and the mission are the scenario's.
     Paper,
 }
 
@@ -419,6 +419,7 @@ impl Algorithm {
                 e.payload.correlation = Tuning::Fixed(1.0);
                 e.cable.process_noise = Tuning::Auto;
                 e.cable.adapt = false;
+                e.cable.recover = false;
                 e
             }
         }

@@ -188,6 +188,9 @@ pub struct DetectionCounts {
     pub invalid: usize,
     /// Older than the EKF's history.
     pub too_old: usize,
+    /// Of the fused: taken after a run of refused ones, with the covariance inflated
+    /// (`estimation::cable::RECOVERY_FRAMES`).
+    pub recovered: usize,
 }
 
 /// The share of one robot's part of the payload's support (g/n of vertical acceleration) whose
@@ -670,7 +673,10 @@ impl Agent {
     /// What became of the detections so far.
     #[must_use]
     pub fn detection_counts(&self) -> DetectionCounts {
-        self.counts
+        DetectionCounts {
+            recovered: self.cable.recoveries(),
+            ..self.counts
+        }
     }
 
     /// The thrust vector (28) from measured rotor speeds, N in I.

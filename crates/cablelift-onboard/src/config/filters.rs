@@ -130,6 +130,10 @@ pub struct CableFilter {
     /// (else it keeps the value derived from the team, the cable's length and the payload's
     /// fastest pendulum mode, as a fixed tuning would).
     pub adapt: bool,
+    /// Whether a filter whose gate refuses a run of detections that agree with each other
+    /// takes its covariance to be wrong, inflates it and fuses them (see
+    /// `estimation::cable::RECOVERY_FRAMES`).
+    pub recover: bool,
 }
 
 impl Default for CableFilter {
@@ -144,6 +148,7 @@ impl Default for CableFilter {
             range_gate: 0.2,
             history: 0.2,
             adapt: true,
+            recover: true,
         }
     }
 }

@@ -24,6 +24,16 @@
 //!   repeats the later steps with their stored inputs.
 //! - **Outliers**: the normalised innovation is gated at the χ² quantile of the configured
 //!   probability. The covariance update is in Joseph form.
+//! - **Recovery** (`recover = true`): a gate trusts the covariance. When the model's input is
+//!   wrong for longer than the covariance allows (a wind taking the payload as it leaves the
+//!   ground, which no commanded acceleration foresees), the prediction leaves the gate and
+//!   every later detection is refused while the prediction runs further off. After
+//!   [`RECOVERY_FRAMES`] detections refused in a row, each within the turn a cable can make
+//!   from the one before, the filter takes its covariance to be what is wrong: it inflates it
+//!   by [`RECOVERY_MARGIN`] times the least factor that brings the last detection inside the
+//!   gate, and fuses it. Random false detections do not agree with each other; one that
+//!   stands still (a second tag) is seen five frames in a row only where it is all the camera
+//!   sees, and is refused until then.
 //! - **Bad numbers**: the constructor and [`CableEkf::reset`] refuse tunings outside the
 //!   filter's domain, every call refuses non-finite inputs, and a step whose result is not
 //!   finite, or whose cable rate or rate uncertainty passes [`MAX_CABLE_RATE`], is undone and
@@ -94,6 +104,25 @@ struct Step {
     p_gain: Matrix6<f64>,
     input: CableInput,
 }
+
+/// Detections refused by the gate in a row, each agreeing with the one before, after which
+/// the filter inflates its covariance and fuses the last (see the module documentation):
+/// 0.2 s at a 25 Hz camera, a fifth of the time without a detection after which a robot gives
+/// its tag up. False detections in one frame of ten fall five in a row once in 10⁵ frames.
+pub const RECOVERY_FRAMES: usize = 5;
+
+/// How far beyond the least inflation that brings the refused detection inside the gate the
+/// covariance is inflated: to half the gate, so that the next detection, if the cable moves
+/// as the last ones say, is inside it too.
+pub const RECOVERY_MARGIN: f64 = 2.0;
+
+/// The swing, rad, whose rate at the payload's fastest pendulum mode (or at the cable's own
+/// pendulum rate before the mode is known) bounds how far two agreeing detections may be
+/// apart per second: half a radian, past any cable cone a flight keeps.
+pub const RECOVERY_SWING: f64 = 0.5;
+
+/// Standard gravity, m/s²: the pendulum rate of a filter not yet told its payload's mode.
+const STANDARD_GRAVITY: f64 = 9.806_65;
 
 /// The attach point's unmodelled acceleration the filter starts from with
 /// `process_noise = "auto"`, m/s² per √Hz; divided by the cable's length it is the density of
@@ -170,6 +199,19 @@ pub fn payload_mode_frequency(
     swing.max(yaw)
 }
 
+/// The refused detections in a row of [`RECOVERY_FRAMES`].
+#[derive(Debug, Clone, Copy)]
+struct Recovery {
+    /// How fast a cable turns at most, rad/s (see [`RECOVERY_SWING`]).
+    swing_rate: f64,
+    /// Refused detections in a row, each agreeing with the one before.
+    refused: usize,
+    /// The last of them: exposure, direction in I, its 1σ (rad).
+    last: Option<(f64, Vector3<f64>, f64)>,
+    /// Times the covariance was inflated.
+    count: usize,
+}
+
 /// The state of `process_noise = "auto"`.
 #[derive(Debug, Clone, Copy)]
 struct Adaptation {
@@ -200,6 +242,8 @@ pub struct CableEkf {
     /// The least density of the gain (adaptive filters): that of [`BANDWIDTH_FACTOR`] times the
     /// payload's fastest mode (see [`Self::follow_mode`]).
     gain_floor: f64,
+    /// With `recover = true`: the refused detections in a row.
+    recovery: Option<Recovery>,
     /// Sums of the detections' tangent-plane NIS/dof (position part, whole) and their count.
     innovations: (f64, f64, usize),
     gate3: f64,
@@ -234,6 +278,7 @@ impl Clone for CableEkf {
             adaptation: self.adaptation,
             innovations: self.innovations,
             gain_floor: self.gain_floor,
+            recovery: self.recovery,
             gate3: self.gate3,
             gate6: self.gate6,
             time: self.time,
@@ -320,6 +365,13 @@ impl CableEkf {
             adaptation,
             innovations: (0.0, 0.0, 0),
             gain_floor: 0.0,
+            recovery: filter.recover.then_some(Recovery {
+                // Until the payload's mode is known: a pendulum on this cable under 1 g.
+                swing_rate: RECOVERY_SWING * (STANDARD_GRAVITY / length).sqrt(),
+                refused: 0,
+                last: None,
+                count: 0,
+            }),
             gate3: chi_square_quantile(3, filter.gate),
             gate6: chi_square_quantile(6, filter.gate),
             time: 0.0,
@@ -340,8 +392,12 @@ impl CableEkf {
         )?;
         let rate = checks::sigma("initial_rate", filter.initial_rate, MAX_TUNING_RATE, "1/s")?;
         if ekf.adaptation.is_some() {
+            // The twin does not recover: the detections its gate refuses are what tells the
+            // adaptation that the model misses more than its density says (they count in the
+            // NIS mean, capped), and the density must rise rather than the twin be put right.
             let fixed = CableFilter {
                 process_noise: Tuning::Fixed(q),
+                recover: false,
                 ..filter.clone()
             };
             ekf.twin = Some(Box::new(Self::new(mass, length, &fixed, imu_dt)?));
@@ -405,6 +461,10 @@ impl CableEkf {
         self.p_gain = self.p;
         self.history.clear();
         self.last_input = None;
+        if let Some(r) = self.recovery.as_mut() {
+            r.refused = 0;
+            r.last = None;
+        }
         Ok(())
     }
 
@@ -514,6 +574,9 @@ impl CableEkf {
                     "{what} must be finite and not negative, got {v}"
                 )));
             }
+        }
+        if let Some(r) = self.recovery.as_mut() {
+            r.swing_rate = RECOVERY_SWING * omega;
         }
         if self.adaptation.is_some() {
             let floor = noise_for_bandwidth(BANDWIDTH_FACTOR * omega, sigma_direction, frame);
@@ -873,7 +936,15 @@ impl CableEkf {
                 (x, p, pg, s.input, Some(i))
             }
         };
-        let (outcome, ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
+        let (mut outcome, mut ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
+        if let Some(factor) = self.recovery_factor(m, &input, outcome) {
+            p *= factor;
+            pg *= factor;
+            (outcome, ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
+            if let Some(r) = self.recovery.as_mut() {
+                r.count += 1;
+            }
+        }
         self.last_ratio = ratio;
         let adapting = twin_ratio.unwrap_or(ratio);
         if !outcome.applied() {
@@ -919,6 +990,59 @@ impl CableEkf {
             self.restart_twin();
         }
         Ok(outcome)
+    }
+
+    /// Keeps the run of refused detections (see [`RECOVERY_FRAMES`]) and, when this one ends
+    /// a run long enough, returns the factor to inflate the covariance by before it is fused
+    /// again: [`RECOVERY_MARGIN`] times the detection's NIS over the gate.
+    fn recovery_factor(
+        &mut self,
+        m: &AttachMeasurement,
+        input: &CableInput,
+        outcome: Update,
+    ) -> Option<f64> {
+        let gate = if m.rate.is_some() {
+            self.gate6
+        } else {
+            self.gate3
+        };
+        let r = self.recovery.as_mut()?;
+        let nis = match outcome {
+            Update::Rejected { nis } if nis.is_finite() => nis,
+            Update::Applied { .. } => {
+                r.refused = 0;
+                r.last = None;
+                return None;
+            }
+            _ => return None,
+        };
+        let direction = (input.attitude * m.position).normalize();
+        let sigma = m
+            .position_covariance
+            .symmetric_eigenvalues()
+            .max()
+            .max(0.0)
+            .sqrt()
+            / self.length;
+        let agrees = r.last.is_some_and(|(stamp, last, last_sigma)| {
+            let turn = direction.angle(&last);
+            turn <= r.swing_rate * (m.stamp - stamp).abs() + 3.0 * sigma.hypot(last_sigma)
+        });
+        r.refused = if agrees { r.refused + 1 } else { 1 };
+        r.last = Some((m.stamp, direction, sigma));
+        if r.refused < RECOVERY_FRAMES {
+            return None;
+        }
+        r.refused = 0;
+        r.last = None;
+        Some(RECOVERY_MARGIN * nis / gate)
+    }
+
+    /// Times the covariance was inflated to take a run of refused detections (see
+    /// [`RECOVERY_FRAMES`]).
+    #[must_use]
+    pub fn recoveries(&self) -> usize {
+        self.recovery.map_or(0, |r| r.count)
     }
 
     /// (30) at `(x, p)` with the attitude and rate of `input`; with an adaptive filter also the

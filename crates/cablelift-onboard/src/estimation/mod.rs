@@ -14,6 +14,7 @@ pub mod unrealized;
 
 pub use cable::{
     AttachMeasurement, CableEkf, CableInput, MAX_CABLE_RATE, MAX_HISTORY_STEPS, MAX_TUNING_RATE,
+    RECOVERY_FRAMES,
 };
 pub use checks::MAX_TIME;
 pub use kalman::{chi_square_quantile, Update};
