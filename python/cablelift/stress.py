@@ -7,8 +7,8 @@ Every case of :func:`cases` gives the scenario one fault (or one condition of th
 wind, a lossy network) and flies it on seeds 0…N−1 beside the scenario as it is; a case's
 ``[[faults]]`` replace the scenario's own, so that each fault is flown alone. For each case
 the table gives the share of flights that completed (a failure is counted, never averaged in),
-the flights a team that lost robots set down early and safely (``landed_early``, touching down at
-no more than :data:`SAFE_TOUCHDOWN`), the payload's peak and RMS distance from its reference over
+the flights a team that lost robots (or a rotor) set down early and safely (``landed_early``,
+touching down at no more than :data:`SAFE_TOUCHDOWN`), the payload's peak and RMS distance from its reference over
 the trajectory (of the flights that completed: a statistic over no flight is shown as "—"), the
 closest two robots came (over every flight), and how the other flights ended. The faults' times are drawn per seed inside the trajectory,
 so a case is flown at many moments of it.
@@ -169,15 +169,16 @@ class StressResult:
                        f"| {cell(line.peak_error)} | {cell(line.rms_error)} | {cell(line.closest)} "
                        f"| {noticed} | {cell(line.time_to_detect, 2)} | {line.false_alarms} |")
         failed = [line for line in self.lines if line.failures]
-        out += ["", f"Landed early, safely: a team that lost robots set the payload down before the "
-                f"trajectory's end, touching down at {SAFE_TOUCHDOWN} m/s or less."]
+        out += ["", "Landed early, safely: a team that lost robots (or a rotor) set the payload down "
+                f"before the trajectory's end, touching down at {SAFE_TOUCHDOWN} m/s or less."]
         out += ["", "Peak and RMS errors: the payload's distance from its reference over the "
                 "trajectory, mean over the flights that completed; closest robots: over every "
                 "flight. Noticed: of the flights whose fault started and that a robot can notice on "
-                "board (its own tag gone; a peer's messages gone), those in which one did, and the "
-                "median time from the fault's start to the first notice (— for the kinds nothing "
-                "on board looks for: the team rides those out on its loops). False alarms: peers "
-                "taken as silent that no fault explains, over every flight."
+                "board (its own tag gone; a peer's messages gone; a rotor of its own weak), those "
+                "in which one did, and the median time from the fault's start to the first notice "
+                "(— for the kinds nothing on board looks for: the team rides those out on its "
+                "loops). False alarms: peers taken as silent, or rotors taken as weak, that no "
+                "fault explains, over every flight."
                 + (" Failed flights ended so:" if failed else " No flight failed.")]
         for line in failed:
             if line.failures:

@@ -78,10 +78,11 @@ class FlightSummary:
     ``faults`` lists the scenario's ``[[faults]]`` and what the team noticed of each: its
     ``kind``, ``robots`` (from 1), ``started`` (s, or None: the flight ended first), its on-board
     ``detector`` (``"own_tag"``: the robot finds its tag gone; ``"peer_silence"``: the others
-    find its messages gone; ``"none"``: nothing on board looks for it), ``detected`` (s) and
-    ``detected_by`` (the robot that noticed first, from 1), and ``time_to_detect`` (s; None when
-    not noticed); ``false_alarms`` the peers taken as silent that no fault explains (``time``,
-    ``robot``, ``peer``)."""
+    find its messages gone; ``"own_rotors"``: the robot finds a rotor of its own weak;
+    ``"none"``: nothing on board looks for it), ``detected`` (s) and ``detected_by`` (the robot
+    that noticed first, from 1), and ``time_to_detect`` (s; None when not noticed);
+    ``false_alarms`` the peers taken as silent, or rotors as weak, that no fault explains
+    (``time``, ``robot``, and ``peer`` or ``rotor``)."""
 
     rmse: dict[str, float]
     saturated_fraction: float

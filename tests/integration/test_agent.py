@@ -61,7 +61,7 @@ def test_a_message_round_trips_through_python(recorded) -> None:
     config, recordings, _ = recorded
     inputs, _ = recordings[0]
     message = next(v for kind, v in inputs if kind == "message" and v["attach"] is not None)
-    assert set(message) == {"robot", "stamp", "taut_since", "sees_tag", "attach"}
+    assert set(message) == {"robot", "stamp", "taut_since", "sees_tag", "landing", "attach"}
     assert message["sees_tag"] in (True, False)
     assert message["attach"]["position_covariance"].shape == (3, 3)
     agent = cablelift.Agent(config, 0)

@@ -664,3 +664,51 @@ fn a_payload_heavier_than_believed_is_lifted_to_its_reference_with_the_disturban
         "z RMSE {with} m with the estimate, {without} m without"
     );
 }
+
+#[test]
+fn a_robot_whose_rotor_weakens_finds_it_and_the_team_lands_the_payload_safely() {
+    use cablelift_core::agent::Noticed;
+    use cablelift_core::world::{AbortReason, Detector, Outcome, MAX_ROBOT_TOUCHDOWN};
+    // One rotor of robot 3 at 70 % of its thrust, 2 s into the trajectory. At 77 % of its
+    // maximum thrust to hover it can no longer hold its yaw (its rotor and the one opposite
+    // at 70 % at most, and the other pair no more than they for no yaw): it finds which rotor
+    // from its gyro and rotor speeds, allocates on what that rotor gives, and asks the team to
+    // land, which it does, the robot turning about its thrust axis.
+    let t0 = trajectory_start("circle");
+    let s = scenario(
+        "circle",
+        "[{ kind = \"rotor\", robots = [2], start = 2.0, rotor = 1, factor = 0.7 }]",
+    );
+    let mut world = World::new(&s).unwrap();
+    let log = world.run().unwrap();
+    match &log.outcome {
+        Some(Outcome::Aborted {
+            reason: AbortReason::LandedEarly { touchdown, .. },
+            ..
+        }) => assert!(*touchdown <= MAX_ROBOT_TOUCHDOWN, "{touchdown} m/s"),
+        other => panic!("{other:?}"),
+    }
+    let (t, _) = world.agents()[2]
+        .noticed()
+        .iter()
+        .find(|(_, what)| *what == Noticed::RotorWeak(1))
+        .copied()
+        .expect("the rotor is noticed");
+    let late = t - (t0 + 2.0);
+    assert!(late > 0.1 && late < 0.3, "{late} s");
+    // The others were told by the landing (their own rotors are sound).
+    for k in [0, 1] {
+        assert!(
+            !world.agents()[k]
+                .noticed()
+                .iter()
+                .any(|(_, what)| matches!(what, Noticed::RotorWeak(_))),
+            "robot {k}"
+        );
+        assert!(world.agents()[k].landing_early().is_some(), "robot {k}");
+    }
+    let report = &world.fault_reports()[0];
+    assert_eq!(report.detector, Detector::OwnRotors);
+    assert_eq!(report.detected.map(|(_, k)| k), Some(2));
+    assert!(world.false_alarms().is_empty());
+}

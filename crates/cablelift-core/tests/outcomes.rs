@@ -73,7 +73,14 @@ fn a_completed_flight_ends_with_every_robot_set_down_beside_the_payload_its_roto
             let agent = &world.agents()[k];
             assert_eq!(agent.phase(), Phase::Done);
             assert!(agent.setting_down() && agent.grounded());
+            // Its rotors, built and calibrated unequally in circle-real, taken for sound.
+            assert_eq!(agent.weak_rotor(), None, "{name} robot {k}");
         }
+        assert!(
+            world.false_alarms().is_empty(),
+            "{name}: {:?}",
+            world.false_alarms()
+        );
         // The set-down is logged as its own phase, after the landing.
         let setdown = log
             .phase

@@ -29,7 +29,8 @@ use crate::filters::outcome;
 
 /// A message as a dict: `robot` (its sender, from 0), `stamp` (the sender's clock, s),
 /// `taut_since` (s or None), `sees_tag` (whether the sender saw its own tag in its last few
-/// frames; True when absent) and `attach` (None, or a dict of the attach point in I:
+/// frames; True when absent), `landing` (whether the sender lands the payload early; False
+/// when absent) and `attach` (None, or a dict of the attach point in I:
 /// `position`, `velocity` and their covariances `position_covariance`, `velocity_covariance`,
 /// and the cable EKF's share of them, `cable_position_covariance`,
 /// `cable_velocity_covariance`).
@@ -39,6 +40,7 @@ pub fn message_dict<'py>(py: Python<'py>, m: &Message) -> PyResult<Bound<'py, Py
     d.set_item("stamp", m.stamp)?;
     d.set_item("taut_since", m.taut_since)?;
     d.set_item("sees_tag", m.sees_tag)?;
+    d.set_item("landing", m.landing)?;
     match &m.attach {
         None => d.set_item("attach", py.None())?,
         Some(p) => {
@@ -110,12 +112,19 @@ fn message_from_dict(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<Message>
         })?,
         _ => true,
     };
+    let landing = match d.get_item("landing")? {
+        Some(v) if !v.is_none() => v.extract::<bool>().map_err(|_| {
+            input_error(py, "`landing` of the message must be True or False".into())
+        })?,
+        _ => false,
+    };
     Ok(Message {
         robot,
         stamp,
         taut_since,
         attach,
         sees_tag,
+        landing,
     })
 }
 

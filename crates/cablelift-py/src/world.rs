@@ -55,10 +55,10 @@ pub fn outcome_dict<'py>(
 
 /// The scenario's faults and what the team noticed of them, as `summary()["faults"]` gives
 /// them: per fault its `kind`, `robots` (from 1), `started` (s, or None if the flight ended
-/// first), `detector` (`"own_tag"`, `"peer_silence"` or `"none"`), `detected` (s, or None)
-/// with the robot that noticed it first (`detected_by`, from 1), and `time_to_detect` (s, or
-/// None); and the team's false alarms (`time`, `robot` from 1, `peer` from 1): peers taken as
-/// silent that no fault explains.
+/// first), `detector` (`"own_tag"`, `"peer_silence"`, `"own_rotors"` or `"none"`),
+/// `detected` (s, or None) with the robot that noticed it first (`detected_by`, from 1), and
+/// `time_to_detect` (s, or None); and the team's false alarms (`time`, `robot` from 1, and
+/// `peer` or `rotor` from 1): peers taken as silent, or rotors as weak, that no fault explains.
 fn faults_dict<'py>(py: Python<'py>, world: &World) -> PyResult<Bound<'py, PyDict>> {
     let reports = PyList::empty(py);
     for r in world.fault_reports() {
@@ -77,8 +77,10 @@ fn faults_dict<'py>(py: Python<'py>, world: &World) -> PyResult<Bound<'py, PyDic
         let d = PyDict::new(py);
         d.set_item("time", a.time)?;
         d.set_item("robot", a.robot + 1)?;
-        if let cablelift_core::agent::Noticed::PeerSilent(j) = a.noticed {
-            d.set_item("peer", j + 1)?;
+        match a.noticed {
+            cablelift_core::agent::Noticed::PeerSilent(j) => d.set_item("peer", j + 1)?,
+            cablelift_core::agent::Noticed::RotorWeak(i) => d.set_item("rotor", i + 1)?,
+            _ => {}
         }
         alarms.append(d)?;
     }

@@ -399,7 +399,8 @@ pub enum Algorithm {
     /// covariance as white noise, no VIO drift states, no disturbance estimate, and each cable
     /// EKF with a process noise that holds (`adapt = false`: the density derived from its cable
     /// and the payload's pendulum mode, in place of the paper's hand tuning) and a gate that
-    /// never gives way (`recover = false`). Gains, rates and the mission are the scenario's.
+    /// never gives way (`recover = false`), and no watch on the robots' own rotors
+    /// (`rotor_monitor = false`). Gains, rates and the mission are the scenario's.
     Paper,
 }
 
@@ -420,6 +421,7 @@ impl Algorithm {
                 e.cable.process_noise = Tuning::Auto;
                 e.cable.adapt = false;
                 e.cable.recover = false;
+                e.rotor_monitor = false;
                 e
             }
         }

@@ -186,6 +186,9 @@ pub enum Detector {
     /// The other robots find the robot's messages gone
     /// ([`crate::agent::Noticed::PeerSilent`]); for a link, either end.
     PeerSilence,
+    /// The robot itself finds a rotor giving less thrust than its speed says
+    /// ([`crate::agent::Noticed::RotorWeak`]).
+    OwnRotors,
     /// No on-board detector looks for this kind: the team rides it out on its loops alone.
     None,
 }
@@ -197,16 +200,18 @@ impl Detector {
         match kind {
             FaultKind::CameraBlind => Self::OwnTag,
             FaultKind::RobotLost | FaultKind::Link => Self::PeerSilence,
+            FaultKind::Rotor => Self::OwnRotors,
             _ => Self::None,
         }
     }
 
-    /// `"own_tag"`, `"peer_silence"` or `"none"`.
+    /// `"own_tag"`, `"peer_silence"`, `"own_rotors"` or `"none"`.
     #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Self::OwnTag => "own_tag",
             Self::PeerSilence => "peer_silence",
+            Self::OwnRotors => "own_rotors",
             Self::None => "none",
         }
     }
@@ -265,6 +270,7 @@ pub(crate) fn explains(fault: &Fault, by: usize, noticed: Noticed) -> bool {
     match (fault.effect, noticed) {
         (FaultEffect::CameraBlind, Noticed::TagLost) => hit(by),
         (FaultEffect::RobotLost, Noticed::PeerSilent(j)) => hit(j) && !hit(by),
+        (FaultEffect::Rotor { rotor, .. }, Noticed::RotorWeak(i)) => hit(by) && i == rotor,
         // A link is silent from both ends.
         (FaultEffect::Link { .. }, Noticed::PeerSilent(j)) => {
             by != j && ((hit(j) && peer(by)) || (hit(by) && peer(j)))
@@ -313,7 +319,7 @@ mod tests {
         assert!(explains(&blind, 1, Noticed::TagLost));
         assert!(!explains(&blind, 0, Noticed::TagLost));
         assert!(!explains(&blind, 0, Noticed::PeerSilent(1)));
-        // Nothing on board looks for a weak rotor.
+        // A weak rotor is noticed by its own robot, that rotor.
         let rotor = fault(
             FaultEffect::Rotor {
                 rotor: 0,
@@ -322,7 +328,10 @@ mod tests {
             &[1],
             &[],
         );
-        assert_eq!(Detector::of(rotor.effect.kind()), Detector::None);
+        assert_eq!(Detector::of(rotor.effect.kind()), Detector::OwnRotors);
+        assert!(explains(&rotor, 1, Noticed::RotorWeak(0)));
+        assert!(!explains(&rotor, 1, Noticed::RotorWeak(2)));
+        assert!(!explains(&rotor, 0, Noticed::RotorWeak(0)));
         assert!(!explains(&rotor, 1, Noticed::TagLost));
     }
 }

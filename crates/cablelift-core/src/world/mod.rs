@@ -529,7 +529,7 @@ impl World {
             .unwrap_or_default();
         self.notices()
             .into_iter()
-            .filter(|&(_, _, what)| matches!(what, Noticed::PeerSilent(_)))
+            .filter(|&(_, _, what)| matches!(what, Noticed::PeerSilent(_) | Noticed::RotorWeak(_)))
             .filter(|&(t, by, what)| {
                 !faults
                     .iter()

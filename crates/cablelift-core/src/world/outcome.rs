@@ -232,9 +232,9 @@ impl fmt::Display for AbortReason {
                 touchdown,
             } => write!(
                 f,
-                "the team landed the payload early, after {:.0} % of the trajectory: robots were \
-                 lost and the rest would need {:.0} % of their maximum thrust to hover; the \
-                 payload touched down at {touchdown:.2} m/s",
+                "the team landed the payload early, after {:.0} % of the trajectory, for robots \
+                 lost or a robot's weak rotor (the robots needing {:.0} % of their maximum \
+                 thrust to hover); the payload touched down at {touchdown:.2} m/s",
                 100.0 * flown,
                 100.0 * share
             ),

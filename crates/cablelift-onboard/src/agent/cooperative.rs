@@ -352,6 +352,7 @@ mod tests {
                         taut_since: Some(0.0),
                         attach: Some(point(j, &x, &r)),
                         sees_tag: true,
+                        landing: false,
                     })
                 })
                 .collect();
@@ -381,6 +382,7 @@ mod tests {
                 taut_since: Some(0.0),
                 attach: Some(point(1, &x, &Rotation3::identity())),
                 sees_tag: true,
+                landing: false,
             }),
             Some(Message {
                 robot: 2,
@@ -388,6 +390,7 @@ mod tests {
                 taut_since: Some(0.0),
                 attach: Some(point(2, &x, &Rotation3::identity())),
                 sees_tag: true,
+                landing: false,
             }),
         ];
         let s = e

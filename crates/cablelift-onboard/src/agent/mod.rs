@@ -51,6 +51,7 @@ use crate::control::robot::{attitude_for_thrust, attitude_moment, position_thrus
 use crate::control::FlatOutput;
 use crate::error::{Error, Result};
 use crate::estimation::cable::payload_mode_frequency;
+use crate::estimation::rotors::RotorMonitor;
 use crate::estimation::{
     attach_point_from_pixel, passes_range_gate, AttachMeasurement, CableEkf, CableInput,
     PayloadEskf, PayloadState, UnrealizedAcceleration, Update, VioOffset,
@@ -109,6 +110,9 @@ pub struct Message {
     /// measured, not the one the payload estimate implies (a robot without its tag flies on
     /// that estimate only while others that see theirs feed it).
     pub sees_tag: bool,
+    /// Whether the sender is landing the payload early (a robot lost, a rotor weak): the
+    /// others land with it.
+    pub landing: bool,
 }
 
 /// A robot's attach point in I as it tells the others.
@@ -261,6 +265,8 @@ pub struct Agent {
     /// Its share of the team's control in the payload phases.
     team: TeamControl,
     mixer: Mixer,
+    /// The watch on its own rotors.
+    rotors: RotorMonitor,
     last_time: f64,
     control_dt: f64,
     /// When the robot started to land early for want of detections (its clock, s).
@@ -295,6 +301,9 @@ pub enum Noticed {
     PeerSilent(usize),
     /// Robot `j`'s messages again.
     PeerBack(usize),
+    /// Its rotor `i` (0–3) gives less thrust than its speed says (`estimation::rotors`): the
+    /// mixer allocates on what it gives, and the team lands if the robot cannot hold its yaw.
+    RotorWeak(usize),
 }
 
 /// A peer silent for this many of the payload filter's message timeouts in the payload phases
@@ -378,6 +387,7 @@ impl Agent {
             id,
             cable,
             mixer: Mixer::new(&robot),
+            rotors: RotorMonitor::new(&robot),
             camera_period: 1.0 / robot.camera.frame_rate,
             share,
             gains: config.gains.clone(),
@@ -528,11 +538,19 @@ impl Agent {
         self.lost_tag_at
     }
 
-    /// When the robot decided to land the payload early because robots were lost (its clock,
-    /// s), and the share of its maximum thrust the robots left would need at hover.
+    /// When the robot decided to land the payload early, for robots lost, its own weak rotor or
+    /// a peer landing early (its clock, s), and the share of its maximum thrust it would need
+    /// at hover.
     #[must_use]
     pub fn landing_early(&self) -> Option<(f64, f64)> {
         self.landing_early
+    }
+
+    /// The rotor this robot found weak (0–3) and the share of its thrust it gives, as last
+    /// measured (`estimation::rotors`).
+    #[must_use]
+    pub fn weak_rotor(&self) -> Option<(usize, f64)> {
+        self.rotors.weak()
     }
 
     /// What the robot has noticed of faults so far, in order, with when (its clock, s).
@@ -605,6 +623,38 @@ impl Agent {
                 self.landing_early = Some((t, share));
                 self.mission.land_in_emergency();
             }
+        }
+    }
+
+    /// The team lands early when one of its robots does (its messages say so), and a robot
+    /// whose rotor is weak asks for it when it can no longer hold its yaw at hover: a rotor
+    /// and the one opposite must then give the same thrust for no roll or pitch, and for no
+    /// yaw the other pair the same again, so with yaw held the robot has four times its
+    /// weakest rotor's thrust at most. It lands when its hover would take more than
+    /// [`LOST_HOVER_LIMIT`] of that.
+    fn watch_landing(&mut self, t: f64) {
+        if self.landing_early.is_some() {
+            return;
+        }
+        let asked = self
+            .received
+            .iter()
+            .enumerate()
+            .any(|(j, m)| j != self.id && m.is_some_and(|m| m.landing));
+        let weakest = self.rotors.weak().map(|(_, share)| share);
+        if !asked && weakest.is_none() {
+            return;
+        }
+        let unexplained = self.disturbance.as_ref().map_or(0.0, |d| d.value().z);
+        let hover = self
+            .team
+            .hover_share(&self.robot, self.gravity, unexplained);
+        // At once: the rotor was noticed on a loss that held for ROTOR_CONFIRM, and every tenth
+        // of a second more in the air short of thrust costs the landing height and attitude
+        // (waiting another 0.1 s doubled the hard touch-downs of a robot at 70 % on circle).
+        if asked || weakest.is_some_and(|share| hover > LOST_HOVER_LIMIT * share) {
+            self.landing_early = Some((t, hover));
+            self.mission.land_in_emergency();
         }
     }
 
@@ -734,6 +784,25 @@ impl Agent {
         if self.setdown.is_none() {
             self.cable.predict(imu.stamp, &input)?;
         }
+        // Its rotors are watched while it flies the payload, clear of the ground.
+        let flying = self.estimation.rotor_monitor
+            && matches!(
+                self.mission.phase(),
+                Phase::Lift | Phase::Transfer | Phase::Fly | Phase::Land
+            );
+        if !flying {
+            self.rotors.pause();
+        } else if let Some(rotor) = self
+            .rotors
+            .update(imu.stamp, &imu.gyro, &imu.rotor_speeds)?
+        {
+            self.notice(imu.stamp, Noticed::RotorWeak(rotor));
+        }
+        let mut effectiveness = [1.0; 4];
+        if let Some((rotor, share)) = self.rotors.weak() {
+            effectiveness[rotor] = share;
+        }
+        self.mixer.set_effectiveness(effectiveness);
         self.imu = Some(*imu);
         Ok(())
     }
@@ -959,6 +1028,7 @@ impl Agent {
             );
         if payload_phase {
             self.watch_peers(t);
+            self.watch_landing(t);
         }
         let carried = oracle.is_none() && payload_phase && seeing >= 2;
         if unseen && carried {
@@ -1139,6 +1209,7 @@ impl Agent {
             sees_tag: self.last_detection.is_some_and(|(stamp, _, _)| {
                 t - stamp <= BLIND_FRAMES * self.camera_period + self.robot.camera.latency
             }),
+            landing: self.landing_early.is_some(),
         }
     }
 
@@ -1294,7 +1365,16 @@ impl Agent {
     /// Thrust vector → desired attitude → moment (13) → rotor speeds.
     fn rotor_speeds(&mut self, own: &Own, command: &ThrustCommand) -> [f64; 4] {
         let u = &command.thrust;
-        let target = attitude_for_thrust(u, 0.0);
+        // A robot that found a rotor weak may not hold its heading (`control::mixer`): it
+        // tracks the direction of its thrust alone, its heading the one it has, so that no
+        // heading error it cannot correct enters its roll and pitch.
+        let heading = if self.rotors.weak().is_some() {
+            let r = own.attitude.matrix();
+            r[(1, 0)].atan2(r[(0, 0)])
+        } else {
+            0.0
+        };
+        let target = attitude_for_thrust(u, heading);
         let thrust = u.dot(&(own.attitude * Vector3::z()));
         let (omega_des, omega_dot_des) =
             match (self.options.attitude_rate_feedforward, command.rates) {

@@ -2,7 +2,7 @@
 //! the payload ESKF (21)–(24).
 
 /// What the robots' on-board filters assume: their tuning, not the truth.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Estimation {
@@ -13,6 +13,27 @@ pub struct Estimation {
     pub cable: CableFilter,
     #[cfg_attr(feature = "serde", serde(default))]
     pub payload: PayloadFilter,
+    /// Whether each robot watches its rotors for one that gives less thrust than its speed
+    /// says (`estimation::rotors`), allocates on what it gives and asks the team to land when
+    /// it can no longer hold its yaw.
+    #[cfg_attr(feature = "serde", serde(default = "watch_rotors"))]
+    pub rotor_monitor: bool,
+}
+
+#[cfg(feature = "serde")]
+fn watch_rotors() -> bool {
+    true
+}
+
+impl Default for Estimation {
+    fn default() -> Self {
+        Self {
+            pose: PoseMethodSpec::default(),
+            cable: CableFilter::default(),
+            payload: PayloadFilter::default(),
+            rotor_monitor: true,
+        }
+    }
 }
 
 /// The payload pose from attach points: (18)–(20) or the Procrustes fit.

@@ -1,5 +1,13 @@
 //! Rotor allocation: from a robot's thrust and body moment to its four rotor speeds, with
 //! saturation that keeps thrust and roll/pitch before yaw.
+//!
+//! A rotor known to give only a share η of its thrust (a damaged propeller, a weak motor:
+//! [`Mixer::set_effectiveness`]) is allocated on the thrust it really gives: its range is
+//! η times the sound one's, and its speed for a thrust t is √(t / (η k_f)). Such a rotor and
+//! the one opposite must give the same thrust for no roll or pitch moment, so the robot may
+//! no longer hold its yaw: the yaw moment is then the one, among those its rotors can give
+//! with the thrust and the roll and pitch moments asked for, nearest to the one asked for
+//! (the robot turns about its thrust axis, as a quadrotor that lost a rotor must).
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
@@ -18,7 +26,13 @@ pub struct Mixer {
     thrust_min: f64,
     thrust_max: f64,
     kf: f64,
+    /// The share of its thrust each rotor gives (1: sound).
+    effectiveness: [f64; 4],
 }
+
+/// The least rotor effectiveness a mixer takes: below it a rotor is taken as giving this share
+/// (a rotor that gives nothing has no speed for any thrust).
+pub const MIN_EFFECTIVENESS: f64 = 0.05;
 
 impl Mixer {
     /// For `robot`'s arm and rotor coefficients (the X layout of [`YAW_SIGN`]).
@@ -53,7 +67,26 @@ impl Mixer {
             thrust_min: kf * robot.rotor.speed_min.powi(2),
             thrust_max: kf * robot.rotor.speed_max.powi(2),
             kf,
+            effectiveness: [1.0; 4],
         }
+    }
+
+    /// Tells the mixer the share of its thrust each rotor gives (clamped to
+    /// [[`MIN_EFFECTIVENESS`], 1]; a non-finite share is taken as a sound rotor).
+    pub fn set_effectiveness(&mut self, effectiveness: [f64; 4]) {
+        for (e, &v) in self.effectiveness.iter_mut().zip(&effectiveness) {
+            *e = if v.is_finite() {
+                v.clamp(MIN_EFFECTIVENESS, 1.0)
+            } else {
+                1.0
+            };
+        }
+    }
+
+    /// The share of its thrust each rotor is taken to give.
+    #[must_use]
+    pub fn effectiveness(&self) -> [f64; 4] {
+        self.effectiveness
     }
 
     /// Rotor speeds (rad/s) for total thrust `thrust` (N) and body moment `moment` (N m). When
@@ -61,6 +94,9 @@ impl Mixer {
     /// are scaled down together; the thrust is kept as far as the range allows.
     #[must_use]
     pub fn speeds(&self, thrust: f64, moment: &Vector3<f64>) -> [f64; 4] {
+        if self.effectiveness != [1.0; 4] {
+            return self.speeds_weakened(thrust, moment);
+        }
         let thrust = thrust.clamp(4.0 * self.thrust_min, 4.0 * self.thrust_max);
         let solve = |mx: f64, my: f64, mz: f64| self.inverse * Vector4::new(thrust, mx, my, mz);
         let fits = |f: &Vector4<f64>| {
@@ -93,6 +129,82 @@ impl Mixer {
         let mut speeds = [0.0; 4];
         for (w, fi) in speeds.iter_mut().zip(f.iter()) {
             *w = (fi.clamp(self.thrust_min, self.thrust_max) / self.kf).sqrt();
+        }
+        speeds
+    }
+
+    /// [`Self::speeds`] with rotors that give less than their thrust (module documentation).
+    /// Each rotor's thrust t_i lies in η_i [t_min, t_max]. With the thrust and the roll and
+    /// pitch moments fixed, the rotor thrusts are affine in the yaw moment, t = t₀ + M_z g, so
+    /// the yaw moments they can give form an interval (each rotor's range bounds it on one
+    /// side or the other): the yaw moment is the nearest point of it to the one asked for.
+    /// Where no yaw moment fits, roll and pitch are scaled down together until one does, and
+    /// where none fits even without them, the thrust is the nearest the rotors can give level.
+    fn speeds_weakened(&self, thrust: f64, moment: &Vector3<f64>) -> [f64; 4] {
+        let lo = self.effectiveness.map(|e| e * self.thrust_min);
+        let hi = self.effectiveness.map(|e| e * self.thrust_max);
+        let total = (lo.iter().sum::<f64>(), hi.iter().sum::<f64>());
+        let g = self.inverse.column(3).into_owned();
+        // The interval of yaw moments that fit with thrust `t` and roll/pitch (mx, my).
+        let interval = |t: f64, mx: f64, my: f64| {
+            let base = self.inverse * Vector4::new(t, mx, my, 0.0);
+            let (mut from, mut to) = (f64::NEG_INFINITY, f64::INFINITY);
+            for i in 0..4 {
+                let (a, b) = ((lo[i] - base[i]) / g[i], (hi[i] - base[i]) / g[i]);
+                from = from.max(a.min(b));
+                to = to.min(a.max(b));
+            }
+            (from <= to + 1e-15).then_some((base, from, to.max(from)))
+        };
+        let pick = |(base, from, to): (Vector4<f64>, f64, f64)| base + g * moment.z.clamp(from, to);
+        let mut t = thrust.clamp(total.0, total.1);
+        if interval(t, 0.0, 0.0).is_none() {
+            // More (or less) thrust than the rotors give level: the nearest they do. Every
+            // rotor at the least of the upper ends gives a level thrust; the level thrusts
+            // form an interval, so bisection from there finds its end towards the one asked.
+            let even = hi.iter().copied().fold(f64::INFINITY, f64::min);
+            let mut inside = 4.0 * even.max(lo.iter().copied().fold(0.0, f64::max));
+            if interval(inside, 0.0, 0.0).is_some() {
+                let mut outside = t;
+                for _ in 0..40 {
+                    let mid = 0.5 * (inside + outside);
+                    if interval(mid, 0.0, 0.0).is_some() {
+                        inside = mid;
+                    } else {
+                        outside = mid;
+                    }
+                }
+                t = inside;
+            }
+        }
+        let f = if let Some(fit) = interval(t, moment.x, moment.y) {
+            pick(fit)
+        } else {
+            // Largest share of roll and pitch with which some yaw moment fits (bisection: the
+            // set of shares that fit is an interval containing 0 when 0 fits).
+            match interval(t, 0.0, 0.0) {
+                Some(level) => {
+                    let (mut a, mut b) = (0.0, 1.0);
+                    for _ in 0..30 {
+                        let mid = 0.5 * (a + b);
+                        if interval(t, mid * moment.x, mid * moment.y).is_some() {
+                            a = mid;
+                        } else {
+                            b = mid;
+                        }
+                    }
+                    interval(t, a * moment.x, a * moment.y).map_or_else(|| pick(level), pick)
+                }
+                None => {
+                    // Not even level: each rotor at the end of its range nearest its share.
+                    let base = self.inverse * Vector4::new(t, 0.0, 0.0, 0.0);
+                    Vector4::from_fn(|i, _| base[i].clamp(lo[i], hi[i]))
+                }
+            }
+        };
+        let mut speeds = [0.0; 4];
+        for i in 0..4 {
+            speeds[i] = (f[i].clamp(lo[i], hi[i]) / (self.effectiveness[i] * self.kf)).sqrt();
         }
         speeds
     }

@@ -30,10 +30,12 @@
 //!   every later detection is refused while the prediction runs further off. After
 //!   [`RECOVERY_FRAMES`] detections refused in a row, each within the turn a cable can make
 //!   from the one before, the filter takes its covariance to be what is wrong: it inflates it
-//!   by [`RECOVERY_MARGIN`] times the least factor that brings the last detection inside the
-//!   gate, and fuses it. Random false detections do not agree with each other; one that
-//!   stands still (a second tag) is seen five frames in a row only where it is all the camera
-//!   sees, and is refused until then.
+//!   until the last detection lies at 1/[`RECOVERY_MARGIN`] of the gate, and fuses it.
+//!   Random false detections do not agree with each other; one that stands still (a second
+//!   tag) is taken only where it is all the camera sees for five frames (a camera blind to its
+//!   own tag that sees another), as a gate alone would not. The twin that drives the
+//!   adaptation does not recover: its refusals raise the density until its own gate takes the
+//!   cable again.
 //! - **Bad numbers**: the constructor and [`CableEkf::reset`] refuse tunings outside the
 //!   filter's domain, every call refuses non-finite inputs, and a step whose result is not
 //!   finite, or whose cable rate or rate uncertainty passes [`MAX_CABLE_RATE`], is undone and
@@ -111,10 +113,14 @@ struct Step {
 /// its tag up. False detections in one frame of ten fall five in a row once in 10⁵ frames.
 pub const RECOVERY_FRAMES: usize = 5;
 
-/// How far beyond the least inflation that brings the refused detection inside the gate the
-/// covariance is inflated: to half the gate, so that the next detection, if the cable moves
-/// as the last ones say, is inside it too.
+/// How far inside the gate the inflated covariance takes the refused detection: to half the
+/// gate (at least), so that the next detection, if the cable moves as the last ones say, is
+/// inside it too.
 pub const RECOVERY_MARGIN: f64 = 2.0;
+
+/// The most inflations tried on one detection (each by what is still missing; two suffice
+/// unless the detection's own noise is most of its innovation's covariance).
+const RECOVERY_TRIES: usize = 8;
 
 /// The swing, rad, whose rate at the payload's fastest pendulum mode (or at the cable's own
 /// pendulum rate before the mode is known) bounds how far two agreeing detections may be
@@ -937,12 +943,38 @@ impl CableEkf {
             }
         };
         let (mut outcome, mut ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
-        if let Some(factor) = self.recovery_factor(m, &input, outcome) {
-            p *= factor;
-            pg *= factor;
-            (outcome, ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
+        if self.recovery_due(m, &input, outcome) {
+            // The inflation that takes the detection to 1/RECOVERY_MARGIN of the gate: S =
+            // f H P Hᵀ + R, so one factor f = margin · NIS / gate may fall short where R is a
+            // sizeable part of S; each retry multiplies it by what is still missing (the NIS
+            // falls towards 0 as f grows, H having full rank on the tangent plane).
+            let gate = if m.rate.is_some() {
+                self.gate6
+            } else {
+                self.gate3
+            };
+            let (p0, pg0) = (p, pg);
+            let mut factor = 1.0;
+            for _ in 0..RECOVERY_TRIES {
+                let Update::Rejected { nis } = outcome else {
+                    break;
+                };
+                factor *= (RECOVERY_MARGIN * nis / gate).max(RECOVERY_MARGIN);
+                p = p0 * factor;
+                pg = pg0 * factor;
+                (outcome, ratio) = self.measure(&mut x, &mut p, &mut pg, m, &input);
+            }
             if let Some(r) = self.recovery.as_mut() {
-                r.count += 1;
+                if outcome.applied() {
+                    r.count += 1;
+                    r.refused = 0;
+                    r.last = None;
+                } else {
+                    // Still refused: the next agreeing detection tries again.
+                    r.refused = RECOVERY_FRAMES - 1;
+                    p = p0;
+                    pg = pg0;
+                }
             }
         }
         self.last_ratio = ratio;
@@ -992,30 +1024,21 @@ impl CableEkf {
         Ok(outcome)
     }
 
-    /// Keeps the run of refused detections (see [`RECOVERY_FRAMES`]) and, when this one ends
-    /// a run long enough, returns the factor to inflate the covariance by before it is fused
-    /// again: [`RECOVERY_MARGIN`] times the detection's NIS over the gate.
-    fn recovery_factor(
-        &mut self,
-        m: &AttachMeasurement,
-        input: &CableInput,
-        outcome: Update,
-    ) -> Option<f64> {
-        let gate = if m.rate.is_some() {
-            self.gate6
-        } else {
-            self.gate3
+    /// Keeps the run of refused detections (see [`RECOVERY_FRAMES`]); true when this one ends
+    /// a run long enough for the filter to inflate its covariance and fuse it.
+    fn recovery_due(&mut self, m: &AttachMeasurement, input: &CableInput, outcome: Update) -> bool {
+        let Some(r) = self.recovery.as_mut() else {
+            return false;
         };
-        let r = self.recovery.as_mut()?;
-        let nis = match outcome {
-            Update::Rejected { nis } if nis.is_finite() => nis,
+        match outcome {
+            Update::Rejected { nis } if nis.is_finite() => {}
             Update::Applied { .. } => {
                 r.refused = 0;
                 r.last = None;
-                return None;
+                return false;
             }
-            _ => return None,
-        };
+            _ => return false,
+        }
         let direction = (input.attitude * m.position).normalize();
         let sigma = m
             .position_covariance
@@ -1030,12 +1053,7 @@ impl CableEkf {
         });
         r.refused = if agrees { r.refused + 1 } else { 1 };
         r.last = Some((m.stamp, direction, sigma));
-        if r.refused < RECOVERY_FRAMES {
-            return None;
-        }
-        r.refused = 0;
-        r.last = None;
-        Some(RECOVERY_MARGIN * nis / gate)
+        r.refused >= RECOVERY_FRAMES
     }
 
     /// Times the covariance was inflated to take a run of refused detections (see

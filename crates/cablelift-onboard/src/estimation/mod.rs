@@ -9,6 +9,7 @@ pub mod kalman;
 pub mod offset;
 pub mod payload;
 pub mod pose;
+pub mod rotors;
 pub mod tag;
 pub mod unrealized;
 
