@@ -39,7 +39,7 @@ pub use mission::{
     planned_duration, trajectory_duration, Mission, Phase, PlannedReference, Task,
     EMERGENCY_TOUCHDOWN, SETDOWN_CREEP,
 };
-use setdown::{Found, SetDown};
+use setdown::{Found, SetDown, GROUND_NEAR};
 use taut::{TautWatch, TAUT_SHARE};
 use team_control::TeamControl;
 
@@ -267,6 +267,9 @@ pub struct Agent {
     mixer: Mixer,
     /// The watch on its own rotors.
     rotors: RotorMonitor,
+    /// Its VIO's height while it rested before its take-off, m: where the ground is in its own
+    /// frame when it sets itself down.
+    rest_vio_z: Option<f64>,
     last_time: f64,
     control_dt: f64,
     /// When the robot started to land early for want of detections (its clock, s).
@@ -388,6 +391,7 @@ impl Agent {
             cable,
             mixer: Mixer::new(&robot),
             rotors: RotorMonitor::new(&robot),
+            rest_vio_z: None,
             camera_period: 1.0 / robot.camera.frame_rate,
             share,
             gains: config.gains.clone(),
@@ -790,6 +794,9 @@ impl Agent {
                 self.mission.phase(),
                 Phase::Lift | Phase::Transfer | Phase::Fly | Phase::Land
             );
+        if self.mission.phase() == Phase::Rest {
+            self.rest_vio_z = Some(imu.vio_position.z);
+        }
         if !flying {
             self.rotors.pause();
         } else if let Some(rotor) = self
@@ -1113,6 +1120,9 @@ impl Agent {
                     target.acceleration.y = 0.0;
                 }
                 let share = setdown.thrust_share(t);
+                if let (Some(rest), Some(imu)) = (self.rest_vio_z, &self.imu) {
+                    setdown.set_near_ground(imu.vio_position.z - rest < GROUND_NEAR);
+                }
                 match setdown.found(t, since, own.position.z, own.velocity.z, target.position.z) {
                     Found::Ground => self.mission.finish(t, true),
                     Found::NoGround => {

@@ -38,6 +38,13 @@ const CREEP_REACH: f64 = std::f64::consts::FRAC_PI_4;
 /// runs ahead of a robot the ground holds at [`SETDOWN_CREEP`] (5 cm in 0.17 s); a robot in
 /// the air follows it within its position loop's error (about a centimetre) and moves with it.
 const GROUND_LAG: f64 = 0.05;
+
+/// How far above the height it rested at before its take-off (its own VIO's, which drifts a
+/// few centimetres over a flight: 0.3–0.8 % of the distance flown) a robot held behind its
+/// reference may be on the ground, m. Higher, what holds it is something else: its cable,
+/// taut to a payload that slid away as it landed (a robot hanging on a 0.5 m cable beside a
+/// landed payload is 0.3 m up or more), and stopping its rotors would drop it.
+pub const GROUND_NEAR: f64 = 0.2;
 /// m/s: a third of the creep's speed.
 const GROUND_STILL: f64 = 0.1;
 /// s: fifty control steps at 250 Hz, longer than the bounce of a landing gear's touch-down.
@@ -71,6 +78,9 @@ pub(crate) struct SetDown {
     /// since when its thrust has been spooling down.
     held_since: Option<f64>,
     spool_since: Option<f64>,
+    /// Whether the robot is within [`GROUND_NEAR`] of the height it rested at before its
+    /// take-off (as its caller tells it): only there may what holds it be the ground.
+    near_ground: bool,
 }
 
 /// What the robot has found at one step of its set-down.
@@ -125,6 +135,7 @@ impl SetDown {
             duration: duration.max(1e-3),
             held_since: None,
             spool_since: None,
+            near_ground: true,
         }
     }
 
@@ -193,6 +204,12 @@ impl SetDown {
             .map_or(1.0, |start| (1.0 - (t - start) / SPOOL).clamp(0.0, 1.0))
     }
 
+    /// Tells the set-down whether the robot is within [`GROUND_NEAR`] of the height it rested
+    /// at before its take-off (true until told otherwise).
+    pub fn set_near_ground(&mut self, near: bool) {
+        self.near_ground = near;
+    }
+
     /// What the robot at height `z` moving at `vz` (m, m/s; its own estimates) has found at
     /// time `t` (s, the robot's clock), `since` s into its set-down, its reference at
     /// `target_z`: held in the creep, lagging its reference by [`GROUND_LAG`] and still, for
@@ -216,7 +233,7 @@ impl SetDown {
                 Found::Nothing
             };
         }
-        let held = target_z - z < -GROUND_LAG && still;
+        let held = target_z - z < -GROUND_LAG && still && self.near_ground;
         if !held {
             self.held_since = None;
             // At the creep's end with its reference caught up: nothing below.
@@ -394,5 +411,35 @@ mod tests {
             s.found(30.0, 30.0, end.position.z, 0.0, end.position.z),
             Found::NoGround
         );
+    }
+
+    #[test]
+    fn a_robot_held_up_far_above_where_it_rested_is_not_on_the_ground() {
+        // Held 0.3 m below its attach point (its cable taut to a payload that slid), still, its
+        // reference creeping on below it: told it is not near its resting height, it never
+        // spools down nor stops its rotors; told it is, it finds "ground" there.
+        for near in [false, true] {
+            let (mut s, _) = setdown();
+            s.set_near_ground(near);
+            let held = ATTACH.z - 0.3;
+            let dt = 0.004;
+            let mut found = None;
+            let mut t = 0.0;
+            while t < 20.0 && found.is_none() {
+                let target = s.target(t);
+                let z = target.position.z.max(held);
+                let vz = if target.position.z > held {
+                    target.velocity.z
+                } else {
+                    0.0
+                };
+                if s.found(t, t, z, vz, target.position.z) == Found::Ground {
+                    found = Some(t);
+                }
+                assert!(near || s.thrust_share(t) == 1.0, "t {t}");
+                t += dt;
+            }
+            assert_eq!(found.is_some(), near, "near {near}");
+        }
     }
 }
