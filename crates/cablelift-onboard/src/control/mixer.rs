@@ -105,24 +105,12 @@ impl Mixer {
         };
         let mut f = solve(moment.x, moment.y, moment.z);
         if !fits(&f) {
-            // Largest share s of the yaw moment that fits (bisection on a monotone condition).
-            let scale = |make: &dyn Fn(f64) -> Vector4<f64>| {
-                let (mut lo, mut hi) = (0.0, 1.0);
-                for _ in 0..30 {
-                    let mid = 0.5 * (lo + hi);
-                    if fits(&make(mid)) {
-                        lo = mid
-                    } else {
-                        hi = mid
-                    }
-                }
-                lo
-            };
+            // Largest share s of the yaw moment that fits.
             if fits(&solve(moment.x, moment.y, 0.0)) {
-                let s = scale(&|s| solve(moment.x, moment.y, s * moment.z));
+                let s = largest_share(|s| fits(&solve(moment.x, moment.y, s * moment.z)));
                 f = solve(moment.x, moment.y, s * moment.z);
             } else {
-                let s = scale(&|s| solve(s * moment.x, s * moment.y, 0.0));
+                let s = largest_share(|s| fits(&solve(s * moment.x, s * moment.y, 0.0)));
                 f = solve(s * moment.x, s * moment.y, 0.0);
             }
         }
@@ -163,36 +151,20 @@ impl Mixer {
             // rotor at the least of the upper ends gives a level thrust; the level thrusts
             // form an interval, so bisection from there finds its end towards the one asked.
             let even = hi.iter().copied().fold(f64::INFINITY, f64::min);
-            let mut inside = 4.0 * even.max(lo.iter().copied().fold(0.0, f64::max));
+            let inside = 4.0 * even.max(lo.iter().copied().fold(0.0, f64::max));
             if interval(inside, 0.0, 0.0).is_some() {
-                let mut outside = t;
-                for _ in 0..40 {
-                    let mid = 0.5 * (inside + outside);
-                    if interval(mid, 0.0, 0.0).is_some() {
-                        inside = mid;
-                    } else {
-                        outside = mid;
-                    }
-                }
-                t = inside;
+                let towards = |s: f64| inside + s * (t - inside);
+                t = towards(largest_share(|s| interval(towards(s), 0.0, 0.0).is_some()));
             }
         }
         let f = if let Some(fit) = interval(t, moment.x, moment.y) {
             pick(fit)
         } else {
-            // Largest share of roll and pitch with which some yaw moment fits (bisection: the
-            // set of shares that fit is an interval containing 0 when 0 fits).
+            // Largest share of roll and pitch with which some yaw moment fits (the shares that
+            // fit are an interval containing 0 when 0 fits).
             match interval(t, 0.0, 0.0) {
                 Some(level) => {
-                    let (mut a, mut b) = (0.0, 1.0);
-                    for _ in 0..30 {
-                        let mid = 0.5 * (a + b);
-                        if interval(t, mid * moment.x, mid * moment.y).is_some() {
-                            a = mid;
-                        } else {
-                            b = mid;
-                        }
-                    }
+                    let a = largest_share(|a| interval(t, a * moment.x, a * moment.y).is_some());
                     interval(t, a * moment.x, a * moment.y).map_or_else(|| pick(level), pick)
                 }
                 None => {
@@ -208,4 +180,19 @@ impl Mixer {
         }
         speeds
     }
+}
+
+/// The largest share s in [0, 1] for which `fits(s)` holds, `fits` being true on an interval
+/// that contains 0 (bisection to 2⁻³⁰; 0 when only 0 fits).
+fn largest_share(fits: impl Fn(f64) -> bool) -> f64 {
+    let (mut lo, mut hi) = (0.0, 1.0);
+    for _ in 0..30 {
+        let mid = 0.5 * (lo + hi);
+        if fits(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }

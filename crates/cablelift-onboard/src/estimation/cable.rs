@@ -970,10 +970,9 @@ impl CableEkf {
                     r.refused = 0;
                     r.last = None;
                 } else {
-                    // Still refused: the next agreeing detection tries again.
+                    // Still refused (and the filter left as it was): the next agreeing
+                    // detection tries again.
                     r.refused = RECOVERY_FRAMES - 1;
-                    p = p0;
-                    pg = pg0;
                 }
             }
         }

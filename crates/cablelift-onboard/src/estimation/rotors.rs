@@ -125,7 +125,6 @@ impl RotorMonitor {
         for (lp, ti) in self.thrusts.iter_mut().zip(&t) {
             *lp += (ti - *lp) * k;
         }
-        let fit = self.fit();
         if let Some((rotor, share)) = self.weak {
             // Noticed: the share follows the residual along that rotor's diagonal, averaged
             // over the confirmation time; a rotor back above half the loss that noticed it for
@@ -145,7 +144,7 @@ impl RotorMonitor {
             }
             return Ok(None);
         }
-        match fit.filter(|&(_, s)| s <= 1.0 - ROTOR_LOSS) {
+        match self.fit().filter(|&(_, s)| s <= 1.0 - ROTOR_LOSS) {
             Some((i, s)) => {
                 let since = match self.suspect {
                     Some((j, since)) if j == i => since,
@@ -173,12 +172,10 @@ impl RotorMonitor {
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
         // A loss pulls the residual against the rotor's own quadrant.
         let across = (r.norm_squared() - along * along).max(0.0).sqrt();
-        if along >= 0.0 || across > EXPLAINED * along.abs() || self.thrusts[i] <= 0.0 {
+        if along >= 0.0 || across > EXPLAINED * along.abs() {
             return None;
         }
-        // d = (η − 1) t_i a (s_x, s_y), |(s_x, s_y)| = √2.
-        let delta = along / (std::f64::consts::SQRT_2 * self.arm * self.thrusts[i]);
-        Some((i, (1.0 + delta).clamp(0.0, 1.0)))
+        Some((i, self.share_of(i)?))
     }
 
     /// Stops the watch until the next reading (the robot on the ground, or its rotors stopped:
